@@ -1,0 +1,180 @@
+//! Publishing frames on the collector's iceoryx2 service: loaned samples written in place,
+//! never dropped, with a bounded wait on a dead replay.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+use iceoryx2::prelude::*;
+use sacnav_shared::{Config, FrameHeader, FrameService, RunIpc, RunIpcError};
+use serde::Serialize;
+
+/// How long a collector may go without loaning a sample before it gives up.
+const LOAN_GIVE_UP: Duration = Duration::from_secs(30);
+
+/// Why frames cannot be published.
+#[derive(Debug, thiserror::Error)]
+pub enum PublishError {
+    /// Setting up the run's iceoryx2 resources failed.
+    #[error(transparent)]
+    Ipc(#[from] RunIpcError),
+    /// A port could not be created.
+    #[error("iceoryx2: {0}")]
+    Port(String),
+    /// No sample could be loaned for a long time.
+    #[error("no sample could be loaned for {0:?}: {1}")]
+    Loan(Duration, String),
+    /// Sending failed for a reason other than a full or dead replay.
+    #[error("send failed: {0}")]
+    Send(String),
+}
+
+/// Counters of a publisher.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct PublishStats {
+    /// Frames delivered to at least one replay.
+    pub frames: u64,
+    /// Frames written again because a send reached no replay.
+    pub resends: u64,
+    /// Times a replay was presumed dead after the bounded wait and dead nodes were cleaned.
+    pub reconnects: u64,
+}
+
+/// The publishing side of one collector.
+#[derive(Debug)]
+pub struct FramePublisher {
+    node: Node<ipc::Service>,
+    service: FrameService,
+    publisher: Publisher<ipc::Service, [u8], FrameHeader>,
+    notifier: Notifier<ipc::Service>,
+    body_bytes: usize,
+    send_timeout: Duration,
+    stats: PublishStats,
+}
+
+impl FramePublisher {
+    /// Creates collector `collector_id`'s node, frame service, publisher and wake notifier.
+    pub fn connect(run: &RunIpc, config: &Config, collector_id: u32) -> Result<Self, PublishError> {
+        let node = run.node(&format!("collector-{collector_id}"))?;
+        RunIpc::cleanup_dead_nodes(&node);
+        let service = RunIpc::frames_service(&node, collector_id, config)?;
+        let timeout = config.collector.send_timeout;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(config.layout.body_bytes())
+            .max_loaned_samples(1)
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            // Wait while the replay's queue is full, but not forever: past the timeout the
+            // sample is withheld from that replay, `send` reports it, and the frame is re-sent.
+            .set_backpressure_handler(move |info: &BackpressureInfo| {
+                if info.elapsed_time >= timeout { BackpressureAction::DiscardData } else { BackpressureAction::Retry }
+            })
+            .create()
+            .map_err(|e| PublishError::Port(format!("publisher: {e:?}")))?;
+        let wake = RunIpc::wake_service(&node, config)?;
+        let notifier = wake
+            .notifier_builder()
+            .default_event_id(RunIpc::frame_event())
+            .create()
+            .map_err(|e| PublishError::Port(format!("notifier: {e:?}")))?;
+        Ok(Self {
+            node,
+            service,
+            publisher,
+            notifier,
+            body_bytes: config.layout.body_bytes(),
+            send_timeout: timeout,
+            stats: PublishStats::default(),
+        })
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> PublishStats {
+        self.stats
+    }
+
+    /// Whether a replay subscribes to this collector.
+    pub fn has_replay(&self) -> bool {
+        self.service.dynamic_config().number_of_subscribers() > 0
+    }
+
+    /// Publishes one frame that `fill` writes in place into a loaned sample. `fill` must write
+    /// the same frame each time it is called: a frame that reached no replay (none attached yet,
+    /// a dead or stalled one) is written and sent again until one takes it, or `stop` is set.
+    ///
+    /// Returns false when stopped before the frame was delivered.
+    pub fn publish(
+        &mut self,
+        stop: &AtomicBool,
+        mut fill: impl FnMut(&mut FrameHeader, &mut [u8]),
+    ) -> Result<bool, PublishError> {
+        let mut loan_failing_since: Option<Instant> = None;
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            if !self.has_replay() {
+                std::thread::sleep(Duration::from_millis(2));
+                continue;
+            }
+            let mut sample = match self.publisher.loan_slice_uninit(self.body_bytes) {
+                Ok(s) => s,
+                Err(e) => {
+                    let since = *loan_failing_since.get_or_insert_with(Instant::now);
+                    if since.elapsed() > LOAN_GIVE_UP {
+                        return Err(PublishError::Loan(LOAN_GIVE_UP, format!("{e:?}")));
+                    }
+                    RunIpc::cleanup_dead_nodes(&self.node);
+                    let _ = self.publisher.update_connections();
+                    std::thread::sleep(Duration::from_millis(1));
+                    continue;
+                }
+            };
+            loan_failing_since = None;
+            let payload = sample.payload_mut();
+            // SAFETY: the payload is shared memory that the OS zero-filled when it was mapped
+            // and that only ever holds fully written frames since, so every byte is initialised;
+            // `fill` overwrites all of them before the sample is marked initialised and sent.
+            let body: &mut [u8] =
+                unsafe { std::slice::from_raw_parts_mut(payload.as_mut_ptr().cast::<u8>(), payload.len()) };
+            let mut header: FrameHeader = bytemuck::Zeroable::zeroed();
+            fill(&mut header, body);
+            *sample.user_header_mut() = header;
+            // SAFETY: every payload byte was written by `fill` above.
+            let sample = unsafe { sample.assume_init() };
+            let started = Instant::now();
+            let sent = sample.send();
+            if started.elapsed() >= self.send_timeout / 2 {
+                // A send that waited this long met a dead or stalled replay: clean up dead nodes
+                // now so the next frame does not wait on it again.
+                if RunIpc::cleanup_dead_nodes(&self.node) > 0 {
+                    self.stats.reconnects += 1;
+                }
+                let _ = self.publisher.update_connections();
+            }
+            match sent {
+                Ok(n) if n > 0 => {
+                    self.stats.frames += 1;
+                    // A lost wake-up only delays the replay until its next periodic tick.
+                    let _ = self.notifier.notify();
+                    return Ok(true);
+                }
+                Ok(_) => {
+                    // Nobody took it: a replay is attaching, or the only one is dead or stalled
+                    // past the bounded wait. Clean dead nodes and send the same frame again.
+                    self.stats.resends += 1;
+                    if RunIpc::cleanup_dead_nodes(&self.node) > 0 {
+                        self.stats.reconnects += 1;
+                    }
+                    let _ = self.publisher.update_connections();
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+                Err(e) => return Err(PublishError::Send(format!("{e:?}"))),
+            }
+        }
+    }
+}

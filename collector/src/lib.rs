@@ -1,0 +1,25 @@
+//! The sacnav collector: steps an environment, writes one fixed-layout frame per step straight
+//! into a loaned iceoryx2 sample, and publishes it to the replay.
+//!
+//! Sources: `synthetic` (deterministic frames derived from collector id, episode and step, for
+//! measuring and crash-testing the pipeline).
+//!
+//! ```
+//! use sacnav_collector::SyntheticSource;
+//! use sacnav_shared::{FrameHeader, FrameLayout, LayoutConfig, validate_frame};
+//!
+//! let layout = FrameLayout::new(&LayoutConfig::default()).unwrap();
+//! let mut source = SyntheticSource::new(&layout, 0, 1, (5, 250));
+//! let mut storage = vec![0u64; layout.body_bytes() / 8];
+//! let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+//! let mut header = FrameHeader::new(&layout);
+//! source.advance();
+//! source.write(&mut header, body);
+//! assert!(validate_frame(&layout, 0, &header, body).is_ok());
+//! ```
+
+mod frame_publisher;
+mod synthetic;
+
+pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
+pub use synthetic::{SyntheticSource, episode_len, write_frame};

@@ -1,0 +1,137 @@
+//! `sacnav-collector`: one collector process.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::{Parser, ValueEnum};
+use sacnav_collector::{FramePublisher, SyntheticSource};
+use sacnav_shared::{Config, RunIpc};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Source {
+    /// Deterministic frames derived from (collector id, episode, step), valid checksums,
+    /// random episode lengths (`[collector]` episode_len_min..=episode_len_max).
+    Synthetic,
+}
+
+/// Produces one frame per environment step and publishes it, zero-copy, to the run's replay.
+///
+/// The collector writes each frame in place into a loaned iceoryx2 sample. No frame is dropped:
+/// while no replay is attached it waits; a replay whose queue stays full past
+/// `collector.send_timeout_ms` is presumed dead, its resources are cleaned, and the frame goes
+/// to the next replay that attaches. SIGINT/SIGTERM stop it cleanly after the current frame.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav-collector", version, about, long_about)]
+struct Args {
+    /// Run directory shared with the replay (isolates this run's shared memory).
+    #[arg(long)]
+    dir: PathBuf,
+    /// Where frames come from.
+    #[arg(long, value_enum, default_value = "synthetic")]
+    source: Source,
+    /// Collector id (names its service; each live collector needs its own).
+    #[arg(long, default_value_t = 0)]
+    id: u32,
+    /// Config file (TOML); defaults apply to everything it leaves out.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Frames per second (0: as fast as possible).
+    #[arg(long, default_value_t = 0.0)]
+    rate: f64,
+    /// Stop after this many frames (0: no limit).
+    #[arg(long, default_value_t = 0)]
+    frames: u64,
+    /// Stop after this many seconds (0: no limit).
+    #[arg(long, default_value_t = 0.0)]
+    seconds: f64,
+    /// Id of the first episode (default: from the clock, so a restarted collector never
+    /// repeats an episode id).
+    #[arg(long)]
+    first_episode: Option<u64>,
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let config = Config::load(args.config.as_deref())?;
+    if !args.rate.is_finite() || args.rate < 0.0 {
+        bail!("--rate must be a non-negative number of frames per second, got {}", args.rate);
+    }
+    if !args.seconds.is_finite() || args.seconds < 0.0 {
+        bail!("--seconds must be non-negative, got {}", args.seconds);
+    }
+    std::fs::create_dir_all(&args.dir).with_context(|| format!("creating run directory {}", args.dir.display()))?;
+    check_layout_file(&args.dir, &config)?;
+    let run = RunIpc::for_dir(&args.dir)?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
+    }
+
+    let mut publisher = FramePublisher::connect(&run, &config, args.id)?;
+    let first_episode = args.first_episode.unwrap_or_else(|| {
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        // Millisecond clock in the high bits: ids grow across restarts, 2^20 episodes each.
+        (now.as_millis() as u64) << 20
+    });
+    let Source::Synthetic = args.source;
+    let mut source = SyntheticSource::new(
+        &config.layout,
+        args.id,
+        first_episode,
+        (config.collector.episode_len_min, config.collector.episode_len_max),
+    );
+
+    let start = Instant::now();
+    let period = (args.rate > 0.0).then(|| Duration::from_secs_f64(1.0 / args.rate));
+    let deadline = (args.seconds > 0.0).then(|| start + Duration::from_secs_f64(args.seconds));
+    let mut sent = 0u64;
+    loop {
+        if args.frames > 0 && sent >= args.frames {
+            break;
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
+        source.advance();
+        if !publisher.publish(&stop, |h, body| source.write(h, body))? {
+            break;
+        }
+        sent += 1;
+        if let Some(p) = period {
+            let due = start + p.mul_f64(sent as f64);
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let stats = publisher.stats();
+    let summary = serde_json::json!({
+        "collector": args.id,
+        "frames": stats.frames,
+        "resends": stats.resends,
+        "reconnects": stats.reconnects,
+        "seconds": secs,
+        "frames_per_s": stats.frames as f64 / secs.max(1e-9),
+        "frame_bytes": config.layout.frame_bytes(),
+    });
+    println!("{summary}");
+    Ok(())
+}
+
+/// Refuses to start when the replay of this run directory uses another frame layout.
+fn check_layout_file(dir: &std::path::Path, config: &Config) -> anyhow::Result<()> {
+    let path = dir.join("layout.txt");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let theirs = text.trim();
+    let ours = config.layout.to_string();
+    if theirs != ours {
+        bail!("frame layout mismatch: the replay in {} uses {theirs}, this collector's config gives {ours}", dir.display());
+    }
+    Ok(())
+}

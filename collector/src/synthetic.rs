@@ -1,0 +1,191 @@
+//! The synthetic frame source: deterministic frames whose every byte derives from
+//! (collector id, episode id, step), for measuring and crash-testing the pipeline.
+
+use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, Modality, body_checksum};
+
+/// SplitMix64's finaliser, the one hash all synthetic content derives from.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn frame_seed(collector_id: u32, episode_id: u64, step: u32) -> u64 {
+    mix(u64::from(collector_id) ^ mix(episode_id ^ mix(u64::from(step).wrapping_add(0x5AC0_0000))))
+}
+
+/// Length of synthetic episode `episode_id` of `collector_id`, uniform in `min..=max`.
+pub fn episode_len(collector_id: u32, episode_id: u64, min: u32, max: u32) -> u32 {
+    let span = u64::from(max - min) + 1;
+    min + (mix(frame_seed(collector_id, episode_id, u32::MAX)) % span) as u32
+}
+
+fn action(seed: u64) -> [f32; 2] {
+    let a = ((seed >> 8) & 0xFFFF) as f32 / 65535.0;
+    let b = ((seed >> 24) & 0xFFFF) as f32 / 65535.0;
+    [a * 0.5, (b - 0.5) * 2.0]
+}
+
+/// Writes the synthetic frame (collector, episode, step) of an episode of `len` steps: header
+/// (checksum included) and every body byte, padding zeroed.
+pub fn write_frame(
+    layout: &FrameLayout,
+    collector_id: u32,
+    episode_id: u64,
+    step: u32,
+    len: u32,
+    header: &mut FrameHeader,
+    body: &mut [u8],
+) {
+    let seed = frame_seed(collector_id, episode_id, step);
+    let mut last = 0;
+    let zero_gap = |body: &mut [u8], start: usize, last: &mut usize| {
+        body[*last..start].fill(0);
+    };
+    for modality in Modality::ALL {
+        let Some(r) = layout.range(modality) else { continue };
+        zero_gap(body, r.start, &mut last);
+        let part = &mut body[r.clone()];
+        match modality {
+            Modality::Rgb => {
+                let mut words = part.chunks_exact_mut(8);
+                for (i, w) in (&mut words).enumerate() {
+                    let v = (seed ^ i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                    w.copy_from_slice(&v.to_le_bytes());
+                }
+                for (i, b) in words.into_remainder().iter_mut().enumerate() {
+                    *b = (seed >> (i * 8)) as u8;
+                }
+            }
+            Modality::Depth => {
+                let depth: &mut [f32] = bytemuck::cast_slice_mut(part);
+                let s = seed as u32;
+                for (i, d) in depth.iter_mut().enumerate() {
+                    *d = ((s ^ i as u32) & 0x3FFF) as f32 * (1.0 / 1024.0);
+                }
+            }
+            Modality::Mask => {
+                for (i, m) in part.iter_mut().enumerate() {
+                    *m = (((seed ^ i as u64) >> 3) & 1) as u8;
+                }
+            }
+            Modality::Lidar => {
+                let points: &mut [f32] = bytemuck::cast_slice_mut(part);
+                let s = (seed & 0xFFFF) as f32 * (1.0 / 65536.0);
+                for (i, p) in points.iter_mut().enumerate() {
+                    *p = (i % 3) as f32 * 0.5 + (i / 3) as f32 * 0.01 + s;
+                }
+            }
+        }
+        last = r.end;
+    }
+    let end = body.len();
+    zero_gap(body, end, &mut last);
+
+    let mut h = FrameHeader::new(layout);
+    h.collector_id = collector_id;
+    h.episode_id = episode_id;
+    h.step = step;
+    h.goal_class = (mix(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
+    h.action = action(seed);
+    h.prev_action = if step == 0 { [0.0; 2] } else { action(frame_seed(collector_id, episode_id, step - 1)) };
+    let mut flags = 0;
+    if step == 0 {
+        flags |= FrameFlags::EPISODE_START;
+    }
+    if seed & 0x10 != 0 {
+        flags |= FrameFlags::COLLISION;
+    }
+    if step + 1 == len {
+        flags |= if episode_id % 3 == 0 { FrameFlags::TERMINAL | FrameFlags::SUCCESS } else { FrameFlags::TRUNCATED };
+    }
+    h.flags = flags;
+    h.reward = -0.01 + if flags & FrameFlags::COLLISION != 0 { -0.05 } else { 0.0 };
+    h.geodesic = (len - step) as f32 * 0.1;
+    h.pose = [(seed & 0xFF) as f32 * 0.05, ((seed >> 8) & 0xFF) as f32 * 0.05, ((seed >> 16) & 0xFF) as f32 * 0.02];
+    h.body_checksum = body_checksum(body);
+    *header = h;
+}
+
+/// A stream of synthetic episodes of one collector.
+#[derive(Debug, Clone)]
+pub struct SyntheticSource {
+    layout: FrameLayout,
+    collector_id: u32,
+    episode_id: u64,
+    step: u32,
+    len: u32,
+    len_range: (u32, u32),
+    started: bool,
+}
+
+impl SyntheticSource {
+    /// Episodes `first_episode, first_episode + 1, …` of `collector_id`, of lengths uniform in
+    /// `len_range` (inclusive).
+    pub fn new(layout: &FrameLayout, collector_id: u32, first_episode: u64, len_range: (u32, u32)) -> Self {
+        Self {
+            layout: layout.clone(),
+            collector_id,
+            episode_id: first_episode,
+            step: 0,
+            len: episode_len(collector_id, first_episode, len_range.0, len_range.1),
+            len_range,
+            started: false,
+        }
+    }
+
+    /// Moves to the next step (the first call moves to step 0 of the first episode).
+    pub fn advance(&mut self) {
+        if !self.started {
+            self.started = true;
+        } else if self.step + 1 < self.len {
+            self.step += 1;
+        } else {
+            self.episode_id += 1;
+            self.step = 0;
+            self.len = episode_len(self.collector_id, self.episode_id, self.len_range.0, self.len_range.1);
+        }
+    }
+
+    /// Current (episode id, step, episode length).
+    pub fn position(&self) -> (u64, u32, u32) {
+        (self.episode_id, self.step, self.len)
+    }
+
+    /// Writes the current frame; calling it again writes the same bytes (a re-send).
+    pub fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
+        write_frame(&self.layout, self.collector_id, self.episode_id, self.step, self.len, header, body);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sacnav_shared::{LayoutConfig, validate_frame};
+
+    #[test]
+    fn frames_are_valid_deterministic_and_distinct() {
+        let layout = FrameLayout::new(&LayoutConfig::default()).unwrap();
+        let mut src = SyntheticSource::new(&layout, 4, 100, (5, 250));
+        let mut storage = vec![0u64; layout.body_bytes() / 8];
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+        let mut h = FrameHeader::new(&layout);
+        let mut seen = std::collections::HashSet::new();
+        let mut lens = Vec::new();
+        for _ in 0..20_000 {
+            src.advance();
+            src.write(&mut h, body);
+            validate_frame(&layout, 4, &h, body).unwrap();
+            let again = h.body_checksum;
+            body[5] ^= 1;
+            src.write(&mut h, body);
+            assert_eq!(h.body_checksum, again);
+            assert!(seen.insert(again), "two frames with the same body");
+            let (_, step, len) = src.position();
+            if step == 0 {
+                lens.push(len);
+            }
+        }
+        assert!(lens.iter().any(|&l| l < 20) && lens.iter().any(|&l| l > 100), "{lens:?}");
+    }
+}

@@ -1,0 +1,441 @@
+//! The replay's ingest loop: discovers collectors, validates their frames, groups them into
+//! unrolls and commits those into the store.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use sacnav_shared::{Config, FrameError, FrameFlags, FrameHeader, FrameService, RunIpc, RunIpcError, WakeService, validate_frame};
+use serde::Serialize;
+
+use crate::format::UnrollFlags;
+use crate::store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
+
+/// Frames taken from one collector before the others get a turn.
+const BATCH_PER_STREAM: usize = 64;
+/// How long a discovered service may stay without a publisher before it is dropped.
+const PUBLISHER_GRACE: Duration = Duration::from_secs(2);
+/// Invalid frames of each kind described in the log before going quiet.
+const LOGGED_PER_KIND: u64 = 5;
+
+/// Why the ingest loop stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum IngestError {
+    /// iceoryx2 setup failed.
+    #[error(transparent)]
+    Ipc(#[from] RunIpcError),
+    /// A port could not be created.
+    #[error("iceoryx2: {0}")]
+    Port(String),
+    /// The store refused a frame.
+    #[error(transparent)]
+    Store(#[from] StoreWriteError),
+}
+
+/// What the next frame of a collector must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Expect {
+    /// Anything valid: a new stream, or after a broken sequence.
+    Any,
+    /// The given step of the given episode.
+    Next { episode: u64, step: u32 },
+    /// Step 0 of a new episode.
+    Start,
+}
+
+struct Stream {
+    service: FrameService,
+    subscriber: Subscriber<ipc::Service, [u8], FrameHeader>,
+    open: Option<OpenUnroll>,
+    expect: Expect,
+    seen_publisher: bool,
+    discovered: Instant,
+    frames: u64,
+    invalid: u64,
+}
+
+/// Counters of the ingest loop, written to the status file.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct IngestCounters {
+    /// Frames validated and stored.
+    pub frames: u64,
+    /// Bytes of those frames (header + body).
+    pub bytes: u64,
+    /// Unrolls committed by this process.
+    pub unrolls: u64,
+    /// Frames dropped as invalid.
+    pub invalid: u64,
+    /// Invalid frames by reason.
+    pub invalid_by_reason: BTreeMap<&'static str, u64>,
+    /// Collectors connected now.
+    pub collectors: usize,
+    /// Collector streams that ended (publisher gone).
+    pub collectors_gone: u64,
+    /// Wall-clock time of the first stored frame, ns since the Unix epoch (0: none yet).
+    pub first_frame_unix_ns: u64,
+    /// Wall-clock time of the latest stored frame, ns since the Unix epoch.
+    pub last_frame_unix_ns: u64,
+}
+
+/// A snapshot of the replay for the status file.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplayStatus {
+    /// "running" or "stopped".
+    pub state: &'static str,
+    /// Process id.
+    pub pid: u32,
+    /// Seconds since start.
+    pub uptime_s: f64,
+    /// Ingest counters.
+    #[serde(flatten)]
+    pub counters: IngestCounters,
+    /// Frames per second over the last status period.
+    pub frames_per_s: f64,
+    /// GB/s over the last status period.
+    pub gbps: f64,
+    /// Unrolls readable now.
+    pub live_unrolls: u64,
+    /// Frames readable now.
+    pub live_frames: u64,
+    /// Frame slots over all shards.
+    pub total_slots: u64,
+    /// `live_frames / total_slots`.
+    pub fill: f64,
+    /// Unrolls evicted over the store's life.
+    pub evicted_unrolls: u64,
+    /// What recovery found at start.
+    pub recovered_unrolls: u64,
+    /// Records discarded by recovery.
+    pub discarded_on_recovery: u64,
+    /// Connected collectors: (id, frames stored, frames dropped as invalid).
+    pub streams: Vec<(u32, u64, u64)>,
+}
+
+fn unix_ns() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+fn reason(e: &FrameError) -> &'static str {
+    match e {
+        FrameError::Magic { .. } => "magic",
+        FrameError::Layout { .. } => "layout",
+        FrameError::BodyLength { .. } => "body_length",
+        FrameError::CollectorId { .. } => "collector_id",
+        FrameError::GoalClass(_) => "goal_class",
+        FrameError::Flags { .. } => "flags",
+        FrameError::NonFinite(_) => "non_finite",
+        FrameError::Checksum { .. } => "checksum",
+    }
+}
+
+/// The replay's ingest side.
+pub struct Ingest {
+    node: Node<ipc::Service>,
+    run: RunIpc,
+    config: Config,
+    store: ShardStore,
+    recovery: Recovery,
+    listener: Listener<ipc::Service>,
+    _wake: WakeService,
+    streams: BTreeMap<u32, Stream>,
+    counters: IngestCounters,
+    started: Instant,
+    last_status: (Instant, u64),
+    refused_logged: bool,
+}
+
+impl std::fmt::Debug for Ingest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ingest").field("streams", &self.streams.len()).field("counters", &self.counters).finish()
+    }
+}
+
+impl Ingest {
+    /// Joins the run's iceoryx2 resources (cleaning those of dead processes) around `store`.
+    pub fn new(run: RunIpc, config: Config, store: ShardStore, recovery: Recovery) -> Result<Self, IngestError> {
+        let node = run.node("replay")?;
+        let cleaned = RunIpc::cleanup_dead_nodes(&node);
+        if cleaned > 0 {
+            eprintln!("replay: removed the resources of {cleaned} dead processes");
+        }
+        let wake = RunIpc::wake_service(&node, &config)?;
+        let listener = wake.listener_builder().create().map_err(|e| IngestError::Port(format!("listener: {e:?}")))?;
+        let now = Instant::now();
+        Ok(Self {
+            node,
+            run,
+            config,
+            store,
+            recovery,
+            listener,
+            _wake: wake,
+            streams: BTreeMap::new(),
+            counters: IngestCounters::default(),
+            started: now,
+            last_status: (now, 0),
+            refused_logged: false,
+        })
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> &IngestCounters {
+        &self.counters
+    }
+
+    /// Runs until `stop` is set, calling `on_status` every status period and once at the end.
+    pub fn run(&mut self, stop: &AtomicBool, mut on_status: impl FnMut(&ReplayStatus)) -> Result<(), IngestError> {
+        let interval = self.config.replay.status_interval;
+        let mut next_tick = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            let now = Instant::now();
+            if now >= next_tick {
+                self.discover();
+                on_status(&self.status("running"));
+                next_tick = now + interval;
+            }
+            if self.drain()? == 0 {
+                let wait = next_tick.saturating_duration_since(Instant::now()).min(interval);
+                // Sleeps until a collector signals a frame (or the next tick): no spinning.
+                let _ = self.listener.timed_wait(|_| {}, wait);
+            }
+        }
+        self.drain()?;
+        let ids: Vec<u32> = self.streams.keys().copied().collect();
+        for id in ids {
+            self.end_stream(id);
+        }
+        on_status(&self.status("stopped"));
+        Ok(())
+    }
+
+    /// Receives every queued frame of every stream; returns how many were taken.
+    fn drain(&mut self) -> Result<usize, IngestError> {
+        let mut total = 0;
+        loop {
+            let mut round = 0;
+            let ids: Vec<u32> = self.streams.keys().copied().collect();
+            for id in ids {
+                for _ in 0..BATCH_PER_STREAM {
+                    let Some(stream) = self.streams.get(&id) else { break };
+                    let sample = match stream.subscriber.receive() {
+                        Ok(Some(s)) => s,
+                        Ok(None) => break,
+                        Err(e) => {
+                            eprintln!("replay: receive from collector {id} failed: {e:?}");
+                            break;
+                        }
+                    };
+                    round += 1;
+                    let header = *sample.user_header();
+                    self.ingest_frame(id, &header, sample.payload())?;
+                }
+            }
+            total += round;
+            if round == 0 {
+                if total > 0 {
+                    self.counters.last_frame_unix_ns = unix_ns();
+                }
+                return Ok(total);
+            }
+        }
+    }
+
+    fn invalid(&mut self, id: u32, what: &'static str, detail: impl FnOnce() -> String) {
+        let n = self.counters.invalid_by_reason.entry(what).or_default();
+        *n += 1;
+        if *n <= LOGGED_PER_KIND {
+            eprintln!("replay: dropped a frame from collector {id} ({what}): {}", detail());
+        }
+        self.counters.invalid += 1;
+        if let Some(s) = self.streams.get_mut(&id) {
+            s.invalid += 1;
+        }
+    }
+
+    fn ingest_frame(&mut self, id: u32, header: &FrameHeader, body: &[u8]) -> Result<(), IngestError> {
+        if let Err(e) = validate_frame(&self.config.layout, id, header, body) {
+            self.invalid(id, reason(&e), || e.to_string());
+            return Ok(());
+        }
+        let max_unroll = self.config.replay.max_unroll;
+        let Some(stream) = self.streams.get_mut(&id) else { return Ok(()) };
+        let starts = header.has(FrameFlags::EPISODE_START);
+        let fits = match stream.expect {
+            Expect::Any => true,
+            Expect::Start => starts,
+            Expect::Next { episode, step } => starts || (header.episode_id == episode && header.step == step),
+        };
+        if !fits {
+            let expect = stream.expect;
+            let open = stream.open.take();
+            stream.expect = Expect::Any;
+            if let Some(open) = open {
+                self.commit(open, UnrollFlags::CUT_STREAM);
+            }
+            self.invalid(id, "sequence", || {
+                format!("expected {expect:?}, got episode {} step {}", header.episode_id, header.step)
+            });
+            return Ok(());
+        }
+        let stream = self.streams.get_mut(&id).expect("stream checked above");
+        if starts {
+            if let Some(open) = stream.open.take() {
+                self.commit(open, UnrollFlags::CUT_STREAM);
+            }
+        }
+        let stream = self.streams.get_mut(&id).expect("stream checked above");
+        let mut open = stream
+            .open
+            .take()
+            .unwrap_or_else(|| OpenUnroll::new(id, header.episode_id, header.step));
+        if let Err(e) = self.store.push_frame(&mut open, header, body) {
+            // Every slot is pinned by open unrolls: publish them all and try once more.
+            self.commit(open, UnrollFlags::CUT_STREAM);
+            let ids: Vec<u32> = self.streams.keys().copied().collect();
+            for other in ids {
+                if let Some(o) = self.streams.get_mut(&other).and_then(|s| s.open.take()) {
+                    self.commit(o, UnrollFlags::CUT_STREAM);
+                }
+            }
+            eprintln!("replay: {e}; committed every open unroll");
+            open = OpenUnroll::new(id, header.episode_id, header.step);
+            self.store.push_frame(&mut open, header, body)?;
+        }
+        if self.counters.first_frame_unix_ns == 0 {
+            self.counters.first_frame_unix_ns = unix_ns();
+        }
+        self.counters.frames += 1;
+        self.counters.bytes += (FrameHeader::SIZE + body.len()) as u64;
+        let ends = header.has(FrameFlags::TERMINAL) || header.has(FrameFlags::TRUNCATED);
+        let stream = self.streams.get_mut(&id).expect("stream checked above");
+        stream.frames += 1;
+        if ends {
+            stream.expect = Expect::Start;
+            self.commit(open, UnrollFlags::EPISODE_END);
+        } else {
+            stream.expect = Expect::Next { episode: header.episode_id, step: header.step + 1 };
+            if open.len() >= max_unroll {
+                self.commit(open, UnrollFlags::CUT_LENGTH);
+            } else {
+                stream.open = Some(open);
+            }
+        }
+        Ok(())
+    }
+
+    fn commit(&mut self, open: OpenUnroll, flags: u32) {
+        if self.store.commit(open, flags).is_some() {
+            self.counters.unrolls += 1;
+        }
+    }
+
+    /// Commits a stream's open unroll as it stands and forgets the stream.
+    fn end_stream(&mut self, id: u32) {
+        if let Some(mut stream) = self.streams.remove(&id) {
+            if let Some(open) = stream.open.take() {
+                self.commit(open, UnrollFlags::CUT_STREAM);
+            }
+            self.counters.collectors_gone += 1;
+        }
+    }
+
+    /// Cleans dead processes' resources, subscribes to new collectors and ends the streams of
+    /// collectors that are gone.
+    fn discover(&mut self) {
+        RunIpc::cleanup_dead_nodes(&self.node);
+        let mut found = Vec::new();
+        let _ = ipc::Service::list(self.run.config(), |details| {
+            if let Some(id) = RunIpc::collector_id_of(details.static_details.name().as_str()) {
+                found.push(id);
+            }
+            CallbackProgression::Continue
+        });
+        for id in found {
+            if self.streams.contains_key(&id) {
+                continue;
+            }
+            if self.streams.len() >= self.config.replay.max_collectors as usize {
+                if !self.refused_logged {
+                    eprintln!(
+                        "replay: refusing collector {id}: replay.max_collectors = {} are connected",
+                        self.config.replay.max_collectors
+                    );
+                    self.refused_logged = true;
+                }
+                continue;
+            }
+            match self.subscribe(id) {
+                Ok(stream) => {
+                    self.streams.insert(id, stream);
+                }
+                Err(e) => eprintln!("replay: cannot subscribe to collector {id}: {e}"),
+            }
+        }
+        let now = Instant::now();
+        let mut gone = Vec::new();
+        for (id, stream) in &mut self.streams {
+            let publishers = stream.service.dynamic_config().number_of_publishers();
+            if publishers > 0 {
+                stream.seen_publisher = true;
+            } else if stream.seen_publisher || now.duration_since(stream.discovered) > PUBLISHER_GRACE {
+                gone.push(*id);
+            }
+        }
+        if !gone.is_empty() {
+            // Take what the departed publishers left in the queues first.
+            let _ = self.drain();
+            for id in gone {
+                self.end_stream(id);
+            }
+        }
+        self.counters.collectors = self.streams.len();
+    }
+
+    fn subscribe(&self, id: u32) -> Result<Stream, IngestError> {
+        let service = RunIpc::frames_service(&self.node, id, &self.config)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(self.config.replay.subscriber_buffer as usize)
+            .create()
+            .map_err(|e| IngestError::Port(format!("subscriber: {e:?}")))?;
+        Ok(Stream {
+            service,
+            subscriber,
+            open: None,
+            expect: Expect::Any,
+            seen_publisher: false,
+            discovered: Instant::now(),
+            frames: 0,
+            invalid: 0,
+        })
+    }
+
+    fn status(&mut self, state: &'static str) -> ReplayStatus {
+        let now = Instant::now();
+        let (then, frames_then) = self.last_status;
+        let dt = now.duration_since(then).as_secs_f64().max(1e-9);
+        let df = self.counters.frames - frames_then;
+        self.last_status = (now, self.counters.frames);
+        let live_frames = self.store.live_frames();
+        let total = self.store.total_slots();
+        ReplayStatus {
+            state,
+            pid: std::process::id(),
+            uptime_s: now.duration_since(self.started).as_secs_f64(),
+            counters: self.counters.clone(),
+            frames_per_s: df as f64 / dt,
+            gbps: df as f64 * self.config.layout.frame_bytes() as f64 / dt / 1e9,
+            live_unrolls: self.store.live_unrolls(),
+            live_frames,
+            total_slots: total,
+            fill: live_frames as f64 / total as f64,
+            evicted_unrolls: self.store.evicted_unrolls(),
+            recovered_unrolls: self.recovery.unrolls,
+            discarded_on_recovery: self.recovery.discarded,
+            streams: self.streams.iter().map(|(id, s)| (*id, s.frames, s.invalid)).collect(),
+        }
+    }
+}

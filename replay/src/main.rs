@@ -1,0 +1,161 @@
+//! `sacnav-replay`: the replay process, and tools for its run directories.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use sacnav_replay::{ShardStore, verify_run_dir};
+use sacnav_replay::ingest::{Ingest, ReplayStatus};
+use sacnav_shared::{Config, RunIpc};
+
+/// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
+/// frames into unrolls (up to `replay.max_unroll` steps, cut at episode end) and appends them
+/// into pre-allocated, memory-mapped shard files. Readers see an unroll once it is committed;
+/// when the shards are full the oldest unrolls are evicted. Restarting on the same directory
+/// recovers every committed unroll.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav-replay", version, about, long_about)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the replay until SIGINT/SIGTERM. Writes `<dir>/replay-status.json` (and a one-line
+    /// `<dir>/replay-status.txt`) every `replay.status_interval_ms`.
+    Run {
+        /// Run directory: shards (or a `shards` symlink to /dev/shm), status, layout.
+        #[arg(long)]
+        dir: PathBuf,
+        /// Config file (TOML); defaults apply to everything it leaves out.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Check every committed frame's checksum and the index; prints
+    /// `{"unrolls": …, "frames": …, "bad_frames": …}` and exits 1 when anything is bad.
+    Verify {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+    },
+    /// Remove the iceoryx2 files a run's processes left behind and, unless `--keep-shards`, its
+    /// shards (including the /dev/shm directory behind `shards`). Refuses while a replay runs.
+    Clean {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+        /// Keep the shards; remove only shared-memory leftovers.
+        #[arg(long)]
+        keep_shards: bool,
+    },
+    /// List iceoryx2 files left by the run's processes (exit 1 if there are any).
+    Leftovers {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+    },
+}
+
+fn main() -> anyhow::Result<()> {
+    match Args::parse().command {
+        Command::Run { dir, config } => run(&dir, config.as_deref()),
+        Command::Verify { dir } => {
+            let report = verify_run_dir(&dir)?;
+            println!("{}", serde_json::to_string(&report)?);
+            if !report.is_clean() {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+        Command::Clean { dir, keep_shards } => {
+            // A live replay holds the writer lock: refuse to pull anything from under it.
+            if let Ok(file) = std::fs::File::open(dir.join("shards").join("writer.lock")) {
+                use std::os::fd::AsRawFd;
+                // SAFETY: flock on a descriptor we own; released when `file` drops.
+                let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+                anyhow::ensure!(rc == 0, "a replay is still running in {}", dir.display());
+            }
+            let run = RunIpc::for_dir(&dir)?;
+            let node = run.node("clean")?;
+            RunIpc::cleanup_dead_nodes(&node);
+            drop(node);
+            if !keep_shards {
+                sacnav_replay::remove_store(&dir)
+                    .with_context(|| format!("removing the store of {}", dir.display()))?;
+            }
+            for path in run.leftover_files() {
+                let _ = std::fs::remove_file(&path).or_else(|_| std::fs::remove_dir_all(&path));
+            }
+            Ok(())
+        }
+        Command::Leftovers { dir } => {
+            let run = RunIpc::for_dir(&dir)?;
+            let files = run.leftover_files();
+            for f in &files {
+                println!("{}", f.display());
+            }
+            if !files.is_empty() {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
+    let config = Config::load(config_path)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating run directory {}", dir.display()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
+    }
+    let (store, recovery) = ShardStore::open(dir, &config)?;
+    eprintln!(
+        "replay: store {} slots of {} bytes; recovered {} unrolls ({} frames), discarded {}",
+        store.total_slots(),
+        config.layout.frame_bytes(),
+        recovery.unrolls,
+        recovery.frames,
+        recovery.discarded
+    );
+    write_atomic(&dir.join("layout.txt"), format!("{}\n", config.layout).as_bytes())?;
+    write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
+    let run = RunIpc::for_dir(dir)?;
+    let mut ingest = Ingest::new(run, config, store, recovery)?;
+    let json_path = dir.join("replay-status.json");
+    let txt_path = dir.join("replay-status.txt");
+    ingest.run(&stop, |status: &ReplayStatus| {
+        if let Ok(json) = serde_json::to_vec(status) {
+            let _ = write_atomic(&json_path, &json);
+        }
+        let line = format!(
+            "{:.0} frames/s ({:.2} GB/s) | frames {} | unrolls {} live {} | fill {:.1}% | evicted {} | invalid {} | collectors {}\n",
+            status.frames_per_s,
+            status.gbps,
+            status.counters.frames,
+            status.counters.unrolls,
+            status.live_unrolls,
+            status.fill * 100.0,
+            status.evicted_unrolls,
+            status.counters.invalid,
+            status.counters.collectors
+        );
+        let _ = write_atomic(&txt_path, line.as_bytes());
+    })?;
+    let c = ingest.counters();
+    eprintln!("replay: stopped after {} frames, {} unrolls, {} invalid", c.frames, c.unrolls, c.invalid);
+    Ok(())
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename, so readers never see half.
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    drop(f);
+    std::fs::rename(tmp, path)
+}

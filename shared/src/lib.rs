@@ -1,0 +1,44 @@
+//! Pieces every sacnav process agrees on: the fixed frame layout, the run configuration,
+//! frame validation, and how iceoryx2 services of one run are named.
+//!
+//! A frame is one environment step: a [`FrameHeader`] (a `#[repr(C)]`, padding-free, `Pod`
+//! struct) followed by a body whose per-modality offsets come from a [`FrameLayout`] computed
+//! once at start-up.
+//!
+//! ```
+//! use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, LayoutConfig};
+//!
+//! let layout = FrameLayout::new(&LayoutConfig::default()).unwrap();
+//! // Frames live in 8-byte aligned memory (iceoryx2 samples, shard slots).
+//! let mut storage = vec![0u64; layout.frame_bytes() / 8];
+//! let frame: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+//! let (header, body) = frame.split_at_mut(FrameHeader::SIZE);
+//! let header: &mut FrameHeader = bytemuck::from_bytes_mut(header);
+//! *header = FrameHeader::new(&layout);
+//! header.collector_id = 3;
+//! header.flags = FrameFlags::EPISODE_START; // step 0
+//! layout.body_mut(body).rgb_mut().unwrap()[0] = 255;
+//! header.body_checksum = sacnav_shared::body_checksum(body);
+//! assert!(sacnav_shared::validate_frame(&layout, 3, header, body).is_ok());
+//! ```
+
+mod checksum;
+mod config;
+mod header;
+mod layout;
+mod rng;
+mod run;
+mod validate;
+mod views;
+
+pub use checksum::body_checksum;
+pub use config::{
+    CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
+    RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
+};
+pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
+pub use layout::{FrameLayout, LayoutConfig, LayoutError, LIDAR_RAYS, Modality};
+pub use rng::SplitMix64;
+pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
+pub use validate::{FrameError, validate_frame};
+pub use views::{BodyMut, BodyRef};

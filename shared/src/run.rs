@@ -1,0 +1,180 @@
+//! Naming and isolation of one run's iceoryx2 resources.
+
+use std::path::{Path, PathBuf};
+
+use iceoryx2::port::event_id::EventId;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::config::Config;
+use crate::header::FrameHeader;
+
+/// Where iceoryx2 keeps its shared-memory segments.
+const SHM_DIR: &str = "/dev/shm";
+/// Prefix of every frame service name; the collector id follows.
+const FRAMES_PREFIX: &str = "sacnav/frames/";
+/// Name of the event service collectors notify after each frame.
+const WAKE_SERVICE: &str = "sacnav/wake";
+
+/// A failure to set up a run's iceoryx2 resources.
+#[derive(Debug, thiserror::Error)]
+pub enum RunIpcError {
+    /// The run directory cannot be resolved.
+    #[error("run directory {dir}: {source}")]
+    Dir {
+        /// The directory.
+        dir: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// iceoryx2 refused an operation.
+    #[error("iceoryx2: {what}: {message}")]
+    Ipc {
+        /// What was being done.
+        what: String,
+        /// iceoryx2's error.
+        message: String,
+    },
+}
+
+fn ipc_err(what: impl Into<String>) -> impl FnOnce(String) -> RunIpcError {
+    let what = what.into();
+    move |message| RunIpcError::Ipc { what, message }
+}
+
+/// The frame service type: a [`FrameHeader`] user header and the body as a byte slice.
+pub type FrameService = publish_subscribe::PortFactory<ipc::Service, [u8], FrameHeader>;
+/// The wake-up event service type.
+pub type WakeService = event::PortFactory<ipc::Service>;
+
+/// The iceoryx2 setup of one run, keyed by its run directory.
+///
+/// Every file iceoryx2 creates for the run starts with [`RunIpc::prefix`], so runs in different
+/// directories never see each other and leftovers of a run can be found and removed.
+#[derive(Debug, Clone)]
+pub struct RunIpc {
+    prefix: String,
+    config: iceoryx2::config::Config,
+}
+
+impl RunIpc {
+    /// The setup for the run in `dir` (which must exist).
+    pub fn for_dir(dir: &Path) -> Result<Self, RunIpcError> {
+        let canonical = dir
+            .canonicalize()
+            .map_err(|source| RunIpcError::Dir { dir: dir.display().to_string(), source })?;
+        let hash = xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes());
+        let prefix = format!("snv{:012x}_", hash & 0xFFFF_FFFF_FFFF);
+        let mut config = iceoryx2::config::Config::default();
+        config.global.prefix = FileName::new(prefix.as_bytes())
+            .map_err(|e| RunIpcError::Ipc { what: "prefix".into(), message: format!("{e:?}") })?;
+        Ok(Self { prefix, config })
+    }
+
+    /// The file-name prefix of this run's iceoryx2 resources.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// The iceoryx2 config of this run.
+    pub fn config(&self) -> &iceoryx2::config::Config {
+        &self.config
+    }
+
+    /// A node of this run named `name`. SIGINT/SIGTERM are left to the caller.
+    pub fn node(&self, name: &str) -> Result<Node<ipc::Service>, RunIpcError> {
+        let node_name = NodeName::new(name)
+            .map_err(|e| RunIpcError::Ipc { what: format!("node name {name}"), message: format!("{e:?}") })?;
+        NodeBuilder::new()
+            .config(&self.config)
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| RunIpcError::Ipc { what: format!("create node {name}"), message: format!("{e:?}") })
+    }
+
+    /// The service name of collector `id`'s frames.
+    pub fn frames_service_name(id: u32) -> String {
+        format!("{FRAMES_PREFIX}{id}")
+    }
+
+    /// The collector id of a frame service name, if it is one.
+    pub fn collector_id_of(service_name: &str) -> Option<u32> {
+        service_name.strip_prefix(FRAMES_PREFIX)?.parse().ok()
+    }
+
+    /// Opens (or creates) collector `id`'s frame service with the run's settings; publisher and
+    /// subscriber sides must use this same call so the services agree.
+    pub fn frames_service(
+        node: &Node<ipc::Service>,
+        id: u32,
+        config: &Config,
+    ) -> Result<FrameService, RunIpcError> {
+        let name = Self::frames_service_name(id);
+        let service_name = ServiceName::new(&name)
+            .map_err(|e| RunIpcError::Ipc { what: format!("service name {name}"), message: format!("{e:?}") })?;
+        let buffer = config.replay.subscriber_buffer as usize;
+        node.service_builder(&service_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<FrameHeader>()
+            .payload_alignment(Alignment::new(64).ok_or_else(|| RunIpcError::Ipc {
+                what: "alignment".into(),
+                message: "64 is not a power of two".into(),
+            })?)
+            .enable_safe_overflow(false)
+            .history_size(0)
+            .subscriber_max_buffer_size(buffer)
+            .subscriber_max_borrowed_samples(2)
+            .max_publishers(4)
+            .max_subscribers(4)
+            .max_nodes(12)
+            .open_or_create()
+            .map_err(|e| ipc_err(format!("open frame service {name}"))(format!("{e:?}")))
+    }
+
+    /// Opens (or creates) the run's wake-up event service.
+    pub fn wake_service(node: &Node<ipc::Service>, config: &Config) -> Result<WakeService, RunIpcError> {
+        let service_name = ServiceName::new(WAKE_SERVICE)
+            .map_err(|e| RunIpcError::Ipc { what: "wake service name".into(), message: format!("{e:?}") })?;
+        let ports = 2 * config.replay.max_collectors as usize + 8;
+        node.service_builder(&service_name)
+            .event()
+            .max_notifiers(ports)
+            .max_listeners(4)
+            .max_nodes(ports + 4)
+            .open_or_create()
+            .map_err(|e| ipc_err("open wake service")(format!("{e:?}")))
+    }
+
+    /// The event id collectors send after a frame.
+    pub fn frame_event() -> EventId {
+        EventId::new(1)
+    }
+
+    /// Removes the resources of this run's dead nodes (crashed processes).
+    pub fn cleanup_dead_nodes(node: &Node<ipc::Service>) -> u64 {
+        let state = node.try_cleanup_dead_nodes();
+        state.cleanups
+    }
+
+    /// Files iceoryx2 left for this run: shared memory and its state directory entries.
+    pub fn leftover_files(&self) -> Vec<PathBuf> {
+        let mut found = Vec::new();
+        let root = PathBuf::from(self.config.global.root_path().to_string());
+        let mut dirs = vec![PathBuf::from(SHM_DIR), root];
+        while let Some(dir) = dirs.pop() {
+            let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+            for entry in entries.flatten() {
+                let path = entry.path();
+                let name = entry.file_name();
+                if name.to_string_lossy().starts_with(&self.prefix) {
+                    found.push(path);
+                } else if path.is_dir() && !path.starts_with(SHM_DIR) {
+                    dirs.push(path);
+                }
+            }
+        }
+        found.sort();
+        found
+    }
+}

@@ -1,0 +1,19 @@
+//! Helpers for sacnav's process-level tests and benchmark: locating the built binaries,
+//! supervising child processes, reading the replay's status file.
+//!
+//! ```no_run
+//! use sacnav_tests::{Proc, bin, wait_for_status};
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let replay = Proc::spawn("replay", std::process::Command::new(bin("sacnav-replay"))
+//!     .args(["run", "--dir"]).arg(dir.path())).unwrap();
+//! let status = wait_for_status(dir.path(), std::time::Duration::from_secs(10), |_| true).unwrap();
+//! assert_eq!(status["state"], "running");
+//! drop(replay); // SIGKILL and reap
+//! ```
+
+mod procs;
+mod status;
+
+pub use procs::{Proc, bin};
+pub use status::{read_status, wait_for_status};

@@ -1,0 +1,235 @@
+//! Process-level tests of the pipeline: real replay and collector processes in a temp dir
+//! each, killed with SIGKILL at random moments.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use sacnav_collector::{episode_len, write_frame};
+use sacnav_replay::{CropBatch, CropSampler, SampleError, committed_unrolls};
+use sacnav_shared::{Config, FrameHeader, RunIpc, SplitMix64};
+use sacnav_tests::{Proc, bin, read_status, wait_for_status};
+
+/// A small layout keeps the test's memory and CPU modest; capacity is large enough that
+/// nothing is evicted, so every committed unroll must survive to the end.
+const CONFIG: &str = r#"
+[layout]
+width = 16
+height = 16
+[replay]
+storage = "shm"
+capacity_mib = 256
+shard_count = 3
+max_collectors = 16
+subscriber_buffer = 16
+status_interval_ms = 50
+[collector]
+episode_len_min = 3
+episode_len_max = 160
+send_timeout_ms = 500
+"#;
+
+struct Run {
+    dir: tempfile::TempDir,
+    config_path: std::path::PathBuf,
+    config: Config,
+}
+
+impl Run {
+    fn new() -> Self {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let config_path = dir.path().join("test-config.toml");
+        std::fs::write(&config_path, CONFIG).expect("write config");
+        let config = Config::from_toml(CONFIG, "test").expect("config");
+        Self { dir, config_path, config }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    fn replay(&self) -> Proc {
+        let mut cmd = Command::new(bin("sacnav-replay"));
+        cmd.args(["run", "--dir"]).arg(self.path()).arg("--config").arg(&self.config_path);
+        Proc::spawn("replay", &mut cmd).expect("spawn replay")
+    }
+
+    fn collector(&self, id: u32, rate: u32) -> Proc {
+        let mut cmd = Command::new(bin("sacnav-collector"));
+        cmd.args(["--source", "synthetic", "--dir"])
+            .arg(self.path())
+            .arg("--config")
+            .arg(&self.config_path)
+            .args(["--id", &id.to_string(), "--rate", &rate.to_string()]);
+        Proc::spawn("collector", &mut cmd).expect("spawn collector")
+    }
+
+    fn frames(&self) -> u64 {
+        read_status(self.path()).and_then(|s| s["frames"].as_u64()).unwrap_or(0)
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(self.path()).status();
+    }
+}
+
+/// Reads crops continuously from another process's store and checks every valid step against
+/// the synthetic frame it must be, byte for byte. Returns (crops checked, torn crops).
+fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBool>, checked: Arc<AtomicU64>) -> std::thread::JoinHandle<u64> {
+    std::thread::spawn(move || {
+        let layout = config.layout.clone();
+        let (min, max) = (config.collector.episode_len_min, config.collector.episode_len_max);
+        let mut torn = 0;
+        let mut sampler = None;
+        let mut batch = CropBatch::new(&layout, 8, 20);
+        let mut expect_body = vec![0u64; layout.body_bytes() / 8];
+        while !stop.load(Ordering::Relaxed) {
+            let Some(s) = sampler.as_mut() else {
+                sampler = CropSampler::open(&dir, Some(&layout), 11).ok();
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            };
+            match s.sample(&mut batch) {
+                Ok(()) => {}
+                Err(SampleError::Empty) => {
+                    std::thread::sleep(Duration::from_millis(5));
+                    continue;
+                }
+                Err(e) => panic!("sampling failed: {e}"),
+            }
+            for b in 0..batch.batch() {
+                let info = batch.crops[b];
+                for t in 0..batch.crop_len() {
+                    let i = b * batch.crop_len() + t;
+                    let valid = (t as u32) < info.len;
+                    assert_eq!(batch.valid[i] == 1, valid, "validity mask of crop {info:?} step {t}");
+                    if !valid {
+                        assert!(batch.headers[i] == FrameHeader::default(), "padding not zeroed");
+                        continue;
+                    }
+                    let h = batch.headers[i];
+                    let step = info.first_step + t as u32;
+                    let len = episode_len(info.collector_id, info.episode_id, min, max);
+                    let mut want = FrameHeader::default();
+                    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut expect_body);
+                    write_frame(&layout, info.collector_id, info.episode_id, step, len, &mut want, body);
+                    if h != want || batch.body_of(&layout, b, t) != *body {
+                        torn += 1;
+                    }
+                }
+                checked.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        torn
+    })
+}
+
+#[test]
+fn pipeline_survives_sigkill_of_collectors_and_replay() {
+    let run = Run::new();
+    let mut replay = run.replay();
+    wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
+    let rate = 600;
+    let mut collectors: Vec<Proc> = (0..3).map(|id| run.collector(id, rate)).collect();
+    wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() > Some(500))
+        .expect("frames flow");
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let checked = Arc::new(AtomicU64::new(0));
+    let sampler = checking_sampler(run.path().to_path_buf(), run.config.clone(), Arc::clone(&stop), Arc::clone(&checked));
+
+    let mut rng = SplitMix64::new(0x5EED);
+    let mut kills = 0;
+    let mut snapshot_checked = false;
+    for round in 0..12 {
+        // Kill a random collector at a random moment, restart it, and check that the replay kept
+        // storing frames from the survivors while it was gone.
+        std::thread::sleep(Duration::from_millis(100 + rng.below(400)));
+        let victim = rng.below(3) as usize;
+        collectors[victim].signal(libc::SIGKILL);
+        let dead = collectors[victim].wait_timeout(Duration::from_secs(5)).expect("killed collector exits");
+        assert!(!dead.0.success());
+        kills += 1;
+        let before = run.frames();
+        wait_for_status(run.path(), Duration::from_secs(10), |s| s["frames"].as_u64() > Some(before + 100))
+            .unwrap_or_else(|| panic!("replay stopped ingesting from survivors after kill {kills}"));
+        collectors[victim] = run.collector(victim as u32, rate);
+
+        if round == 5 {
+            // SIGKILL the replay; everything committed so far must come back on restart.
+            replay.signal(libc::SIGKILL);
+            replay.wait_timeout(Duration::from_secs(5)).expect("killed replay exits");
+            let snapshot = committed_unrolls(run.path()).expect("store readable while replay is dead");
+            assert!(snapshot.len() > 20, "only {} unrolls committed before the replay kill", snapshot.len());
+            assert!(snapshot.iter().all(|u| u.bad_frames == 0));
+            std::fs::remove_file(run.path().join("replay-status.json")).expect("remove old status");
+            replay = run.replay();
+            let status = wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("restarted replay status");
+            assert_eq!(status["recovered_unrolls"].as_u64(), Some(snapshot.len() as u64), "{status}");
+            assert_eq!(status["discarded_on_recovery"].as_u64(), Some(0), "{status}");
+            wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() > Some(300))
+                .expect("collectors reconnect to the restarted replay");
+            let after: HashMap<u64, _> = committed_unrolls(run.path()).expect("store").into_iter().map(|u| (u.seq, u)).collect();
+            for u in &snapshot {
+                assert_eq!(after.get(&u.seq), Some(u), "unroll committed before the replay kill changed or vanished");
+            }
+            snapshot_checked = true;
+        }
+    }
+    assert!(kills >= 10 && snapshot_checked);
+
+    // A hostile publisher: every garbage frame counted, none stored.
+    let invalid_before = read_status(run.path()).and_then(|s| s["invalid"].as_u64()).unwrap_or(0);
+    assert_eq!(invalid_before, 0, "valid collectors produced invalid frames");
+    let mut hostile_cmd = Command::new(bin("sacnav-hostile"));
+    hostile_cmd.arg("--dir").arg(run.path()).arg("--config").arg(&run.config_path).args(["--id", "99", "--count", "70"]);
+    let mut hostile = Proc::spawn("hostile", &mut hostile_cmd).expect("spawn hostile");
+    let (status, out) = hostile.wait_timeout(Duration::from_secs(30)).expect("hostile finishes");
+    assert!(status.success(), "hostile failed: {out}");
+    let report: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
+    assert_eq!(report["sent"], 70);
+    let s = wait_for_status(run.path(), Duration::from_secs(10), |s| s["invalid"].as_u64() >= Some(70))
+        .expect("garbage counted");
+    std::thread::sleep(Duration::from_millis(300));
+    let s = read_status(run.path()).unwrap_or(s);
+    assert_eq!(s["invalid"].as_u64(), Some(70), "{s}");
+    for kind in ["magic", "checksum", "layout", "collector_id", "goal_class", "non_finite"] {
+        assert!(s["invalid_by_reason"][kind].as_u64() > Some(0), "no {kind} frames counted: {s}");
+    }
+
+    std::thread::sleep(Duration::from_millis(300));
+    stop.store(true, Ordering::Relaxed);
+    let torn = sampler.join().expect("sampler thread");
+    let crops = checked.load(Ordering::Relaxed);
+    assert_eq!(torn, 0, "the sampler returned torn frames");
+    assert!(crops > 200, "only {crops} crops checked");
+
+    for c in &mut collectors {
+        let (status, _) = c.stop(Duration::from_secs(10)).expect("collector stops on SIGTERM");
+        assert!(status.success());
+    }
+    let (status, _) = replay.stop(Duration::from_secs(10)).expect("replay stops on SIGTERM");
+    assert!(status.success());
+
+    let unrolls = committed_unrolls(run.path()).expect("store");
+    assert!(unrolls.iter().all(|u| u.collector_id < 3), "a hostile frame was stored");
+    let out = Command::new(bin("sacnav-replay")).args(["verify", "--dir"]).arg(run.path()).output().expect("verify");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("verify json");
+    assert!(out.status.success(), "verify failed: {report}");
+    assert_eq!(report["bad_frames"], 0);
+    assert_eq!(report["unrolls"].as_u64(), Some(unrolls.len() as u64));
+
+    // Killed processes' shared memory was reclaimed by dead-node cleanup; what remains is only
+    // iceoryx2's persistent per-run node counter, which `clean` removes.
+    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
+    let left: Vec<_> = ipc.leftover_files().into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect();
+    assert!(left.is_empty(), "stale iceoryx2 files: {left:?}");
+    let clean = Command::new(bin("sacnav-replay")).args(["clean", "--keep-shards", "--dir"]).arg(run.path()).status().expect("clean");
+    assert!(clean.success());
+    assert!(ipc.leftover_files().is_empty(), "{:?}", ipc.leftover_files());
+}
