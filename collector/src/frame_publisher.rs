@@ -13,6 +13,10 @@ use iceoryx2::prelude::*;
 use sacnav_shared::{Config, FrameHeader, FrameService, RunIpc, RunIpcError};
 use serde::Serialize;
 
+/// Retries of a send into a full replay queue before the collector starts to sleep.
+const BACKPRESSURE_SPINS: u64 = 8;
+/// Sleep between later retries: short next to the time the replay takes to drain a queue.
+const BACKPRESSURE_NAP: Duration = Duration::from_micros(50);
 /// How long a collector may go without loaning a sample before it gives up.
 const LOAN_GIVE_UP: Duration = Duration::from_secs(30);
 
@@ -71,7 +75,14 @@ impl FramePublisher {
             // Wait while the replay's queue is full, but not forever: past the timeout the
             // sample is withheld from that replay, `send` reports it, and the frame is re-sent.
             .set_backpressure_handler(move |info: &BackpressureInfo| {
-                if info.elapsed_time >= timeout { BackpressureAction::DiscardData } else { BackpressureAction::Retry }
+                if info.elapsed_time >= timeout {
+                    return BackpressureAction::DiscardData;
+                }
+                if info.retries >= BACKPRESSURE_SPINS {
+                    // Sleep instead of spinning: on a shared machine the replay needs the core.
+                    std::thread::sleep(BACKPRESSURE_NAP);
+                }
+                BackpressureAction::Retry
             })
             .create()
             .map_err(|e| PublishError::Port(format!("publisher: {e:?}")))?;

@@ -22,4 +22,4 @@ mod frame_publisher;
 mod synthetic;
 
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
-pub use synthetic::{SyntheticSource, episode_len, write_frame};
+pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};

@@ -26,91 +26,106 @@ fn action(seed: u64) -> [f32; 2] {
     [a * 0.5, (b - 0.5) * 2.0]
 }
 
-/// Writes the synthetic frame (collector, episode, step) of an episode of `len` steps: header
-/// (checksum included) and every body byte, padding zeroed.
-pub fn write_frame(
-    layout: &FrameLayout,
-    collector_id: u32,
-    episode_id: u64,
-    step: u32,
-    len: u32,
-    header: &mut FrameHeader,
-    body: &mut [u8],
-) {
-    let seed = frame_seed(collector_id, episode_id, step);
-    let mut last = 0;
-    let zero_gap = |body: &mut [u8], start: usize, last: &mut usize| {
-        body[*last..start].fill(0);
-    };
-    for modality in Modality::ALL {
-        let Some(r) = layout.range(modality) else { continue };
-        zero_gap(body, r.start, &mut last);
-        let part = &mut body[r.clone()];
-        match modality {
-            Modality::Rgb => {
-                let mut words = part.chunks_exact_mut(8);
-                for (i, w) in (&mut words).enumerate() {
-                    let v = (seed ^ i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-                    w.copy_from_slice(&v.to_le_bytes());
-                }
-                for (i, b) in words.into_remainder().iter_mut().enumerate() {
-                    *b = (seed >> (i * 8)) as u8;
-                }
-            }
-            Modality::Depth => {
-                let depth: &mut [f32] = bytemuck::cast_slice_mut(part);
-                let s = seed as u32;
-                for (i, d) in depth.iter_mut().enumerate() {
-                    *d = ((s ^ i as u32) & 0x3FFF) as f32 * (1.0 / 1024.0);
-                }
-            }
-            Modality::Mask => {
-                for (i, m) in part.iter_mut().enumerate() {
-                    *m = (((seed ^ i as u64) >> 3) & 1) as u8;
-                }
-            }
-            Modality::Lidar => {
-                let points: &mut [f32] = bytemuck::cast_slice_mut(part);
-                let s = (seed & 0xFFFF) as f32 * (1.0 / 65536.0);
-                for (i, p) in points.iter_mut().enumerate() {
-                    *p = (i % 3) as f32 * 0.5 + (i / 3) as f32 * 0.01 + s;
-                }
-            }
-        }
-        last = r.end;
-    }
-    let end = body.len();
-    zero_gap(body, end, &mut last);
+/// Distinct texture offsets per modality (each a multiple of 64 bytes).
+const OFFSETS: usize = 64;
 
-    let mut h = FrameHeader::new(layout);
-    h.collector_id = collector_id;
-    h.episode_id = episode_id;
-    h.step = step;
-    h.goal_class = (mix(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
-    h.action = action(seed);
-    h.prev_action = if step == 0 { [0.0; 2] } else { action(frame_seed(collector_id, episode_id, step - 1)) };
-    let mut flags = 0;
-    if step == 0 {
-        flags |= FrameFlags::EPISODE_START;
+/// Generator of synthetic frames: the body of (collector, episode, step) is cut from fixed,
+/// pre-generated textures at offsets derived from a hash of the three, and stamped with that
+/// hash; the header carries actions, flags and poses derived from it too. Writing a frame is
+/// a few cache-resident copies, so the source costs little next to the pipeline it measures.
+#[derive(Debug, Clone)]
+pub struct SyntheticFrames {
+    layout: FrameLayout,
+    rgb: Vec<u8>,
+    depth: Vec<f32>,
+    mask: Vec<u8>,
+    lidar: Vec<f32>,
+}
+
+impl SyntheticFrames {
+    /// Textures for `layout` (the same for every collector and run).
+    pub fn new(layout: &FrameLayout) -> Self {
+        let len = |m: Modality| layout.range(m).map_or(0, |r| r.len());
+        let mut state = 0x5AC_u64;
+        let mut next = move || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            mix(state)
+        };
+        let rgb = (0..len(Modality::Rgb) + 64 * OFFSETS).map(|_| next() as u8).collect();
+        let depth = (0..len(Modality::Depth) / 4 + 16 * OFFSETS)
+            .map(|_| (next() & 0x3FFF) as f32 * (1.0 / 1024.0))
+            .collect();
+        let mask = (0..len(Modality::Mask) + 64 * OFFSETS).map(|_| (next() >> 7 & 1) as u8).collect();
+        let lidar = (0..len(Modality::Lidar) / 4 + 16 * OFFSETS)
+            .map(|i| (i % 3) as f32 * 0.5 + (next() & 0xFFF) as f32 * (1.0 / 256.0))
+            .collect();
+        Self { layout: layout.clone(), rgb, depth, mask, lidar }
     }
-    if seed & 0x10 != 0 {
-        flags |= FrameFlags::COLLISION;
+
+    /// The layout frames are written for.
+    pub fn layout(&self) -> &FrameLayout {
+        &self.layout
     }
-    if step + 1 == len {
-        flags |= if episode_id % 3 == 0 { FrameFlags::TERMINAL | FrameFlags::SUCCESS } else { FrameFlags::TRUNCATED };
+
+    /// Writes frame (collector, episode, step) of an episode of `len` steps: header (checksum
+    /// included) and every body byte, padding zeroed.
+    pub fn write(&self, collector_id: u32, episode_id: u64, step: u32, len: u32, header: &mut FrameHeader, body: &mut [u8]) {
+        let layout = &self.layout;
+        let seed = frame_seed(collector_id, episode_id, step);
+        let pick = |shift: u32| ((seed >> shift) as usize) % OFFSETS;
+        let mut last = 0;
+        let mut stamped = false;
+        for modality in Modality::ALL {
+            let Some(r) = layout.range(modality) else { continue };
+            body[last..r.start].fill(0);
+            let n = r.len();
+            let part = &mut body[r.clone()];
+            match modality {
+                Modality::Rgb => part.copy_from_slice(&self.rgb[pick(0) * 64..][..n]),
+                Modality::Depth => part.copy_from_slice(bytemuck::cast_slice(&self.depth[pick(8) * 16..][..n / 4])),
+                Modality::Mask => part.copy_from_slice(&self.mask[pick(16) * 64..][..n]),
+                Modality::Lidar => part.copy_from_slice(bytemuck::cast_slice(&self.lidar[pick(24) * 16..][..n / 4])),
+            }
+            if !stamped && matches!(modality, Modality::Rgb | Modality::Mask) && n >= 8 {
+                // Make every body unique: its first 8 bytes are the frame's hash.
+                part[..8].copy_from_slice(&seed.to_le_bytes());
+                stamped = true;
+            }
+            last = r.end;
+        }
+        let end = body.len();
+        body[last..end].fill(0);
+
+        let mut h = FrameHeader::new(layout);
+        h.collector_id = collector_id;
+        h.episode_id = episode_id;
+        h.step = step;
+        h.goal_class = (mix(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
+        h.action = action(seed);
+        h.prev_action = if step == 0 { [0.0; 2] } else { action(frame_seed(collector_id, episode_id, step - 1)) };
+        let mut flags = 0;
+        if step == 0 {
+            flags |= FrameFlags::EPISODE_START;
+        }
+        if seed & 0x10 != 0 {
+            flags |= FrameFlags::COLLISION;
+        }
+        if step + 1 == len {
+            flags |= if episode_id % 3 == 0 { FrameFlags::TERMINAL | FrameFlags::SUCCESS } else { FrameFlags::TRUNCATED };
+        }
+        h.flags = flags;
+        h.reward = -0.01 + if flags & FrameFlags::COLLISION != 0 { -0.05 } else { 0.0 };
+        h.geodesic = len.saturating_sub(step) as f32 * 0.1;
+        h.pose = [(seed & 0xFF) as f32 * 0.05, ((seed >> 8) & 0xFF) as f32 * 0.05, ((seed >> 16) & 0xFF) as f32 * 0.02];
+        h.body_checksum = body_checksum(body);
+        *header = h;
     }
-    h.flags = flags;
-    h.reward = -0.01 + if flags & FrameFlags::COLLISION != 0 { -0.05 } else { 0.0 };
-    h.geodesic = (len - step) as f32 * 0.1;
-    h.pose = [(seed & 0xFF) as f32 * 0.05, ((seed >> 8) & 0xFF) as f32 * 0.05, ((seed >> 16) & 0xFF) as f32 * 0.02];
-    h.body_checksum = body_checksum(body);
-    *header = h;
 }
 
 /// A stream of synthetic episodes of one collector.
 #[derive(Debug, Clone)]
 pub struct SyntheticSource {
-    layout: FrameLayout,
+    frames: SyntheticFrames,
     collector_id: u32,
     episode_id: u64,
     step: u32,
@@ -124,7 +139,7 @@ impl SyntheticSource {
     /// `len_range` (inclusive).
     pub fn new(layout: &FrameLayout, collector_id: u32, first_episode: u64, len_range: (u32, u32)) -> Self {
         Self {
-            layout: layout.clone(),
+            frames: SyntheticFrames::new(layout),
             collector_id,
             episode_id: first_episode,
             step: 0,
@@ -154,7 +169,7 @@ impl SyntheticSource {
 
     /// Writes the current frame; calling it again writes the same bytes (a re-send).
     pub fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
-        write_frame(&self.layout, self.collector_id, self.episode_id, self.step, self.len, header, body);
+        self.frames.write(self.collector_id, self.episode_id, self.step, self.len, header, body);
     }
 }
 

@@ -45,6 +45,7 @@ mod sampler;
 mod store;
 mod store_check;
 mod store_map;
+mod stream_copy;
 mod verify;
 
 pub use crop_batch::{CropBatch, CropInfo};

@@ -72,6 +72,9 @@ fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Clean { dir, keep_shards } => {
+            if !dir.is_dir() {
+                return Ok(());
+            }
             // A live replay holds the writer lock: refuse to pull anything from under it.
             if let Ok(file) = std::fs::File::open(dir.join("shards").join("writer.lock")) {
                 use std::os::fd::AsRawFd;

@@ -8,6 +8,7 @@ use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
 use crate::format::{RECORD_SLOTS, UnrollRecord, index_field};
 use crate::store_check::{RecordCheck, check_record};
+use crate::stream_copy::{copy_streaming, store_fence};
 use crate::store_map::{StoreGeometry, StoreMap, StoreOpenError, prepare_shard_dir};
 
 /// Owner of a free slot.
@@ -226,12 +227,15 @@ impl ShardStore {
         }
         let slot = self.alloc_slot()?;
         let dst = self.map.slot_ptr(u64::from(slot));
+        // The eviction that freed the slot (a seqlock store) must be visible before any
+        // streaming store into it.
+        store_fence();
         // SAFETY: `dst` points at a slot of frame_bytes = 128 + body.len() bytes in a writable
         // mapping; the slot is owned by this open unroll (no reader trusts it before commit, and
         // any earlier owner was evicted first), and the sources are disjoint from the store.
         unsafe {
-            std::ptr::copy_nonoverlapping(bytemuck::bytes_of(header).as_ptr(), dst, FrameHeader::SIZE);
-            std::ptr::copy_nonoverlapping(body.as_ptr(), dst.add(FrameHeader::SIZE), body.len());
+            copy_streaming(dst, bytemuck::bytes_of(header).as_ptr(), FrameHeader::SIZE);
+            copy_streaming(dst.add(FrameHeader::SIZE), body.as_ptr(), body.len());
         }
         unroll.slots.push(slot);
         Ok(())
@@ -242,6 +246,8 @@ impl ShardStore {
         if unroll.is_empty() {
             return None;
         }
+        // Every streaming store of the unroll's frames lands before the record is published.
+        store_fence();
         let seq = self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Relaxed);
         let idx = seq % self.record_capacity;
         let generation = self.map.record_gen(idx).load(Ordering::Relaxed);

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use sacnav_collector::write_frame;
+use sacnav_collector::SyntheticFrames;
 use sacnav_replay::format::UnrollFlags;
 use sacnav_replay::{CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir};
 use sacnav_shared::{Config, FrameHeader, body_checksum};
@@ -26,10 +26,11 @@ fn push_unroll(store: &mut ShardStore, collector: u32, episode: u64, first_step:
     let layout = store.layout().clone();
     let mut storage = vec![0u64; layout.body_bytes() / 8];
     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    let synth = SyntheticFrames::new(&layout);
     let mut unroll = OpenUnroll::new(collector, episode, first_step);
     for step in first_step..first_step + len {
         let mut h = FrameHeader::default();
-        write_frame(&layout, collector, episode, step, first_step + len, &mut h, body);
+        synth.write(collector, episode, step, first_step + len, &mut h, body);
         store.push_frame(&mut unroll, &h, body).expect("push");
     }
     unroll

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use sacnav_collector::{episode_len, write_frame};
+use sacnav_collector::{SyntheticFrames, episode_len};
 use sacnav_replay::{CropBatch, CropSampler, SampleError, committed_unrolls};
 use sacnav_shared::{Config, FrameHeader, RunIpc, SplitMix64};
 use sacnav_tests::{Proc, bin, read_status, wait_for_status};
@@ -85,6 +85,7 @@ fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBoo
         let layout = config.layout.clone();
         let (min, max) = (config.collector.episode_len_min, config.collector.episode_len_max);
         let mut torn = 0;
+        let synth = SyntheticFrames::new(&layout);
         let mut sampler = None;
         let mut batch = CropBatch::new(&layout, 8, 20);
         let mut expect_body = vec![0u64; layout.body_bytes() / 8];
@@ -117,7 +118,7 @@ fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBoo
                     let len = episode_len(info.collector_id, info.episode_id, min, max);
                     let mut want = FrameHeader::default();
                     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut expect_body);
-                    write_frame(&layout, info.collector_id, info.episode_id, step, len, &mut want, body);
+                    synth.write(info.collector_id, info.episode_id, step, len, &mut want, body);
                     if h != want || batch.body_of(&layout, b, t) != *body {
                         torn += 1;
                     }

@@ -1,1 +1,510 @@
-fn main() {}
+//! `sacnav-bench`: measures every hop of the pipeline in one run, beside the machine's own
+//! memcpy bandwidth and a Unix-socket + serializer baseline, and prints a table and JSON.
+
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail, ensure};
+use clap::{Parser, Subcommand};
+use sacnav_collector::{SyntheticFrames, SyntheticSource};
+use sacnav_replay::format::UnrollFlags;
+use sacnav_replay::{CropBatch, CropSampler, OpenUnroll, ShardStore};
+use sacnav_shared::{Config, FrameHeader, FrameLayout, SplitMix64, body_checksum};
+use sacnav_tests::{Proc, bin, read_status, wait_for_status};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+/// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
+/// machine's memcpy bandwidth and a socket + serializer baseline measured in the same run.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav-bench", version, about, long_about)]
+struct Args {
+    #[command(subcommand)]
+    worker: Option<Worker>,
+    /// Also write the results as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Frames each collector sends in the ingest runs.
+    #[arg(long, default_value_t = 150_000)]
+    frames: u64,
+    /// Seconds of each sampling run.
+    #[arg(long, default_value_t = 3.0)]
+    sample_seconds: f64,
+    /// Directory for the benchmark's run directories (default: a temporary one).
+    #[arg(long)]
+    dir: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Worker {
+    /// (internal) Sample crops from a store for a while and print JSON figures.
+    SampleWorker {
+        #[arg(long)]
+        dir: PathBuf,
+        #[arg(long)]
+        batch: usize,
+        #[arg(long)]
+        crop_len: usize,
+        #[arg(long)]
+        seconds: f64,
+    },
+    /// Fill the store of a run directory with `frames` synthetic frames (for sampling runs).
+    Fill {
+        #[arg(long)]
+        dir: PathBuf,
+        #[arg(long)]
+        frames: u64,
+    },
+    /// (internal) Receive serialized frames on a Unix socket and print JSON figures.
+    SocketSink {
+        #[arg(long)]
+        socket: PathBuf,
+        #[arg(long)]
+        frames: u64,
+    },
+}
+
+/// A frame as a serializer-based pipeline would ship it.
+#[derive(Debug, Serialize, Deserialize)]
+struct WireFrame {
+    collector_id: u32,
+    episode_id: u64,
+    step: u32,
+    flags: u16,
+    goal_class: u32,
+    action: [f32; 2],
+    prev_action: [f32; 2],
+    reward: f32,
+    geodesic: f32,
+    pose: [f32; 3],
+    body_checksum: u64,
+    rgb: Vec<u8>,
+    depth: Vec<f32>,
+    mask: Vec<u8>,
+    lidar: Vec<f32>,
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    match args.worker {
+        Some(Worker::SampleWorker { dir, batch, crop_len, seconds }) => sample_worker(&dir, batch, crop_len, seconds),
+        Some(Worker::SocketSink { socket, frames }) => socket_sink(&socket, frames),
+        Some(Worker::Fill { dir, frames }) => fill_store(&dir, frames).map(|_| ()),
+        None => run_all(&args),
+    }
+}
+
+fn run_all(args: &Args) -> anyhow::Result<()> {
+    let config = Config::load(None)?;
+    let layout = config.layout.clone();
+    let tmp = tempfile::tempdir()?;
+    let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
+    std::fs::create_dir_all(&base)?;
+    let frame_bytes = layout.frame_bytes();
+    eprintln!("frame layout: {layout}");
+
+    let capacity = config.replay.total_slots() as usize * frame_bytes;
+    let memcpy = memcpy_gbps(frame_bytes, capacity);
+    eprintln!("memcpy (frame-sized copies into {} MiB): {memcpy:.2} GB/s", capacity >> 20);
+
+    let mut ingest = Vec::new();
+    let mut publish = Value::Null;
+    for n in [1u32, 2, 4] {
+        let r = ingest_run(&base.join(format!("ingest-{n}")), n, args.frames, None)?;
+        eprintln!("ingest, {n} collector(s): {:.0} frames/s, {:.2} GB/s, lost {}", r.frames_per_s, r.gbps, r.lost);
+        if n == 1 {
+            publish = json!({ "frames_per_s": r.publish_fps, "gbps": r.publish_fps * frame_bytes as f64 / 1e9 });
+        }
+        ingest.push(json!({ "collectors": n, "frames_per_s": r.frames_per_s, "gbps": r.gbps, "lost": r.lost, "invalid": r.invalid }));
+    }
+    let disk_dir = base.join("ingest-disk");
+    let disk_cfg = disk_dir.with_extension("toml");
+    std::fs::write(&disk_cfg, "[replay]\nstorage = \"dir\"\n")?;
+    let disk = ingest_run(&disk_dir, 2, args.frames, Some(&disk_cfg))?;
+    eprintln!("ingest to the run directory's file system, 2 collectors: {:.2} GB/s", disk.gbps);
+
+    // Sampling from another process: a small store (larger than the last-level cache, so the
+    // comparison measures the sampler and not the cache), one 10× larger, and for reference
+    // one that fits in the cache. Each is filled directly through the store's writer.
+    let llc = last_level_cache_bytes().unwrap_or(32 << 20);
+    let small_frames = (llc + llc / 4).div_ceil(frame_bytes as u64).max(2048);
+    let large_frames = 10 * small_frames;
+    let cached_frames = (llc / 4 / frame_bytes as u64).clamp(256, 2048);
+    let (batch, crop_len) = (config.sampler.batch as usize, config.sampler.crop_len as usize);
+    let measure = |name: &str, frames: u64| -> anyhow::Result<Value> {
+        let dir = fill_store(&base.join(name), frames)?;
+        let v = run_sample_worker(&dir, batch, crop_len, args.sample_seconds)?;
+        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(&dir).status();
+        Ok(v)
+    };
+    let s_cached = measure("sample-cached", cached_frames)?;
+    let s_small = measure("sample-small", small_frames)?;
+    let s_large = measure("sample-large", large_frames)?;
+    let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    let sample = json!({
+        "batch": batch,
+        "crop_len": crop_len,
+        "crops_per_s": f(&s_large, "crops_per_s"),
+        "gbps": f(&s_large, "gbps"),
+        "ms_per_batch_small": f(&s_small, "ms_per_batch"),
+        "ms_per_batch_large": f(&s_large, "ms_per_batch"),
+        "frames_small": small_frames,
+        "frames_large": large_frames,
+        "last_level_cache_bytes": llc,
+        "cached": { "frames": cached_frames, "ms_per_batch": f(&s_cached, "ms_per_batch"), "gbps": f(&s_cached, "gbps") },
+        "torn_retries": f(&s_large, "torn") + f(&s_small, "torn"),
+    });
+    eprintln!("sampling: {sample}");
+
+    let socket = socket_baseline(&base, &layout, args.frames)?;
+    eprintln!("socket + bincode baseline: {socket}");
+
+    let best_ingest = ingest
+        .iter()
+        .filter(|r| r["collectors"].as_u64() >= Some(2))
+        .map(|r| f(r, "gbps"))
+        .fold(0.0, f64::max);
+    let zero_copy_fps = f(&ingest[0], "frames_per_s");
+    let lost: u64 = ingest.iter().map(|r| r["lost"].as_u64().unwrap_or(u64::MAX)).sum();
+    let ratios = json!({
+        "ingest_vs_memcpy": best_ingest / memcpy,
+        "sample_vs_memcpy": f(&sample, "gbps") / memcpy,
+        "large_vs_small_ms_per_batch": f(&sample, "ms_per_batch_large") / f(&sample, "ms_per_batch_small"),
+        "zero_copy_vs_socket_frames": zero_copy_fps / f(&socket, "frames_per_s"),
+    });
+    let targets = json!({
+        "ingest_at_least_0_5_memcpy_no_loss": f(&ratios, "ingest_vs_memcpy") >= 0.5 && lost == 0,
+        "sample_at_least_0_7_memcpy": f(&ratios, "sample_vs_memcpy") >= 0.7,
+        "large_batch_within_1_25_small": f(&ratios, "large_vs_small_ms_per_batch") <= 1.25,
+        "zero_copy_at_least_3x_socket": f(&ratios, "zero_copy_vs_socket_frames") >= 3.0,
+    });
+    let result = json!({
+        "frame_bytes": frame_bytes,
+        "layout": layout.describe(),
+        "memcpy_gbps": memcpy,
+        "publish": publish,
+        "ingest": ingest,
+        "ingest_disk": { "collectors": 2, "frames_per_s": disk.frames_per_s, "gbps": disk.gbps, "lost": disk.lost },
+        "sample": sample,
+        "socket_baseline": socket,
+        "ratios": ratios,
+        "targets_met": targets,
+    });
+    print_table(&result);
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&result)?).with_context(|| format!("writing {}", path.display()))?;
+    }
+    for dir in ["ingest-1", "ingest-2", "ingest-4", "ingest-disk"] {
+        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(base.join(dir)).status();
+    }
+    Ok(())
+}
+
+fn print_table(r: &Value) {
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    println!("{:<44} {:>14} {:>10} {:>10}", "hop", "frames/s", "GB/s", "× memcpy");
+    let memcpy = f(&r["memcpy_gbps"]);
+    let row = |name: &str, fps: f64, gbps: f64| {
+        println!("{name:<44} {fps:>14.0} {gbps:>10.2} {:>10.2}", gbps / memcpy);
+    };
+    row("memcpy, frame-sized copies", f64::NAN, memcpy);
+    row("collector publish (1 collector)", f(&r["publish"]["frames_per_s"]), f(&r["publish"]["gbps"]));
+    if let Some(list) = r["ingest"].as_array() {
+        for i in list {
+            row(&format!("replay ingest, {} collector(s), shm shards", i["collectors"]), f(&i["frames_per_s"]), f(&i["gbps"]));
+        }
+    }
+    row("replay ingest, 2 collectors, run-dir shards", f(&r["ingest_disk"]["frames_per_s"]), f(&r["ingest_disk"]["gbps"]));
+    let s = &r["sample"];
+    row("sampler B=32 T=20 (crops/s), other process", f(&s["crops_per_s"]), f(&s["gbps"]));
+    row("unix socket + bincode baseline", f(&r["socket_baseline"]["frames_per_s"]), f(&r["socket_baseline"]["gbps"]));
+    println!(
+        "sampler ms/batch: {:.3} at {} frames, {:.3} at {} frames ({:.3} at {} frames, in cache)",
+        f(&s["ms_per_batch_small"]),
+        s["frames_small"],
+        f(&s["ms_per_batch_large"]),
+        s["frames_large"],
+        f(&s["cached"]["ms_per_batch"]),
+        s["cached"]["frames"]
+    );
+    println!("ratios: {}", r["ratios"]);
+    println!("targets met: {}", r["targets_met"]);
+}
+
+/// Size of the last-level cache, from sysfs.
+fn last_level_cache_bytes() -> Option<u64> {
+    let base = Path::new("/sys/devices/system/cpu/cpu0/cache");
+    let mut best = None;
+    for entry in std::fs::read_dir(base).ok()?.flatten() {
+        let Ok(text) = std::fs::read_to_string(entry.path().join("size")) else { continue };
+        let text = text.trim();
+        let (num, mult) = match text.strip_suffix('K') {
+            Some(n) => (n, 1u64 << 10),
+            None => match text.strip_suffix('M') {
+                Some(n) => (n, 1 << 20),
+                None => (text, 1),
+            },
+        };
+        let Ok(n) = num.parse::<u64>() else { continue };
+        let bytes = n * mult;
+        best = best.max(Some(bytes));
+    }
+    best
+}
+
+/// GB/s of frame-sized copies from a small, cache-resident ring (like a collector's sample
+/// pool) into a destination as large as the replay's shards: the copy the replay makes.
+fn memcpy_gbps(frame_bytes: usize, capacity: usize) -> f64 {
+    let src = vec![0x5Au8; 4 << 20];
+    let mut dst = vec![0u8; capacity];
+    let nsrc = src.len() / frame_bytes;
+    let ndst = capacity / frame_bytes;
+    let mut best: f64 = 0.0;
+    for _pass in 0..4 {
+        let start = Instant::now();
+        for i in 0..ndst {
+            let s = (i % nsrc) * frame_bytes;
+            let d = i * frame_bytes;
+            dst[d..d + frame_bytes].copy_from_slice(&src[s..s + frame_bytes]);
+        }
+        std::hint::black_box(&mut dst);
+        best = best.max((ndst * frame_bytes) as f64 / start.elapsed().as_secs_f64() / 1e9);
+    }
+    best
+}
+
+struct IngestResult {
+    frames_per_s: f64,
+    gbps: f64,
+    publish_fps: f64,
+    lost: u64,
+    invalid: u64,
+}
+
+/// Runs a replay and `n` collectors sending `frames` each as fast as they can.
+fn ingest_run(dir: &Path, n: u32, frames: u64, config: Option<&Path>) -> anyhow::Result<IngestResult> {
+    let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(dir).status();
+    std::fs::create_dir_all(dir)?;
+    let mut cmd = Command::new(bin("sacnav-replay"));
+    cmd.args(["run", "--dir"]).arg(dir);
+    if let Some(c) = config {
+        cmd.arg("--config").arg(c);
+    }
+    let mut replay = Proc::spawn("replay", &mut cmd)?;
+    wait_for_status(dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
+    let mut collectors = Vec::new();
+    for id in 0..n {
+        let mut c = Command::new(bin("sacnav-collector"));
+        c.arg("--dir").arg(dir).args(["--id", &id.to_string(), "--frames", &frames.to_string()]);
+        if let Some(cfg) = config {
+            c.arg("--config").arg(cfg);
+        }
+        collectors.push(Proc::spawn("collector", &mut c)?);
+    }
+    let mut sent = 0;
+    let mut publish_fps = 0.0;
+    for c in &mut collectors {
+        let (status, out) = c.wait_timeout(Duration::from_secs(600)).context("collector hung")?;
+        ensure!(status.success(), "collector failed: {out}");
+        let v: Value = serde_json::from_str(out.trim())?;
+        sent += v["frames"].as_u64().unwrap_or(0);
+        publish_fps += v["frames_per_s"].as_f64().unwrap_or(0.0);
+    }
+    let status = wait_for_status(dir, Duration::from_secs(30), |s| s["frames"].as_u64() >= Some(sent))
+        .or_else(|| read_status(dir))
+        .context("no replay status")?;
+    replay.stop(Duration::from_secs(20));
+    let stored = status["frames"].as_u64().unwrap_or(0);
+    let secs = (status["last_frame_unix_ns"].as_u64().unwrap_or(0) as f64
+        - status["first_frame_unix_ns"].as_u64().unwrap_or(0) as f64)
+        / 1e9;
+    if secs <= 0.0 {
+        bail!("replay stored no frames in {}", dir.display());
+    }
+    Ok(IngestResult {
+        frames_per_s: stored as f64 / secs,
+        gbps: status["bytes"].as_f64().unwrap_or(0.0) / secs / 1e9,
+        publish_fps: publish_fps / f64::from(n),
+        lost: sent.saturating_sub(stored),
+        invalid: status["invalid"].as_u64().unwrap_or(0),
+    })
+}
+
+/// Fills a store of exactly `frames` slots with synthetic unrolls of 20..=100 steps.
+fn fill_store(dir: &Path, frames: u64) -> anyhow::Result<PathBuf> {
+    let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(dir).status();
+    std::fs::create_dir_all(dir)?;
+    let base = Config::load(None)?;
+    let mib = (frames * base.layout.frame_bytes() as u64).div_ceil(1 << 20) + 1;
+    let text = format!("[replay]\nshard_count = 1\ncapacity_mib = {mib}\nmax_collectors = 1\n");
+    let config = Config::from_toml(&text, "bench")?;
+    let (mut store, _) = ShardStore::open(dir, &config)?;
+    let layout = config.layout.clone();
+    let mut storage = vec![0u64; layout.body_bytes() / 8];
+    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    let mut rng = SplitMix64::new(1);
+    let mut episode = 0;
+    let synth = SyntheticFrames::new(&layout);
+    while store.live_frames() + 100 <= store.total_slots() && store.evicted_unrolls() == 0 {
+        let len = 20 + rng.below(81) as u32;
+        let mut unroll = OpenUnroll::new(0, episode, 0);
+        for step in 0..len {
+            let mut h = FrameHeader::default();
+            synth.write(0, episode, step, len, &mut h, body);
+            store.push_frame(&mut unroll, &h, body)?;
+        }
+        store.commit(unroll, UnrollFlags::EPISODE_END);
+        episode += 1;
+    }
+    Ok(dir.to_path_buf())
+}
+
+fn run_sample_worker(dir: &Path, batch: usize, crop_len: usize, seconds: f64) -> anyhow::Result<Value> {
+    let exe = std::env::current_exe()?;
+    let mut cmd = Command::new(exe);
+    cmd.args(["sample-worker", "--dir"]).arg(dir).args([
+        "--batch",
+        &batch.to_string(),
+        "--crop-len",
+        &crop_len.to_string(),
+        "--seconds",
+        &seconds.to_string(),
+    ]);
+    let mut p = Proc::spawn("sampler", &mut cmd)?;
+    let (status, out) = p.wait_timeout(Duration::from_secs_f64(seconds + 120.0)).context("sampler hung")?;
+    ensure!(status.success(), "sampler failed: {out}");
+    Ok(serde_json::from_str(out.trim())?)
+}
+
+fn sample_worker(dir: &Path, batch: usize, crop_len: usize, seconds: f64) -> anyhow::Result<()> {
+    let mut sampler = CropSampler::open(dir, None, 7)?;
+    let layout = sampler.layout().clone();
+    let mut b = CropBatch::new(&layout, batch, crop_len);
+    for _ in 0..5 {
+        sampler.sample(&mut b)?;
+    }
+    let start = Instant::now();
+    let mut batches = 0u64;
+    while start.elapsed().as_secs_f64() < seconds {
+        sampler.sample(&mut b)?;
+        batches += 1;
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let crops = batches * batch as u64;
+    let bytes = crops as f64 * crop_len as f64 * b.bytes_per_step() as f64;
+    println!(
+        "{}",
+        json!({
+            "batches": batches,
+            "crops_per_s": crops as f64 / secs,
+            "gbps": bytes / secs / 1e9,
+            "ms_per_batch": secs * 1e3 / batches as f64,
+            "torn": sampler.stats().torn,
+            "live_frames": sampler.live_frames(),
+        })
+    );
+    Ok(())
+}
+
+/// The same synthetic frames, serialized with bincode and sent over a Unix domain socket to
+/// a process that deserializes and checks each one.
+fn socket_baseline(base: &Path, layout: &FrameLayout, frames: u64) -> anyhow::Result<Value> {
+    let path = base.join("baseline.sock");
+    let _ = std::fs::remove_file(&path);
+    let exe = std::env::current_exe()?;
+    let mut cmd = Command::new(exe);
+    cmd.args(["socket-sink", "--socket"]).arg(&path).args(["--frames", &frames.to_string()]);
+    let mut sink = Proc::spawn("socket-sink", &mut cmd)?;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let stream = loop {
+        match UnixStream::connect(&path) {
+            Ok(s) => break s,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => return Err(e.into()),
+        }
+    };
+    let mut out = BufWriter::with_capacity(1 << 20, stream);
+    let mut source = SyntheticSource::new(layout, 0, 1, (5, 250));
+    let mut storage = vec![0u64; layout.body_bytes() / 8];
+    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    let mut h = FrameHeader::default();
+    for _ in 0..frames {
+        source.advance();
+        source.write(&mut h, body);
+        let v = layout.body(body);
+        let wire = WireFrame {
+            collector_id: h.collector_id,
+            episode_id: h.episode_id,
+            step: h.step,
+            flags: h.flags,
+            goal_class: h.goal_class,
+            action: h.action,
+            prev_action: h.prev_action,
+            reward: h.reward,
+            geodesic: h.geodesic,
+            pose: h.pose,
+            body_checksum: h.body_checksum,
+            rgb: v.rgb().unwrap_or_default().to_vec(),
+            depth: v.depth().unwrap_or_default().to_vec(),
+            mask: v.mask().unwrap_or_default().to_vec(),
+            lidar: v.lidar().unwrap_or_default().iter().flatten().copied().collect(),
+        };
+        let bytes = bincode::serialize(&wire)?;
+        out.write_all(&(bytes.len() as u64).to_le_bytes())?;
+        out.write_all(&bytes)?;
+    }
+    out.flush()?;
+    drop(out);
+    let (status, text) = sink.wait_timeout(Duration::from_secs(600)).context("socket sink hung")?;
+    ensure!(status.success(), "socket sink failed: {text}");
+    let v: Value = serde_json::from_str(text.trim())?;
+    Ok(json!({
+        "frames_per_s": v["frames_per_s"],
+        "gbps": v["frames_per_s"].as_f64().unwrap_or(0.0) * layout.frame_bytes() as f64 / 1e9,
+        "serializer": "bincode 1 (serde)",
+    }))
+}
+
+fn socket_sink(path: &Path, frames: u64) -> anyhow::Result<()> {
+    let listener = UnixListener::bind(path)?;
+    let (stream, _) = listener.accept()?;
+    let mut input = BufReader::with_capacity(1 << 20, stream);
+    let layout = Config::load(None)?.layout;
+    let mut buf = Vec::new();
+    let mut rebuilt = vec![0u64; layout.body_bytes() / 8];
+    let mut start = None;
+    let mut ok = 0u64;
+    for _ in 0..frames {
+        let mut len = [0u8; 8];
+        input.read_exact(&mut len)?;
+        buf.resize(u64::from_le_bytes(len) as usize, 0);
+        input.read_exact(&mut buf)?;
+        start.get_or_insert_with(Instant::now);
+        let wire: WireFrame = bincode::deserialize(&buf)?;
+        // Check it as the replay checks a frame: rebuild the body, compare its checksum.
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut rebuilt);
+        let mut views = layout.body_mut(body);
+        if let Some(d) = views.rgb_mut() {
+            d.copy_from_slice(&wire.rgb);
+        }
+        if let Some(d) = views.depth_mut() {
+            d.copy_from_slice(&wire.depth);
+        }
+        if let Some(d) = views.mask_mut() {
+            d.copy_from_slice(&wire.mask);
+        }
+        if let Some(d) = views.lidar_mut() {
+            bytemuck::cast_slice_mut::<[f32; 3], f32>(d).copy_from_slice(&wire.lidar);
+        }
+        if body_checksum(body) == wire.body_checksum {
+            ok += 1;
+        }
+    }
+    let secs = start.map_or(0.0, |s| s.elapsed().as_secs_f64());
+    ensure!(ok == frames, "{} of {frames} frames arrived corrupted", frames - ok);
+    println!("{}", json!({ "frames": frames, "frames_per_s": frames as f64 / secs.max(1e-9) }));
+    Ok(())
+}
