@@ -150,8 +150,9 @@ impl FramePublisher {
             // SAFETY: the payload is shared memory that the OS zero-filled when it was mapped
             // and that only ever holds fully written frames since, so every byte is initialised;
             // `fill` overwrites all of them before the sample is marked initialised and sent.
-            let body: &mut [u8] =
-                unsafe { std::slice::from_raw_parts_mut(payload.as_mut_ptr().cast::<u8>(), payload.len()) };
+            let body: &mut [u8] = unsafe {
+                std::slice::from_raw_parts_mut(payload.as_mut_ptr().cast::<u8>(), payload.len())
+            };
             let mut header: FrameHeader = bytemuck::Zeroable::zeroed();
             fill(&mut header, body);
             *sample.user_header_mut() = header;

@@ -18,6 +18,8 @@
 //! assert!(validate_frame(&layout, 0, &header, body).is_ok());
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 mod frame_publisher;
 mod synthetic;
 

@@ -57,12 +57,16 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let config = Config::load(args.config.as_deref())?;
     if !args.rate.is_finite() || args.rate < 0.0 {
-        bail!("--rate must be a non-negative number of frames per second, got {}", args.rate);
+        bail!(
+            "--rate must be a non-negative number of frames per second, got {}",
+            args.rate
+        );
     }
     if !args.seconds.is_finite() || args.seconds < 0.0 {
         bail!("--seconds must be non-negative, got {}", args.seconds);
     }
-    std::fs::create_dir_all(&args.dir).with_context(|| format!("creating run directory {}", args.dir.display()))?;
+    std::fs::create_dir_all(&args.dir)
+        .with_context(|| format!("creating run directory {}", args.dir.display()))?;
     check_layout_file(&args.dir, &config)?;
     let run = RunIpc::for_dir(&args.dir)?;
 
@@ -73,7 +77,9 @@ fn main() -> anyhow::Result<()> {
 
     let mut publisher = FramePublisher::connect(&run, &config, args.id)?;
     let first_episode = args.first_episode.unwrap_or_else(|| {
-        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
         // Millisecond clock in the high bits: ids grow across restarts, 2^20 episodes each.
         (now.as_millis() as u64) << 20
     });
@@ -82,7 +88,10 @@ fn main() -> anyhow::Result<()> {
         &config.layout,
         args.id,
         first_episode,
-        (config.collector.episode_len_min, config.collector.episode_len_max),
+        (
+            config.collector.episode_len_min,
+            config.collector.episode_len_max,
+        ),
     );
 
     let start = Instant::now();
@@ -127,11 +136,16 @@ fn main() -> anyhow::Result<()> {
 /// Refuses to start when the replay of this run directory uses another frame layout.
 fn check_layout_file(dir: &std::path::Path, config: &Config) -> anyhow::Result<()> {
     let path = dir.join("layout.txt");
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
     let theirs = text.trim();
     let ours = config.layout.to_string();
     if theirs != ours {
-        bail!("frame layout mismatch: the replay in {} uses {theirs}, this collector's config gives {ours}", dir.display());
+        bail!(
+            "frame layout mismatch: the replay in {} uses {theirs}, this collector's config gives {ours}",
+            dir.display()
+        );
     }
     Ok(())
 }

@@ -51,15 +51,25 @@ impl SyntheticFrames {
             state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
             mix(state)
         };
-        let rgb = (0..len(Modality::Rgb) + 64 * OFFSETS).map(|_| next() as u8).collect();
+        let rgb = (0..len(Modality::Rgb) + 64 * OFFSETS)
+            .map(|_| next() as u8)
+            .collect();
         let depth = (0..len(Modality::Depth) / 4 + 16 * OFFSETS)
             .map(|_| (next() & 0x3FFF) as f32 * (1.0 / 1024.0))
             .collect();
-        let mask = (0..len(Modality::Mask) + 64 * OFFSETS).map(|_| (next() >> 7 & 1) as u8).collect();
+        let mask = (0..len(Modality::Mask) + 64 * OFFSETS)
+            .map(|_| (next() >> 7 & 1) as u8)
+            .collect();
         let lidar = (0..len(Modality::Lidar) / 4 + 16 * OFFSETS)
             .map(|i| (i % 3) as f32 * 0.5 + (next() & 0xFFF) as f32 * (1.0 / 256.0))
             .collect();
-        Self { layout: layout.clone(), rgb, depth, mask, lidar }
+        Self {
+            layout: layout.clone(),
+            rgb,
+            depth,
+            mask,
+            lidar,
+        }
     }
 
     /// The layout frames are written for.
@@ -69,22 +79,35 @@ impl SyntheticFrames {
 
     /// Writes frame (collector, episode, step) of an episode of `len` steps: header (checksum
     /// included) and every body byte, padding zeroed.
-    pub fn write(&self, collector_id: u32, episode_id: u64, step: u32, len: u32, header: &mut FrameHeader, body: &mut [u8]) {
+    pub fn write(
+        &self,
+        collector_id: u32,
+        episode_id: u64,
+        step: u32,
+        len: u32,
+        header: &mut FrameHeader,
+        body: &mut [u8],
+    ) {
         let layout = &self.layout;
         let seed = frame_seed(collector_id, episode_id, step);
         let pick = |shift: u32| ((seed >> shift) as usize) % OFFSETS;
         let mut last = 0;
         let mut stamped = false;
         for modality in Modality::ALL {
-            let Some(r) = layout.range(modality) else { continue };
+            let Some(r) = layout.range(modality) else {
+                continue;
+            };
             body[last..r.start].fill(0);
             let n = r.len();
             let part = &mut body[r.clone()];
             match modality {
                 Modality::Rgb => part.copy_from_slice(&self.rgb[pick(0) * 64..][..n]),
-                Modality::Depth => part.copy_from_slice(bytemuck::cast_slice(&self.depth[pick(8) * 16..][..n / 4])),
+                Modality::Depth => {
+                    part.copy_from_slice(bytemuck::cast_slice(&self.depth[pick(8) * 16..][..n / 4]))
+                }
                 Modality::Mask => part.copy_from_slice(&self.mask[pick(16) * 64..][..n]),
-                Modality::Lidar => part.copy_from_slice(bytemuck::cast_slice(&self.lidar[pick(24) * 16..][..n / 4])),
+                Modality::Lidar => part
+                    .copy_from_slice(bytemuck::cast_slice(&self.lidar[pick(24) * 16..][..n / 4])),
             }
             if !stamped && matches!(modality, Modality::Rgb | Modality::Mask) && n >= 8 {
                 // Make every body unique: its first 8 bytes are the frame's hash.
@@ -102,7 +125,11 @@ impl SyntheticFrames {
         h.step = step;
         h.goal_class = (mix(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
         h.action = action(seed);
-        h.prev_action = if step == 0 { [0.0; 2] } else { action(frame_seed(collector_id, episode_id, step - 1)) };
+        h.prev_action = if step == 0 {
+            [0.0; 2]
+        } else {
+            action(frame_seed(collector_id, episode_id, step - 1))
+        };
         let mut flags = 0;
         if step == 0 {
             flags |= FrameFlags::EPISODE_START;
@@ -111,12 +138,25 @@ impl SyntheticFrames {
             flags |= FrameFlags::COLLISION;
         }
         if step + 1 == len {
-            flags |= if episode_id % 3 == 0 { FrameFlags::TERMINAL | FrameFlags::SUCCESS } else { FrameFlags::TRUNCATED };
+            flags |= if episode_id.is_multiple_of(3) {
+                FrameFlags::TERMINAL | FrameFlags::SUCCESS
+            } else {
+                FrameFlags::TRUNCATED
+            };
         }
         h.flags = flags;
-        h.reward = -0.01 + if flags & FrameFlags::COLLISION != 0 { -0.05 } else { 0.0 };
+        h.reward = -0.01
+            + if flags & FrameFlags::COLLISION != 0 {
+                -0.05
+            } else {
+                0.0
+            };
         h.geodesic = len.saturating_sub(step) as f32 * 0.1;
-        h.pose = [(seed & 0xFF) as f32 * 0.05, ((seed >> 8) & 0xFF) as f32 * 0.05, ((seed >> 16) & 0xFF) as f32 * 0.02];
+        h.pose = [
+            (seed & 0xFF) as f32 * 0.05,
+            ((seed >> 8) & 0xFF) as f32 * 0.05,
+            ((seed >> 16) & 0xFF) as f32 * 0.02,
+        ];
         h.body_checksum = body_checksum(body);
         *header = h;
     }
@@ -137,7 +177,12 @@ pub struct SyntheticSource {
 impl SyntheticSource {
     /// Episodes `first_episode, first_episode + 1, …` of `collector_id`, of lengths uniform in
     /// `len_range` (inclusive).
-    pub fn new(layout: &FrameLayout, collector_id: u32, first_episode: u64, len_range: (u32, u32)) -> Self {
+    pub fn new(
+        layout: &FrameLayout,
+        collector_id: u32,
+        first_episode: u64,
+        len_range: (u32, u32),
+    ) -> Self {
         Self {
             frames: SyntheticFrames::new(layout),
             collector_id,
@@ -158,7 +203,12 @@ impl SyntheticSource {
         } else {
             self.episode_id += 1;
             self.step = 0;
-            self.len = episode_len(self.collector_id, self.episode_id, self.len_range.0, self.len_range.1);
+            self.len = episode_len(
+                self.collector_id,
+                self.episode_id,
+                self.len_range.0,
+                self.len_range.1,
+            );
         }
     }
 
@@ -169,7 +219,14 @@ impl SyntheticSource {
 
     /// Writes the current frame; calling it again writes the same bytes (a re-send).
     pub fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
-        self.frames.write(self.collector_id, self.episode_id, self.step, self.len, header, body);
+        self.frames.write(
+            self.collector_id,
+            self.episode_id,
+            self.step,
+            self.len,
+            header,
+            body,
+        );
     }
 }
 
@@ -201,6 +258,9 @@ mod tests {
                 lens.push(len);
             }
         }
-        assert!(lens.iter().any(|&l| l < 20) && lens.iter().any(|&l| l > 100), "{lens:?}");
+        assert!(
+            lens.iter().any(|&l| l < 20) && lens.iter().any(|&l| l > 100),
+            "{lens:?}"
+        );
     }
 }

@@ -58,7 +58,13 @@ impl CropBatch {
     pub fn new(layout: &FrameLayout, batch: usize, crop_len: usize) -> Self {
         let n = batch * crop_len;
         let (w, h) = layout.image_size();
-        let len = |m: Modality, per: usize| if layout.range(m).is_some() { n * per } else { 0 };
+        let len = |m: Modality, per: usize| {
+            if layout.range(m).is_some() {
+                n * per
+            } else {
+                0
+            }
+        };
         Self {
             layout_hash: layout.hash(),
             batch,
@@ -91,7 +97,10 @@ impl CropBatch {
     /// Bytes one step occupies across all buffers (header and modalities).
     pub fn bytes_per_step(&self) -> usize {
         let n = self.headers.len().max(1);
-        (self.headers.len() * FrameHeader::SIZE + self.rgb.len() + self.depth.len() * 4 + self.mask.len()
+        (self.headers.len() * FrameHeader::SIZE
+            + self.rgb.len()
+            + self.depth.len() * 4
+            + self.mask.len()
             + self.lidar.len() * 4)
             / n
     }

@@ -98,8 +98,13 @@ pub struct IndexHeader {
 }
 
 const _: () = assert!(size_of::<IndexHeader>() == 640);
-const _: () = assert!(core::mem::offset_of!(IndexHeader, write_cursor) == index_field::WRITE_CURSOR);
-const _: () = assert!(core::mem::offset_of!(IndexHeader, live_unrolls) == index_field::LIVE_UNROLLS);
+const _: () =
+    assert!(core::mem::offset_of!(IndexHeader, write_cursor) == index_field::WRITE_CURSOR);
+const _: () =
+    assert!(core::mem::offset_of!(IndexHeader, live_unrolls) == index_field::LIVE_UNROLLS);
+const _: () = assert!(core::mem::offset_of!(IndexHeader, layout_version) == 112);
+const _: () = assert!(core::mem::offset_of!(IndexHeader, layout_modalities) == 128);
+const _: () = assert!(core::mem::offset_of!(IndexHeader, layout_desc) == 192);
 
 impl IndexHeader {
     /// The stored layout description.
@@ -134,6 +139,7 @@ pub struct ShardHeader {
 }
 
 const _: () = assert!(size_of::<ShardHeader>() == 64);
+const _: () = assert!(core::mem::offset_of!(ShardHeader, layout_hash) == 24);
 
 /// Bits of [`UnrollRecord::flags`].
 #[derive(Debug, Clone, Copy)]
@@ -150,6 +156,11 @@ impl UnrollFlags {
 
 /// Byte offset of [`UnrollRecord::gen`] within a record (the seqlock word).
 pub const RECORD_GEN: usize = 0;
+
+/// Whether a record with this seqlock generation is live (committed, not evicted).
+pub fn is_live(generation: u64) -> bool {
+    generation != 0 && generation.is_multiple_of(2)
+}
 
 /// One committed unroll in the index: [`RECORD_BYTES`] bytes.
 ///
@@ -179,3 +190,4 @@ pub struct UnrollRecord {
 }
 
 const _: () = assert!(size_of::<UnrollRecord>() == RECORD_BYTES);
+const _: () = assert!(core::mem::offset_of!(UnrollRecord, slots) == 40);

@@ -8,7 +8,10 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use sacnav_shared::{Config, FrameError, FrameFlags, FrameHeader, FrameService, RunIpc, RunIpcError, WakeService, validate_frame};
+use sacnav_shared::{
+    Config, FrameError, FrameFlags, FrameHeader, FrameService, RunIpc, RunIpcError, WakeService,
+    validate_frame,
+};
 use serde::Serialize;
 
 use crate::format::UnrollFlags;
@@ -115,7 +118,10 @@ pub struct ReplayStatus {
 }
 
 fn unix_ns() -> u64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
 }
 
 fn reason(e: &FrameError) -> &'static str {
@@ -149,20 +155,31 @@ pub struct Ingest {
 
 impl std::fmt::Debug for Ingest {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Ingest").field("streams", &self.streams.len()).field("counters", &self.counters).finish()
+        f.debug_struct("Ingest")
+            .field("streams", &self.streams.len())
+            .field("counters", &self.counters)
+            .finish()
     }
 }
 
 impl Ingest {
     /// Joins the run's iceoryx2 resources (cleaning those of dead processes) around `store`.
-    pub fn new(run: RunIpc, config: Config, store: ShardStore, recovery: Recovery) -> Result<Self, IngestError> {
+    pub fn new(
+        run: RunIpc,
+        config: Config,
+        store: ShardStore,
+        recovery: Recovery,
+    ) -> Result<Self, IngestError> {
         let node = run.node("replay")?;
         let cleaned = RunIpc::cleanup_dead_nodes(&node);
         if cleaned > 0 {
             eprintln!("replay: removed the resources of {cleaned} dead processes");
         }
         let wake = RunIpc::wake_service(&node, &config)?;
-        let listener = wake.listener_builder().create().map_err(|e| IngestError::Port(format!("listener: {e:?}")))?;
+        let listener = wake
+            .listener_builder()
+            .create()
+            .map_err(|e| IngestError::Port(format!("listener: {e:?}")))?;
         let now = Instant::now();
         Ok(Self {
             node,
@@ -186,7 +203,11 @@ impl Ingest {
     }
 
     /// Runs until `stop` is set, calling `on_status` every status period and once at the end.
-    pub fn run(&mut self, stop: &AtomicBool, mut on_status: impl FnMut(&ReplayStatus)) -> Result<(), IngestError> {
+    pub fn run(
+        &mut self,
+        stop: &AtomicBool,
+        mut on_status: impl FnMut(&ReplayStatus),
+    ) -> Result<(), IngestError> {
         let interval = self.config.replay.status_interval;
         let mut next_tick = Instant::now();
         while !stop.load(Ordering::Relaxed) {
@@ -197,7 +218,9 @@ impl Ingest {
                 next_tick = now + interval;
             }
             if self.drain()? == 0 {
-                let wait = next_tick.saturating_duration_since(Instant::now()).min(interval);
+                let wait = next_tick
+                    .saturating_duration_since(Instant::now())
+                    .min(interval);
                 // Sleeps until a collector signals a frame (or the next tick): no spinning.
                 let _ = self.listener.timed_wait(|_| {}, wait);
             }
@@ -219,7 +242,9 @@ impl Ingest {
             let ids: Vec<u32> = self.streams.keys().copied().collect();
             for id in ids {
                 for _ in 0..BATCH_PER_STREAM {
-                    let Some(stream) = self.streams.get(&id) else { break };
+                    let Some(stream) = self.streams.get(&id) else {
+                        break;
+                    };
                     let sample = match stream.subscriber.receive() {
                         Ok(Some(s)) => s,
                         Ok(None) => break,
@@ -247,7 +272,10 @@ impl Ingest {
         let n = self.counters.invalid_by_reason.entry(what).or_default();
         *n += 1;
         if *n <= LOGGED_PER_KIND {
-            eprintln!("replay: dropped a frame from collector {id} ({what}): {}", detail());
+            eprintln!(
+                "replay: dropped a frame from collector {id} ({what}): {}",
+                detail()
+            );
         }
         self.counters.invalid += 1;
         if let Some(s) = self.streams.get_mut(&id) {
@@ -255,18 +283,27 @@ impl Ingest {
         }
     }
 
-    fn ingest_frame(&mut self, id: u32, header: &FrameHeader, body: &[u8]) -> Result<(), IngestError> {
+    fn ingest_frame(
+        &mut self,
+        id: u32,
+        header: &FrameHeader,
+        body: &[u8],
+    ) -> Result<(), IngestError> {
         if let Err(e) = validate_frame(&self.config.layout, id, header, body) {
             self.invalid(id, reason(&e), || e.to_string());
             return Ok(());
         }
         let max_unroll = self.config.replay.max_unroll;
-        let Some(stream) = self.streams.get_mut(&id) else { return Ok(()) };
+        let Some(stream) = self.streams.get_mut(&id) else {
+            return Ok(());
+        };
         let starts = header.has(FrameFlags::EPISODE_START);
         let fits = match stream.expect {
             Expect::Any => true,
             Expect::Start => starts,
-            Expect::Next { episode, step } => starts || (header.episode_id == episode && header.step == step),
+            Expect::Next { episode, step } => {
+                starts || (header.episode_id == episode && header.step == step)
+            }
         };
         if !fits {
             let expect = stream.expect;
@@ -276,15 +313,16 @@ impl Ingest {
                 self.commit(open, UnrollFlags::CUT_STREAM);
             }
             self.invalid(id, "sequence", || {
-                format!("expected {expect:?}, got episode {} step {}", header.episode_id, header.step)
+                format!(
+                    "expected {expect:?}, got episode {} step {}",
+                    header.episode_id, header.step
+                )
             });
             return Ok(());
         }
         let stream = self.streams.get_mut(&id).expect("stream checked above");
-        if starts {
-            if let Some(open) = stream.open.take() {
-                self.commit(open, UnrollFlags::CUT_STREAM);
-            }
+        if starts && let Some(open) = stream.open.take() {
+            self.commit(open, UnrollFlags::CUT_STREAM);
         }
         let stream = self.streams.get_mut(&id).expect("stream checked above");
         let mut open = stream
@@ -316,7 +354,10 @@ impl Ingest {
             stream.expect = Expect::Start;
             self.commit(open, UnrollFlags::EPISODE_END);
         } else {
-            stream.expect = Expect::Next { episode: header.episode_id, step: header.step + 1 };
+            stream.expect = Expect::Next {
+                episode: header.episode_id,
+                step: header.step + 1,
+            };
             if open.len() >= max_unroll {
                 self.commit(open, UnrollFlags::CUT_LENGTH);
             } else {
@@ -380,7 +421,9 @@ impl Ingest {
             let publishers = stream.service.dynamic_config().number_of_publishers();
             if publishers > 0 {
                 stream.seen_publisher = true;
-            } else if stream.seen_publisher || now.duration_since(stream.discovered) > PUBLISHER_GRACE {
+            } else if stream.seen_publisher
+                || now.duration_since(stream.discovered) > PUBLISHER_GRACE
+            {
                 gone.push(*id);
             }
         }
@@ -435,7 +478,11 @@ impl Ingest {
             evicted_unrolls: self.store.evicted_unrolls(),
             recovered_unrolls: self.recovery.unrolls,
             discarded_on_recovery: self.recovery.discarded,
-            streams: self.streams.iter().map(|(id, s)| (*id, s.frames, s.invalid)).collect(),
+            streams: self
+                .streams
+                .iter()
+                .map(|(id, s)| (*id, s.frames, s.invalid))
+                .collect(),
         }
     }
 }

@@ -38,6 +38,8 @@
 //! assert!(batch.crops.iter().all(|c| c.first_step <= 10));
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 mod crop_batch;
 pub mod format;
 pub mod ingest;
@@ -52,5 +54,7 @@ pub use crop_batch::{CropBatch, CropInfo};
 pub use sampler::{CropSampler, SampleError, SamplerStats};
 pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 pub use store_check::StoredFrameError;
-pub use store_map::{StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir, remove_store};
+pub use store_map::{
+    StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir, remove_store,
+};
 pub use verify::{UnrollSummary, VerifyReport, committed_unrolls, verify_run_dir};

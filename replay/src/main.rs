@@ -7,8 +7,8 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_replay::{ShardStore, verify_run_dir};
 use sacnav_replay::ingest::{Ingest, ReplayStatus};
+use sacnav_replay::{ShardStore, verify_run_dir};
 use sacnav_shared::{Config, RunIpc};
 
 /// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
@@ -111,7 +111,8 @@ fn main() -> anyhow::Result<()> {
 
 fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
     let config = Config::load(config_path)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating run directory {}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating run directory {}", dir.display()))?;
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
@@ -125,7 +126,10 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         recovery.frames,
         recovery.discarded
     );
-    write_atomic(&dir.join("layout.txt"), format!("{}\n", config.layout).as_bytes())?;
+    write_atomic(
+        &dir.join("layout.txt"),
+        format!("{}\n", config.layout).as_bytes(),
+    )?;
     write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
     let run = RunIpc::for_dir(dir)?;
     let mut ingest = Ingest::new(run, config, store, recovery)?;
@@ -150,7 +154,10 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         let _ = write_atomic(&txt_path, line.as_bytes());
     })?;
     let c = ingest.counters();
-    eprintln!("replay: stopped after {} frames, {} unrolls, {} invalid", c.frames, c.unrolls, c.invalid);
+    eprintln!(
+        "replay: stopped after {} frames, {} unrolls, {} invalid",
+        c.frames, c.unrolls, c.invalid
+    );
     Ok(())
 }
 

@@ -7,7 +7,7 @@ use std::sync::atomic::{Ordering, fence};
 use sacnav_shared::{FrameHeader, FrameLayout, Modality, SplitMix64};
 
 use crate::crop_batch::{CropBatch, CropInfo};
-use crate::format::{RECORD_SLOTS, UnrollRecord, index_field};
+use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
 use crate::store_map::{StoreMap, StoreOpenError, existing_shard_dir};
 
 /// Picks (record, offset) pairs that fail before a crop is given up as unobtainable.
@@ -64,25 +64,37 @@ impl CropSampler {
     /// Maps the store of run directory `run_dir` read-only.
     ///
     /// With `expected`, refuses a store of another frame layout, naming both.
-    pub fn open(run_dir: &Path, expected: Option<&FrameLayout>, seed: u64) -> Result<Self, StoreOpenError> {
+    pub fn open(
+        run_dir: &Path,
+        expected: Option<&FrameLayout>,
+        seed: u64,
+    ) -> Result<Self, StoreOpenError> {
         let dir = existing_shard_dir(run_dir)?;
         Self::open_dir(&dir, expected, seed)
     }
 
     /// Maps the store in shard directory `dir` read-only.
-    pub fn open_dir(dir: &Path, expected: Option<&FrameLayout>, seed: u64) -> Result<Self, StoreOpenError> {
+    pub fn open_dir(
+        dir: &Path,
+        expected: Option<&FrameLayout>,
+        seed: u64,
+    ) -> Result<Self, StoreOpenError> {
         let map = StoreMap::open_ro(dir)?;
-        if let Some(layout) = expected {
-            if layout.hash() != map.layout().hash() {
-                return Err(StoreOpenError::Mismatch {
-                    dir: dir.to_path_buf(),
-                    field: "layout",
-                    stored: map.layout().to_string(),
-                    configured: layout.to_string(),
-                });
-            }
+        if let Some(layout) = expected
+            && layout.hash() != map.layout().hash()
+        {
+            return Err(StoreOpenError::Mismatch {
+                dir: dir.to_path_buf(),
+                field: "layout",
+                stored: map.layout().to_string(),
+                configured: layout.to_string(),
+            });
         }
-        Ok(Self { map, rng: SplitMix64::new(seed), stats: SamplerStats::default() })
+        Ok(Self {
+            map,
+            rng: SplitMix64::new(seed),
+            stats: SamplerStats::default(),
+        })
     }
 
     /// The store's frame layout.
@@ -92,17 +104,23 @@ impl CropSampler {
 
     /// Frames in live unrolls right now.
     pub fn live_frames(&self) -> u64 {
-        self.map.header_atomic(index_field::LIVE_FRAMES).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::LIVE_FRAMES)
+            .load(Ordering::Relaxed)
     }
 
     /// Live unrolls right now.
     pub fn live_unrolls(&self) -> u64 {
-        self.map.header_atomic(index_field::LIVE_UNROLLS).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::LIVE_UNROLLS)
+            .load(Ordering::Relaxed)
     }
 
     /// Frames committed over the store's life.
     pub fn committed_frames(&self) -> u64 {
-        self.map.header_atomic(index_field::COMMITTED_FRAMES).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::COMMITTED_FRAMES)
+            .load(Ordering::Relaxed)
     }
 
     /// Work counters so far.
@@ -113,7 +131,10 @@ impl CropSampler {
     /// Fills every crop of `batch`.
     pub fn sample(&mut self, batch: &mut CropBatch) -> Result<(), SampleError> {
         if batch.layout_hash() != self.map.layout().hash() {
-            return Err(SampleError::Layout { batch: batch.layout_hash(), store: self.map.layout().hash() });
+            return Err(SampleError::Layout {
+                batch: batch.layout_hash(),
+                store: self.map.layout().hash(),
+            });
         }
         for b in 0..batch.batch() {
             self.sample_one(batch, b)?;
@@ -127,8 +148,14 @@ impl CropSampler {
         let max_positions = u64::from(positions(max_unroll, t_len));
         let capacity = self.map.geometry().record_capacity;
         for _ in 0..MAX_ATTEMPTS {
-            let lo = self.map.header_atomic(index_field::LIVE_LO).load(Ordering::Acquire);
-            let hi = self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Acquire);
+            let lo = self
+                .map
+                .header_atomic(index_field::LIVE_LO)
+                .load(Ordering::Acquire);
+            let hi = self
+                .map
+                .header_atomic(index_field::COMMIT_COUNT)
+                .load(Ordering::Acquire);
             if hi <= lo {
                 return Err(SampleError::Empty);
             }
@@ -136,7 +163,7 @@ impl CropSampler {
             let idx = seq % capacity;
             let gen_atomic = self.map.record_gen(idx);
             let generation = gen_atomic.load(Ordering::Acquire);
-            if generation == 0 || generation % 2 == 1 {
+            if !is_live(generation) {
                 self.stats.misses += 1;
                 continue;
             }
@@ -155,7 +182,11 @@ impl CropSampler {
             }
             let offset = self.rng.below(u64::from(w)) as u32;
             let valid = (len - offset).min(t_len);
-            if !self.copy_crop(batch, b, &record.slots[offset as usize..(offset + valid) as usize]) {
+            if !self.copy_crop(
+                batch,
+                b,
+                &record.slots[offset as usize..(offset + valid) as usize],
+            ) {
                 self.stats.torn += 1;
                 continue;
             }
@@ -212,7 +243,11 @@ impl CropSampler {
                         if let Some(r) = range {
                             let n = r.len();
                             let d = &mut dst[i * n..(i + 1) * n];
-                            std::ptr::copy_nonoverlapping(src.add(FrameHeader::SIZE + r.start), d.as_mut_ptr(), n);
+                            std::ptr::copy_nonoverlapping(
+                                src.add(FrameHeader::SIZE + r.start),
+                                d.as_mut_ptr(),
+                                n,
+                            );
                         }
                     }
                 }
@@ -236,4 +271,3 @@ impl CropSampler {
 fn positions(len: u32, t: u32) -> u32 {
     if len >= t { len - t + 1 } else { 1 }
 }
-

@@ -6,10 +6,10 @@ use std::sync::atomic::{Ordering, fence};
 
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
-use crate::format::{RECORD_SLOTS, UnrollRecord, index_field};
+use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
 use crate::store_check::{RecordCheck, check_record};
-use crate::stream_copy::{copy_streaming, store_fence};
 use crate::store_map::{StoreGeometry, StoreMap, StoreOpenError, prepare_shard_dir};
+use crate::stream_copy::{copy_streaming, store_fence};
 
 /// Owner of a free slot.
 const FREE: u32 = u32::MAX;
@@ -57,7 +57,12 @@ pub struct OpenUnroll {
 impl OpenUnroll {
     /// An empty unroll starting at `first_step` of the episode.
     pub fn new(collector_id: u32, episode_id: u64, first_step: u32) -> Self {
-        Self { collector_id, episode_id, first_step, slots: Vec::with_capacity(RECORD_SLOTS) }
+        Self {
+            collector_id,
+            episode_id,
+            first_step,
+            slots: Vec::with_capacity(RECORD_SLOTS),
+        }
     }
 
     /// Frames so far.
@@ -120,8 +125,14 @@ impl ShardStore {
 
     /// Rebuilds slot ownership from the index, dropping every record that is not intact.
     fn recover(&mut self, existed: bool) -> Recovery {
-        let mut rec = Recovery { existed, ..Default::default() };
-        let commit_count = self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Acquire);
+        let mut rec = Recovery {
+            existed,
+            ..Default::default()
+        };
+        let commit_count = self
+            .map
+            .header_atomic(index_field::COMMIT_COUNT)
+            .load(Ordering::Acquire);
         let mut lowest = commit_count;
         let mut frames = 0;
         for idx in 0..self.record_capacity {
@@ -131,9 +142,17 @@ impl ShardStore {
             }
             let check = check_record(&self.map, &self.layout, idx);
             let intact = match &check {
-                RecordCheck::Live { record, bad_frames: 0, .. } => record.seq < commit_count
-                    && record.seq % self.record_capacity == idx
-                    && record.slots[..record.len as usize].iter().all(|&s| self.owner[s as usize] == FREE),
+                RecordCheck::Live {
+                    record,
+                    bad_frames: 0,
+                    ..
+                } => {
+                    record.seq < commit_count
+                        && record.seq % self.record_capacity == idx
+                        && record.slots[..record.len as usize]
+                            .iter()
+                            .all(|&s| self.owner[s as usize] == FREE)
+                }
                 _ => false,
             };
             match check {
@@ -147,8 +166,10 @@ impl ShardStore {
                 }
                 RecordCheck::Dead => {}
                 _ => {
-                    if generation % 2 == 0 {
-                        self.map.record_gen(idx).store(generation + 1, Ordering::Release);
+                    if is_live(generation) {
+                        self.map
+                            .record_gen(idx)
+                            .store(generation + 1, Ordering::Release);
                     }
                     rec.discarded += 1;
                 }
@@ -159,9 +180,15 @@ impl ShardStore {
         if cursor.load(Ordering::Relaxed) >= self.total_slots {
             cursor.store(0, Ordering::Relaxed);
         }
-        self.map.header_atomic(index_field::LIVE_LO).store(lowest, Ordering::Release);
-        self.map.header_atomic(index_field::LIVE_FRAMES).store(frames, Ordering::Relaxed);
-        self.map.header_atomic(index_field::LIVE_UNROLLS).store(rec.unrolls, Ordering::Relaxed);
+        self.map
+            .header_atomic(index_field::LIVE_LO)
+            .store(lowest, Ordering::Release);
+        self.map
+            .header_atomic(index_field::LIVE_FRAMES)
+            .store(frames, Ordering::Relaxed);
+        self.map
+            .header_atomic(index_field::LIVE_UNROLLS)
+            .store(rec.unrolls, Ordering::Relaxed);
         rec
     }
 
@@ -177,28 +204,39 @@ impl ShardStore {
 
     /// Frames in live (committed, not evicted) unrolls.
     pub fn live_frames(&self) -> u64 {
-        self.map.header_atomic(index_field::LIVE_FRAMES).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::LIVE_FRAMES)
+            .load(Ordering::Relaxed)
     }
 
     /// Live unrolls.
     pub fn live_unrolls(&self) -> u64 {
-        self.map.header_atomic(index_field::LIVE_UNROLLS).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::LIVE_UNROLLS)
+            .load(Ordering::Relaxed)
     }
 
     /// Unrolls committed over the store's life.
     pub fn commit_count(&self) -> u64 {
-        self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::COMMIT_COUNT)
+            .load(Ordering::Relaxed)
     }
 
     /// Unrolls evicted over the store's life.
     pub fn evicted_unrolls(&self) -> u64 {
-        self.map.header_atomic(index_field::EVICTED_UNROLLS).load(Ordering::Relaxed)
+        self.map
+            .header_atomic(index_field::EVICTED_UNROLLS)
+            .load(Ordering::Relaxed)
     }
 
     /// Takes the next slot for a frame of an open unroll, evicting the unroll that owns it if
     /// needed. Slots of open unrolls are skipped.
     pub fn alloc_slot(&mut self) -> Result<u32, StoreWriteError> {
-        let mut c = self.map.header_atomic(index_field::WRITE_CURSOR).load(Ordering::Relaxed);
+        let mut c = self
+            .map
+            .header_atomic(index_field::WRITE_CURSOR)
+            .load(Ordering::Relaxed);
         for _ in 0..self.total_slots {
             let slot = c;
             c = if c + 1 == self.total_slots { 0 } else { c + 1 };
@@ -208,7 +246,9 @@ impl ShardStore {
                 record => self.evict(u64::from(record)),
             }
             self.owner[slot as usize] = OPEN;
-            self.map.header_atomic(index_field::WRITE_CURSOR).store(c, Ordering::Relaxed);
+            self.map
+                .header_atomic(index_field::WRITE_CURSOR)
+                .store(c, Ordering::Relaxed);
             return Ok(slot as u32);
         }
         Err(StoreWriteError::Full(self.total_slots))
@@ -248,10 +288,13 @@ impl ShardStore {
         }
         // Every streaming store of the unroll's frames lands before the record is published.
         store_fence();
-        let seq = self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Relaxed);
+        let seq = self
+            .map
+            .header_atomic(index_field::COMMIT_COUNT)
+            .load(Ordering::Relaxed);
         let idx = seq % self.record_capacity;
         let generation = self.map.record_gen(idx).load(Ordering::Relaxed);
-        if generation != 0 && generation % 2 == 0 {
+        if is_live(generation) {
             self.evict(idx);
         }
         let generation = self.map.record_gen(idx).load(Ordering::Relaxed);
@@ -275,14 +318,22 @@ impl ShardStore {
         // SAFETY: the record lies in the writable index mapping; its generation word (the first
         // 8 bytes) is odd, so readers ignore the rest while it is rewritten; we skip the word
         // itself so it is only ever written atomically.
-        unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr().add(8), ptr.add(8), bytes.len() - 8) };
+        unsafe {
+            std::ptr::copy_nonoverlapping(bytes.as_ptr().add(8), ptr.add(8), bytes.len() - 8)
+        };
         for &s in &unroll.slots {
             self.owner[s as usize] = idx as u32;
         }
-        self.map.record_gen(idx).store(writing + 1, Ordering::Release);
-        self.map.header_atomic(index_field::COMMIT_COUNT).store(seq + 1, Ordering::Release);
+        self.map
+            .record_gen(idx)
+            .store(writing + 1, Ordering::Release);
+        self.map
+            .header_atomic(index_field::COMMIT_COUNT)
+            .store(seq + 1, Ordering::Release);
         let add = |field: usize, n: u64| {
-            self.map.header_atomic(field).fetch_add(n, Ordering::Relaxed);
+            self.map
+                .header_atomic(field)
+                .fetch_add(n, Ordering::Relaxed);
         };
         add(index_field::LIVE_FRAMES, u64::from(unroll.len()));
         add(index_field::LIVE_UNROLLS, 1);
@@ -301,7 +352,7 @@ impl ShardStore {
     fn evict(&mut self, idx: u64) {
         let gen_atomic = self.map.record_gen(idx);
         let generation = gen_atomic.load(Ordering::Relaxed);
-        debug_assert!(generation != 0 && generation % 2 == 0);
+        debug_assert!(is_live(generation));
         gen_atomic.store(generation + 1, Ordering::Relaxed);
         // Readers that copy after this point see the odd generation when they re-check.
         fence(Ordering::Release);
@@ -314,21 +365,28 @@ impl ShardStore {
             }
         }
         let sub = |field: usize, n: u64| {
-            self.map.header_atomic(field).fetch_sub(n, Ordering::Relaxed);
+            self.map
+                .header_atomic(field)
+                .fetch_sub(n, Ordering::Relaxed);
         };
         sub(index_field::LIVE_FRAMES, len as u64);
         sub(index_field::LIVE_UNROLLS, 1);
-        self.map.header_atomic(index_field::EVICTED_UNROLLS).fetch_add(1, Ordering::Relaxed);
+        self.map
+            .header_atomic(index_field::EVICTED_UNROLLS)
+            .fetch_add(1, Ordering::Relaxed);
         // Advance the lowest possibly-live sequence number past dead records.
         let lo = self.map.header_atomic(index_field::LIVE_LO);
-        let hi = self.map.header_atomic(index_field::COMMIT_COUNT).load(Ordering::Relaxed);
+        let hi = self
+            .map
+            .header_atomic(index_field::COMMIT_COUNT)
+            .load(Ordering::Relaxed);
         let mut l = lo.load(Ordering::Relaxed);
         while l < hi {
             let i = l % self.record_capacity;
             let g = self.map.record_gen(i).load(Ordering::Relaxed);
             // SAFETY: as above.
             let seq = unsafe { (*self.map.record_ptr(i)).seq };
-            if g % 2 == 0 && g != 0 && seq == l {
+            if is_live(g) && seq == l {
                 break;
             }
             l += 1;
@@ -344,7 +402,10 @@ fn lock_writer(dir: &Path) -> Result<File, StoreOpenError> {
         .truncate(false)
         .write(true)
         .open(&path)
-        .map_err(|source| StoreOpenError::Io { path: path.clone(), source })?;
+        .map_err(|source| StoreOpenError::Io {
+            path: path.clone(),
+            source,
+        })?;
     // SAFETY: flock on a descriptor we own; the lock is released when the file closes, including
     // when the process is killed.
     let rc = unsafe {

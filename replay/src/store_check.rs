@@ -4,7 +4,7 @@ use std::sync::atomic::{Ordering, fence};
 
 use sacnav_shared::{FrameError, FrameHeader, FrameLayout, validate_frame};
 
-use crate::format::{RECORD_SLOTS, UnrollRecord};
+use crate::format::{RECORD_SLOTS, UnrollRecord, is_live};
 use crate::store_map::StoreMap;
 
 /// What one record holds.
@@ -15,7 +15,7 @@ pub(crate) enum RecordCheck {
     /// Committed; `bad_frames` of its frames fail their checks.
     Live {
         /// A copy of the record.
-        record: UnrollRecord,
+        record: Box<UnrollRecord>,
         /// Frames that failed.
         bad_frames: u32,
         /// XXH3 over the stored frame headers (which carry the body checksums).
@@ -34,7 +34,9 @@ pub enum StoredFrameError {
     #[error(transparent)]
     Frame(#[from] FrameError),
     /// It is not the frame the record says sits there.
-    #[error("expected collector {collector} episode {episode} step {step}, found collector {found_collector} episode {found_episode} step {found_step}")]
+    #[error(
+        "expected collector {collector} episode {episode} step {step}, found collector {found_collector} episode {found_episode} step {found_step}"
+    )]
     Sequence {
         /// Expected collector.
         collector: u32,
@@ -79,7 +81,7 @@ pub(crate) fn check_stored_frame(
 /// seqlock, so it is safe while the writer runs.
 pub(crate) fn check_record(map: &StoreMap, layout: &FrameLayout, idx: u64) -> RecordCheck {
     let generation = map.record_gen(idx).load(Ordering::Acquire);
-    if generation == 0 || generation % 2 == 1 {
+    if !is_live(generation) {
         return RecordCheck::Dead;
     }
     // SAFETY: idx < record_capacity (callers iterate over the index); the copy may race with the
@@ -88,9 +90,18 @@ pub(crate) fn check_record(map: &StoreMap, layout: &FrameLayout, idx: u64) -> Re
     let g = map.geometry();
     let max = (g.max_unroll as usize).min(RECORD_SLOTS);
     let result = if record.len == 0 || record.len as usize > max {
-        RecordCheck::Malformed(format!("record {idx}: length {} outside 1..={max}", record.len))
-    } else if let Some(s) = record.slots[..record.len as usize].iter().find(|&&s| u64::from(s) >= g.total_slots()) {
-        RecordCheck::Malformed(format!("record {idx}: slot {s} beyond the {} slots", g.total_slots()))
+        RecordCheck::Malformed(format!(
+            "record {idx}: length {} outside 1..={max}",
+            record.len
+        ))
+    } else if let Some(s) = record.slots[..record.len as usize]
+        .iter()
+        .find(|&&s| u64::from(s) >= g.total_slots())
+    {
+        RecordCheck::Malformed(format!(
+            "record {idx}: slot {s} beyond the {} slots",
+            g.total_slots()
+        ))
     } else {
         // u64 storage keeps the float views of the body aligned.
         let mut storage = vec![0u64; g.slot_bytes as usize / 8];
@@ -100,15 +111,25 @@ pub(crate) fn check_record(map: &StoreMap, layout: &FrameLayout, idx: u64) -> Re
         for (i, &slot) in record.slots[..record.len as usize].iter().enumerate() {
             // SAFETY: slot < total_slots (checked above), and the slot holds slot_bytes bytes.
             unsafe {
-                std::ptr::copy_nonoverlapping(map.slot_ptr(u64::from(slot)), frame.as_mut_ptr(), frame.len());
+                std::ptr::copy_nonoverlapping(
+                    map.slot_ptr(u64::from(slot)),
+                    frame.as_mut_ptr(),
+                    frame.len(),
+                );
             }
             digest.update(&frame[..FrameHeader::SIZE]);
             let step = record.first_step.wrapping_add(i as u32);
-            if check_stored_frame(layout, &frame, record.collector_id, record.episode_id, step).is_err() {
+            if check_stored_frame(layout, frame, record.collector_id, record.episode_id, step)
+                .is_err()
+            {
                 bad += 1;
             }
         }
-        RecordCheck::Live { record, bad_frames: bad, digest: digest.digest() }
+        RecordCheck::Live {
+            record: Box::new(record),
+            bad_frames: bad,
+            digest: digest.digest(),
+        }
     };
     fence(Ordering::Acquire);
     if map.record_gen(idx).load(Ordering::Relaxed) != generation {

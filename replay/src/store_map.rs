@@ -8,8 +8,8 @@ use memmap2::{Mmap, MmapMut, MmapOptions};
 use sacnav_shared::{Config, FrameLayout, LayoutConfig, StorageKind};
 
 use crate::format::{
-    FORMAT_VERSION, HEADER_BYTES, INDEX_FILE, INDEX_MAGIC, IndexHeader, LAYOUT_DESC_BYTES, RECORD_BYTES,
-    RECORD_GEN, SHARD_MAGIC, ShardHeader, UnrollRecord, shard_file,
+    FORMAT_VERSION, HEADER_BYTES, INDEX_FILE, INDEX_MAGIC, IndexHeader, LAYOUT_DESC_BYTES,
+    RECORD_BYTES, RECORD_GEN, SHARD_MAGIC, ShardHeader, UnrollRecord, shard_file,
 };
 
 /// Why a store could not be opened or created.
@@ -24,7 +24,9 @@ pub enum StoreOpenError {
         source: std::io::Error,
     },
     /// Space for the shards could not be reserved.
-    #[error("{path}: cannot reserve {bytes} bytes ({source}); free space or lower replay.capacity_mib")]
+    #[error(
+        "{path}: cannot reserve {bytes} bytes ({source}); free space or lower replay.capacity_mib"
+    )]
     NoSpace {
         /// The file.
         path: PathBuf,
@@ -42,7 +44,9 @@ pub enum StoreOpenError {
         reason: String,
     },
     /// The store was written with other settings.
-    #[error("store in {dir} has {field} = {stored}, the configuration asks for {configured}; use another run directory or remove this one")]
+    #[error(
+        "store in {dir} has {field} = {stored}, the configuration asks for {configured}; use another run directory or remove this one"
+    )]
     Mismatch {
         /// The store directory.
         dir: PathBuf,
@@ -59,7 +63,10 @@ pub enum StoreOpenError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> StoreOpenError + '_ {
-    move |source| StoreOpenError::Io { path: path.to_path_buf(), source }
+    move |source| StoreOpenError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// The fixed shape of a store, derived from the configuration.
@@ -147,8 +154,10 @@ impl StoreGeometry {
         let l = &self.layout;
         h.layout_width = l.width;
         h.layout_height = l.height;
-        h.layout_modalities =
-            u32::from(l.rgb) | u32::from(l.depth) << 1 | u32::from(l.mask) << 2 | u32::from(l.lidar) << 3;
+        h.layout_modalities = u32::from(l.rgb)
+            | u32::from(l.depth) << 1
+            | u32::from(l.mask) << 2
+            | u32::from(l.lidar) << 3;
         h.slot_bytes = self.slot_bytes;
         h.slots_per_shard = self.slots_per_shard;
         h.shard_count = self.shard_count;
@@ -189,11 +198,27 @@ impl StoreGeometry {
             ));
         }
         let pairs = [
-            ("replay.shard_count", u64::from(self.shard_count), u64::from(wanted.shard_count)),
-            ("slots per shard (replay.capacity_mib)", self.slots_per_shard, wanted.slots_per_shard),
-            ("replay.max_unroll", u64::from(self.max_unroll), u64::from(wanted.max_unroll)),
+            (
+                "replay.shard_count",
+                u64::from(self.shard_count),
+                u64::from(wanted.shard_count),
+            ),
+            (
+                "slots per shard (replay.capacity_mib)",
+                self.slots_per_shard,
+                wanted.slots_per_shard,
+            ),
+            (
+                "replay.max_unroll",
+                u64::from(self.max_unroll),
+                u64::from(wanted.max_unroll),
+            ),
             ("slot bytes", self.slot_bytes, wanted.slot_bytes),
-            ("index records", self.record_capacity, wanted.record_capacity),
+            (
+                "index records",
+                self.record_capacity,
+                wanted.record_capacity,
+            ),
         ];
         pairs
             .into_iter()
@@ -250,7 +275,8 @@ pub fn existing_shard_dir(run_dir: &Path) -> Result<PathBuf, StoreOpenError> {
     let dir = run_dir.join("shards");
     if dir.join(INDEX_FILE).is_file() {
         Ok(dir)
-    } else if dir.join(INDEX_FILE).exists() || dir.is_dir() || dir.is_symlink() || run_dir.is_dir() {
+    } else if dir.join(INDEX_FILE).exists() || dir.is_dir() || dir.is_symlink() || run_dir.is_dir()
+    {
         Err(StoreOpenError::Missing(run_dir.to_path_buf()))
     } else {
         Err(StoreOpenError::Io {
@@ -293,7 +319,10 @@ pub(crate) struct StoreMap {
 
 impl std::fmt::Debug for StoreMap {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StoreMap").field("dir", &self.dir).field("geometry", &self.geometry).finish()
+        f.debug_struct("StoreMap")
+            .field("dir", &self.dir)
+            .field("geometry", &self.geometry)
+            .finish()
     }
 }
 
@@ -352,22 +381,36 @@ fn map_ro(path: &Path) -> Result<Mmap, StoreOpenError> {
 
 fn read_index_header(path: &Path, bytes: &[u8]) -> Result<IndexHeader, StoreOpenError> {
     if bytes.len() < HEADER_BYTES {
-        return Err(StoreOpenError::NotAStore { path: path.to_path_buf(), reason: "too short".into() });
+        return Err(StoreOpenError::NotAStore {
+            path: path.to_path_buf(),
+            reason: "too short".into(),
+        });
     }
     let h: IndexHeader = bytemuck::pod_read_unaligned(&bytes[..size_of::<IndexHeader>()]);
     if h.magic != INDEX_MAGIC {
-        return Err(StoreOpenError::NotAStore { path: path.to_path_buf(), reason: "bad magic".into() });
+        return Err(StoreOpenError::NotAStore {
+            path: path.to_path_buf(),
+            reason: "bad magic".into(),
+        });
     }
     if h.format_version != FORMAT_VERSION || h.record_bytes as usize != RECORD_BYTES {
         return Err(StoreOpenError::NotAStore {
             path: path.to_path_buf(),
-            reason: format!("format version {} (this build reads {FORMAT_VERSION})", h.format_version),
+            reason: format!(
+                "format version {} (this build reads {FORMAT_VERSION})",
+                h.format_version
+            ),
         });
     }
     Ok(h)
 }
 
-fn check_shard_header(path: &Path, bytes: &[u8], g: &StoreGeometry, i: u32) -> Result<(), StoreOpenError> {
+fn check_shard_header(
+    path: &Path,
+    bytes: &[u8],
+    g: &StoreGeometry,
+    i: u32,
+) -> Result<(), StoreOpenError> {
     let h: ShardHeader = bytemuck::pod_read_unaligned(&bytes[..size_of::<ShardHeader>()]);
     let expected = g.shard_header(i);
     if bytemuck::bytes_of(&h) != bytemuck::bytes_of(&expected) {
@@ -382,13 +425,22 @@ fn check_shard_header(path: &Path, bytes: &[u8], g: &StoreGeometry, i: u32) -> R
 impl StoreMap {
     /// Opens the store in `dir` for writing, creating it if absent. Returns the map and whether
     /// it already existed.
-    pub(crate) fn open_rw(dir: &Path, wanted: &StoreGeometry) -> Result<(Self, bool), StoreOpenError> {
+    pub(crate) fn open_rw(
+        dir: &Path,
+        wanted: &StoreGeometry,
+    ) -> Result<(Self, bool), StoreOpenError> {
         let index_path = dir.join(INDEX_FILE);
         let existed = index_path.exists();
         let mut regions = Vec::new();
         let mut index_map;
         if existed {
-            index_map = map_rw(&index_path, std::fs::metadata(&index_path).map_err(io_err(&index_path))?.len(), false)?;
+            index_map = map_rw(
+                &index_path,
+                std::fs::metadata(&index_path)
+                    .map_err(io_err(&index_path))?
+                    .len(),
+                false,
+            )?;
             let h = read_index_header(&index_path, &index_map)?;
             let stored = StoreGeometry::from_index_header(&h);
             if let Some(err) = stored.mismatch(wanted, dir) {
@@ -397,7 +449,11 @@ impl StoreMap {
             if index_map.len() as u64 != wanted.index_bytes() {
                 return Err(StoreOpenError::NotAStore {
                     path: index_path,
-                    reason: format!("size {} bytes, expected {}", index_map.len(), wanted.index_bytes()),
+                    reason: format!(
+                        "size {} bytes, expected {}",
+                        index_map.len(),
+                        wanted.index_bytes()
+                    ),
                 });
             }
         } else {
@@ -433,7 +489,14 @@ impl StoreMap {
             path: dir.to_path_buf(),
             reason: format!("layout is invalid: {e}"),
         })?;
-        let map = Self { geometry: wanted.clone(), layout, dir: dir.to_path_buf(), index, shards, _regions: regions };
+        let map = Self {
+            geometry: wanted.clone(),
+            layout,
+            dir: dir.to_path_buf(),
+            index,
+            shards,
+            _regions: regions,
+        };
         Ok((map, existed))
     }
 
@@ -447,7 +510,9 @@ impl StoreMap {
             path: index_path.clone(),
             reason: format!("stored layout is invalid: {e}"),
         })?;
-        if layout.hash() != geometry.layout_hash || layout.frame_bytes() as u64 != geometry.slot_bytes {
+        if layout.hash() != geometry.layout_hash
+            || layout.frame_bytes() as u64 != geometry.slot_bytes
+        {
             return Err(StoreOpenError::NotAStore {
                 path: index_path,
                 reason: format!(
@@ -460,7 +525,11 @@ impl StoreMap {
         if index_map.len() as u64 != geometry.index_bytes() {
             return Err(StoreOpenError::NotAStore {
                 path: index_path,
-                reason: format!("size {} bytes, expected {}", index_map.len(), geometry.index_bytes()),
+                reason: format!(
+                    "size {} bytes, expected {}",
+                    index_map.len(),
+                    geometry.index_bytes()
+                ),
             });
         }
         let mut regions = Vec::new();
@@ -473,14 +542,25 @@ impl StoreMap {
             if map.len() as u64 != geometry.shard_bytes() {
                 return Err(StoreOpenError::NotAStore {
                     path,
-                    reason: format!("size {} bytes, expected {}", map.len(), geometry.shard_bytes()),
+                    reason: format!(
+                        "size {} bytes, expected {}",
+                        map.len(),
+                        geometry.shard_bytes()
+                    ),
                 });
             }
             check_shard_header(&path, &map, &geometry, i)?;
             shards.push(map.as_ptr() as *mut u8);
             regions.push(Region::Ro(map));
         }
-        Ok(Self { geometry, layout, dir: dir.to_path_buf(), index, shards, _regions: regions })
+        Ok(Self {
+            geometry,
+            layout,
+            dir: dir.to_path_buf(),
+            index,
+            shards,
+            _regions: regions,
+        })
     }
 
     pub(crate) fn geometry(&self) -> &StoreGeometry {
@@ -493,7 +573,7 @@ impl StoreMap {
 
     /// The atomic u64 at byte `offset` of the index header.
     pub(crate) fn header_atomic(&self, offset: usize) -> &AtomicU64 {
-        debug_assert!(offset % 8 == 0 && offset + 8 <= size_of::<IndexHeader>());
+        debug_assert!(offset.is_multiple_of(8) && offset + 8 <= size_of::<IndexHeader>());
         // SAFETY: the mapping is page-aligned and outlives `&self`; `offset` is 8-aligned inside
         // the header; every process accesses these fields atomically only.
         unsafe { AtomicU64::from_ptr(self.index.add(offset) as *mut u64) }
@@ -510,7 +590,9 @@ impl StoreMap {
     pub(crate) fn record_gen(&self, idx: u64) -> &AtomicU64 {
         // SAFETY: records are 512-byte aligned within a page-aligned mapping; the generation
         // word is accessed atomically by every process.
-        unsafe { AtomicU64::from_ptr((self.record_ptr(idx) as *mut u8).add(RECORD_GEN) as *mut u64) }
+        unsafe {
+            AtomicU64::from_ptr((self.record_ptr(idx) as *mut u8).add(RECORD_GEN) as *mut u64)
+        }
     }
 
     /// Pointer to the first byte of global slot `slot` (`< total_slots`).

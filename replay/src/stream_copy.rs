@@ -19,7 +19,6 @@ pub(crate) unsafe fn copy_streaming(dst: *mut u8, src: *const u8, len: usize) {
             unsafe { stream_avx2(dst, src, len) };
             return;
         }
-
     }
     // SAFETY: the caller's contract.
     unsafe { std::ptr::copy_nonoverlapping(src, dst, len) };
@@ -28,9 +27,9 @@ pub(crate) unsafe fn copy_streaming(dst: *mut u8, src: *const u8, len: usize) {
 /// Orders every earlier store, streaming ones included, before every later store.
 pub(crate) fn store_fence() {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: sfence has no preconditions; SSE is part of the x86-64 baseline.
-    unsafe {
-        std::arch::x86_64::_mm_sfence();
+    {
+        // SAFETY: sfence has no preconditions; SSE is part of the x86-64 baseline.
+        unsafe { std::arch::x86_64::_mm_sfence() };
     }
     std::sync::atomic::fence(std::sync::atomic::Ordering::SeqCst);
 }
@@ -40,7 +39,7 @@ pub(crate) fn store_fence() {
 unsafe fn stream_avx2(dst: *mut u8, src: *const u8, len: usize) {
     use std::arch::x86_64::{__m256i, _mm256_loadu_si256, _mm256_stream_si256};
     let mut i = 0;
-    // SAFETY (whole function): i + 32 * k <= len for every access, `dst + i` stays 32-byte
+    // SAFETY: in the whole block, i + 32 * k <= len for every access, `dst + i` stays 32-byte
     // aligned because `dst` is and i advances in multiples of 32, and the caller guarantees
     // both ranges are valid and disjoint.
     unsafe {
@@ -75,12 +74,24 @@ mod tests {
         let src: Vec<u8> = (0..5000u32).map(|i| (i * 7 + 3) as u8).collect();
         let mut storage = vec![0u64; 800];
         let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
-        for (offset, len) in [(0, 0), (0, 31), (0, 32), (0, 4000), (32, 4097), (8, 1000), (3, 129)] {
+        for (offset, len) in [
+            (0, 0),
+            (0, 31),
+            (0, 32),
+            (0, 4000),
+            (32, 4097),
+            (8, 1000),
+            (3, 129),
+        ] {
             dst.fill(0xEE);
             // SAFETY: both ranges are in bounds and disjoint.
             unsafe { copy_streaming(dst.as_mut_ptr().add(offset), src.as_ptr().add(5), len) };
             store_fence();
-            assert_eq!(&dst[offset..offset + len], &src[5..5 + len], "offset {offset} len {len}");
+            assert_eq!(
+                &dst[offset..offset + len],
+                &src[5..5 + len],
+                "offset {offset} len {len}"
+            );
             assert!(dst[offset + len..].iter().all(|&b| b == 0xEE));
         }
     }

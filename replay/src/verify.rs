@@ -55,7 +55,9 @@ pub fn verify_run_dir(run_dir: &Path) -> Result<VerifyReport, StoreOpenError> {
                 report.bad_records += 1;
                 note(&mut report, text);
             }
-            RecordCheck::Live { record, bad_frames, .. } => {
+            RecordCheck::Live {
+                record, bad_frames, ..
+            } => {
                 report.unrolls += 1;
                 report.frames += u64::from(record.len);
                 report.bad_frames += u64::from(bad_frames);
@@ -78,7 +80,10 @@ pub fn verify_run_dir(run_dir: &Path) -> Result<VerifyReport, StoreOpenError> {
                 }
                 if shared {
                     report.bad_records += 1;
-                    note(&mut report, format!("record {idx} shares a slot with another live record"));
+                    note(
+                        &mut report,
+                        format!("record {idx} shares a slot with another live record"),
+                    );
                 }
             }
         }
@@ -114,7 +119,12 @@ pub fn committed_unrolls(run_dir: &Path) -> Result<Vec<UnrollSummary>, StoreOpen
     let layout = map.layout().clone();
     let mut out = Vec::new();
     for idx in 0..map.geometry().record_capacity {
-        if let RecordCheck::Live { record, bad_frames, digest } = check_record(&map, &layout, idx) {
+        if let RecordCheck::Live {
+            record,
+            bad_frames,
+            digest,
+        } = check_record(&map, &layout, idx)
+        {
             out.push(UnrollSummary {
                 seq: record.seq,
                 collector_id: record.collector_id,

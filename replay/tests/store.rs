@@ -8,7 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use sacnav_collector::SyntheticFrames;
 use sacnav_replay::format::UnrollFlags;
-use sacnav_replay::{CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir};
+use sacnav_replay::{
+    CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir,
+};
 use sacnav_shared::{Config, FrameHeader, body_checksum};
 
 fn config(capacity_mib: u64, width: u32) -> Config {
@@ -22,7 +24,13 @@ fn config(capacity_mib: u64, width: u32) -> Config {
 }
 
 /// Writes an unroll of `len` synthetic frames of (collector, episode) from `first_step`.
-fn push_unroll(store: &mut ShardStore, collector: u32, episode: u64, first_step: u32, len: u32) -> OpenUnroll {
+fn push_unroll(
+    store: &mut ShardStore,
+    collector: u32,
+    episode: u64,
+    first_step: u32,
+    len: u32,
+) -> OpenUnroll {
     let layout = store.layout().clone();
     let mut storage = vec![0u64; layout.body_bytes() / 8];
     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
@@ -38,7 +46,9 @@ fn push_unroll(store: &mut ShardStore, collector: u32, episode: u64, first_step:
 
 fn commit(store: &mut ShardStore, collector: u32, episode: u64, len: u32) -> u64 {
     let u = push_unroll(store, collector, episode, 0, len);
-    store.commit(u, UnrollFlags::EPISODE_END).expect("non-empty")
+    store
+        .commit(u, UnrollFlags::EPISODE_END)
+        .expect("non-empty")
 }
 
 /// Checks that every valid step of every crop is the frame its provenance names.
@@ -52,8 +62,19 @@ fn assert_crops_intact(batch: &CropBatch, layout: &sacnav_shared::FrameLayout) {
                 continue;
             }
             let h = batch.headers[i];
-            assert_eq!((h.collector_id, h.episode_id, h.step), (info.collector_id, info.episode_id, info.first_step + t as u32));
-            assert_eq!(body_checksum(&batch.body_of(layout, b, t)), h.body_checksum, "torn frame in crop {info:?}");
+            assert_eq!(
+                (h.collector_id, h.episode_id, h.step),
+                (
+                    info.collector_id,
+                    info.episode_id,
+                    info.first_step + t as u32
+                )
+            );
+            assert_eq!(
+                body_checksum(&batch.body_of(layout, b, t)),
+                h.body_checksum,
+                "torn frame in crop {info:?}"
+            );
         }
     }
 }
@@ -66,7 +87,11 @@ fn crops_are_uniform_over_positions_and_short_unrolls_are_padded() {
     assert!(!rec.existed);
     // Positions for T = 20: 1, 21, 81, 1 (the last padded).
     let lens = [20u32, 40, 100, 5];
-    let seqs: Vec<u64> = lens.iter().enumerate().map(|(i, &l)| commit(&mut store, 1, i as u64, l)).collect();
+    let seqs: Vec<u64> = lens
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| commit(&mut store, 1, i as u64, l))
+        .collect();
     let mut sampler = CropSampler::open(dir.path(), Some(&cfg.layout), 3).expect("sampler");
     let mut batch = CropBatch::new(&cfg.layout, 64, 20);
     let mut per_unroll: HashMap<u64, u64> = HashMap::new();
@@ -94,11 +119,17 @@ fn crops_are_uniform_over_positions_and_short_unrolls_are_padded() {
         let got = *per_unroll.get(seq).unwrap_or(&0) as f64;
         // Binomial standard deviation, with a 5-sigma band.
         let sd = (expected * (1.0 - positions / 104.0)).sqrt();
-        assert!((got - expected).abs() < 5.0 * sd + 1.0, "unroll {seq}: {got} crops, expected {expected:.0}");
+        assert!(
+            (got - expected).abs() < 5.0 * sd + 1.0,
+            "unroll {seq}: {got} crops, expected {expected:.0}"
+        );
     }
     let mean = offsets.iter().sum::<u64>() as f64 / 81.0;
     for (o, &count) in offsets.iter().enumerate() {
-        assert!((count as f64 - mean).abs() < 5.0 * mean.sqrt() + 1.0, "offset {o}: {count} vs mean {mean:.0}");
+        assert!(
+            (count as f64 - mean).abs() < 5.0 * mean.sqrt() + 1.0,
+            "offset {o}: {count} vs mean {mean:.0}"
+        );
     }
     // The padded positions of the short unroll are zero.
     let b = batch.crops.iter().position(|c| c.seq == seqs[3]);
@@ -130,7 +161,12 @@ fn eviction_removes_the_oldest_unrolls_first() {
     let first = live.first().expect("some live").seq;
     assert_eq!(live.last().map(|u| u.seq), Some(committed - 1));
     assert_eq!(live.len() as u64, committed - first);
-    assert!(live.len() as u64 >= total / 37 - 2, "{} live of {} slots", live.len(), total);
+    assert!(
+        live.len() as u64 >= total / 37 - 2,
+        "{} live of {} slots",
+        live.len(),
+        total
+    );
     let report = verify_run_dir(dir.path()).expect("verify");
     assert!(report.is_clean(), "{report:?}");
     assert_eq!(report.frames, store.live_frames());
@@ -161,13 +197,21 @@ fn reopening_recovers_committed_unrolls_and_drops_open_ones() {
     }
     let (mut store, rec) = ShardStore::open(dir.path(), &cfg).expect("reopen");
     assert!(rec.existed);
-    assert_eq!((rec.unrolls, rec.frames, rec.discarded), (5, 10 + 17 + 24 + 31 + 38, 0));
+    assert_eq!(
+        (rec.unrolls, rec.frames, rec.discarded),
+        (5, 10 + 17 + 24 + 31 + 38, 0)
+    );
     assert_eq!(committed_unrolls(dir.path()).expect("list"), before);
     // New commits continue the sequence and never reuse a live unroll's slots.
     let seq = commit(&mut store, 2, 100, 50);
     assert_eq!(seq, 5);
     assert!(verify_run_dir(dir.path()).expect("verify").is_clean());
-    assert!(committed_unrolls(dir.path()).expect("list").iter().all(|u| u.episode_id != 99));
+    assert!(
+        committed_unrolls(dir.path())
+            .expect("list")
+            .iter()
+            .all(|u| u.episode_id != 99)
+    );
 }
 
 fn corrupt_first_frame_of(dir: &Path, cfg: &Config) {
@@ -211,7 +255,8 @@ fn a_store_refuses_another_layout_and_a_second_writer() {
     let err = ShardStore::open(dir.path(), &config(8, 32)).expect_err("other layout");
     let text = err.to_string();
     assert!(text.contains("16x16") && text.contains("32x32"), "{text}");
-    let err = CropSampler::open(dir.path(), Some(&config(8, 32).layout), 1).expect_err("sampler layout");
+    let err =
+        CropSampler::open(dir.path(), Some(&config(8, 32).layout), 1).expect_err("sampler layout");
     assert!(err.to_string().contains("32x32"), "{err}");
 }
 
@@ -247,5 +292,8 @@ fn crops_read_during_overwrites_are_never_torn() {
     let stats = sampler.stats();
     let evicted = writer.join().expect("writer");
     assert!(evicted > 100, "writer evicted only {evicted} unrolls");
-    assert!(stats.torn >= 50, "overwrites during a copy were never seen: {stats:?}");
+    assert!(
+        stats.torn >= 50,
+        "overwrites during a copy were never seen: {stats:?}"
+    );
 }

@@ -101,7 +101,11 @@ pub struct RawCollectorConfig {
 
 impl Default for RawCollectorConfig {
     fn default() -> Self {
-        Self { episode_len_min: 5, episode_len_max: 250, send_timeout_ms: 2000 }
+        Self {
+            episode_len_min: 5,
+            episode_len_max: 250,
+            send_timeout_ms: 2000,
+        }
     }
 }
 
@@ -117,7 +121,10 @@ pub struct RawSamplerConfig {
 
 impl Default for RawSamplerConfig {
     fn default() -> Self {
-        Self { crop_len: 20, batch: 32 }
+        Self {
+            crop_len: 20,
+            batch: 32,
+        }
     }
 }
 
@@ -217,22 +224,32 @@ pub struct Config {
 }
 
 fn field_err(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
-    ConfigError::Field { field, value: value.to_string(), reason: reason.into() }
+    ConfigError::Field {
+        field,
+        value: value.to_string(),
+        reason: reason.into(),
+    }
 }
 
 impl Config {
     /// Reads and checks `path`, or the defaults when `path` is `None`.
     pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
-        let Some(path) = path else { return Self::from_raw(RawConfig::default()) };
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Read { path: path.display().to_string(), source })?;
+        let Some(path) = path else {
+            return Self::from_raw(RawConfig::default());
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses and checks TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let raw: RawConfig = toml::from_str(text)
-            .map_err(|e| ConfigError::Parse { path: origin.to_string(), message: e.to_string() })?;
+        let raw: RawConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
         Self::from_raw(raw)
     }
 
@@ -241,7 +258,11 @@ impl Config {
         let layout = FrameLayout::new(&raw.layout)?;
         let r = &raw.replay;
         if r.shard_count == 0 || r.shard_count > 4096 {
-            return Err(field_err("replay.shard_count", r.shard_count, "must be within 1..=4096"));
+            return Err(field_err(
+                "replay.shard_count",
+                r.shard_count,
+                "must be within 1..=4096",
+            ));
         }
         if r.max_unroll == 0 || r.max_unroll > MAX_UNROLL_LIMIT {
             return Err(field_err(
@@ -251,7 +272,11 @@ impl Config {
             ));
         }
         if r.max_collectors == 0 || r.max_collectors > 4096 {
-            return Err(field_err("replay.max_collectors", r.max_collectors, "must be within 1..=4096"));
+            return Err(field_err(
+                "replay.max_collectors",
+                r.max_collectors,
+                "must be within 1..=4096",
+            ));
         }
         if r.subscriber_buffer == 0 || r.subscriber_buffer > 4096 {
             return Err(field_err(
@@ -268,10 +293,13 @@ impl Config {
             ));
         }
         let slot_bytes = layout.frame_bytes() as u64;
-        let slots_per_shard = r.capacity_mib.saturating_mul(1 << 20) / slot_bytes / u64::from(r.shard_count);
+        let slots_per_shard =
+            r.capacity_mib.saturating_mul(1 << 20) / slot_bytes / u64::from(r.shard_count);
         // Open unrolls pin their slots; the ring must always have room beyond them.
         let needed = 2 * u64::from(r.max_unroll) * u64::from(r.max_collectors);
-        if slots_per_shard * u64::from(r.shard_count) < needed || slots_per_shard > u64::from(u32::MAX) {
+        if slots_per_shard * u64::from(r.shard_count) < needed
+            || slots_per_shard > u64::from(u32::MAX)
+        {
             return Err(field_err(
                 "replay.capacity_mib",
                 r.capacity_mib,
@@ -286,11 +314,18 @@ impl Config {
             return Err(field_err(
                 "collector.episode_len_min",
                 c.episode_len_min,
-                format!("must be within 1..=collector.episode_len_max ({})", c.episode_len_max),
+                format!(
+                    "must be within 1..=collector.episode_len_max ({})",
+                    c.episode_len_max
+                ),
             ));
         }
         if c.send_timeout_ms == 0 {
-            return Err(field_err("collector.send_timeout_ms", 0, "must be positive"));
+            return Err(field_err(
+                "collector.send_timeout_ms",
+                0,
+                "must be positive",
+            ));
         }
         let s = &raw.sampler;
         if s.crop_len == 0 || s.crop_len > r.max_unroll {
@@ -301,7 +336,11 @@ impl Config {
             ));
         }
         if s.batch == 0 || s.batch > 65_536 {
-            return Err(field_err("sampler.batch", s.batch, "must be within 1..=65536"));
+            return Err(field_err(
+                "sampler.batch",
+                s.batch,
+                "must be within 1..=65536",
+            ));
         }
         Ok(Self {
             layout,
@@ -319,7 +358,10 @@ impl Config {
                 episode_len_max: c.episode_len_max,
                 send_timeout: std::time::Duration::from_millis(c.send_timeout_ms),
             },
-            sampler: SamplerConfig { crop_len: s.crop_len, batch: s.batch },
+            sampler: SamplerConfig {
+                crop_len: s.crop_len,
+                batch: s.batch,
+            },
             raw,
         })
     }

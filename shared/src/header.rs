@@ -86,6 +86,9 @@ pub struct FrameHeader {
 }
 
 const _: () = assert!(size_of::<FrameHeader>() == FrameHeader::SIZE);
+const _: () = assert!(core::mem::offset_of!(FrameHeader, episode_id) == 24);
+const _: () = assert!(core::mem::offset_of!(FrameHeader, pose) == 64);
+const _: () = assert!(core::mem::offset_of!(FrameHeader, body_checksum) == 80);
 
 impl Default for FrameHeader {
     /// All zero (no magic): a header not yet written.

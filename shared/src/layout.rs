@@ -32,7 +32,12 @@ pub enum Modality {
 
 impl Modality {
     /// Every modality, in body order.
-    pub const ALL: [Modality; 4] = [Modality::Rgb, Modality::Depth, Modality::Mask, Modality::Lidar];
+    pub const ALL: [Modality; 4] = [
+        Modality::Rgb,
+        Modality::Depth,
+        Modality::Mask,
+        Modality::Lidar,
+    ];
 
     /// Short lowercase name.
     pub fn name(self) -> &'static str {
@@ -65,7 +70,14 @@ pub struct LayoutConfig {
 
 impl Default for LayoutConfig {
     fn default() -> Self {
-        Self { width: 64, height: 64, rgb: true, depth: true, mask: true, lidar: true }
+        Self {
+            width: 64,
+            height: 64,
+            rgb: true,
+            depth: true,
+            mask: true,
+            lidar: true,
+        }
     }
 }
 
@@ -122,7 +134,12 @@ impl FrameLayout {
             }
         }
         let body_bytes = offset.max(ALIGN);
-        let mut layout = Self { config: config.clone(), ranges, body_bytes, hash: 0 };
+        let mut layout = Self {
+            config: config.clone(),
+            ranges,
+            body_bytes,
+            hash: 0,
+        };
         layout.hash = xxhash_rust::xxh3::xxh3_64(layout.describe().as_bytes());
         Ok(layout)
     }
@@ -217,9 +234,17 @@ mod tests {
     #[test]
     fn resolution_and_modalities_change_the_hash() {
         let a = FrameLayout::new(&LayoutConfig::default()).unwrap();
-        let b = FrameLayout::new(&LayoutConfig { width: 128, height: 128, ..Default::default() })
-            .unwrap();
-        let c = FrameLayout::new(&LayoutConfig { rgb: false, ..Default::default() }).unwrap();
+        let b = FrameLayout::new(&LayoutConfig {
+            width: 128,
+            height: 128,
+            ..Default::default()
+        })
+        .unwrap();
+        let c = FrameLayout::new(&LayoutConfig {
+            rgb: false,
+            ..Default::default()
+        })
+        .unwrap();
         assert_ne!(a.hash(), b.hash());
         assert_ne!(a.hash(), c.hash());
         assert!(c.range(Modality::Rgb).is_none());
@@ -228,7 +253,11 @@ mod tests {
 
     #[test]
     fn zero_width_is_refused_with_the_field_name() {
-        let err = FrameLayout::new(&LayoutConfig { width: 0, ..Default::default() }).unwrap_err();
+        let err = FrameLayout::new(&LayoutConfig {
+            width: 0,
+            ..Default::default()
+        })
+        .unwrap_err();
         assert!(err.to_string().contains("layout.width"), "{err}");
     }
 }

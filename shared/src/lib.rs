@@ -22,6 +22,8 @@
 //! assert!(sacnav_shared::validate_frame(&layout, 3, header, body).is_ok());
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 mod checksum;
 mod config;
 mod header;
@@ -37,7 +39,7 @@ pub use config::{
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
-pub use layout::{FrameLayout, LayoutConfig, LayoutError, LIDAR_RAYS, Modality};
+pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use rng::SplitMix64;
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
 pub use validate::{FrameError, validate_frame};

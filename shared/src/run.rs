@@ -60,14 +60,17 @@ pub struct RunIpc {
 impl RunIpc {
     /// The setup for the run in `dir` (which must exist).
     pub fn for_dir(dir: &Path) -> Result<Self, RunIpcError> {
-        let canonical = dir
-            .canonicalize()
-            .map_err(|source| RunIpcError::Dir { dir: dir.display().to_string(), source })?;
+        let canonical = dir.canonicalize().map_err(|source| RunIpcError::Dir {
+            dir: dir.display().to_string(),
+            source,
+        })?;
         let hash = xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes());
         let prefix = format!("snv{:012x}_", hash & 0xFFFF_FFFF_FFFF);
         let mut config = iceoryx2::config::Config::default();
-        config.global.prefix = FileName::new(prefix.as_bytes())
-            .map_err(|e| RunIpcError::Ipc { what: "prefix".into(), message: format!("{e:?}") })?;
+        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| RunIpcError::Ipc {
+            what: "prefix".into(),
+            message: format!("{e:?}"),
+        })?;
         Ok(Self { prefix, config })
     }
 
@@ -83,14 +86,19 @@ impl RunIpc {
 
     /// A node of this run named `name`. SIGINT/SIGTERM are left to the caller.
     pub fn node(&self, name: &str) -> Result<Node<ipc::Service>, RunIpcError> {
-        let node_name = NodeName::new(name)
-            .map_err(|e| RunIpcError::Ipc { what: format!("node name {name}"), message: format!("{e:?}") })?;
+        let node_name = NodeName::new(name).map_err(|e| RunIpcError::Ipc {
+            what: format!("node name {name}"),
+            message: format!("{e:?}"),
+        })?;
         NodeBuilder::new()
             .config(&self.config)
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
-            .map_err(|e| RunIpcError::Ipc { what: format!("create node {name}"), message: format!("{e:?}") })
+            .map_err(|e| RunIpcError::Ipc {
+                what: format!("create node {name}"),
+                message: format!("{e:?}"),
+            })
     }
 
     /// The service name of collector `id`'s frames.
@@ -111,8 +119,10 @@ impl RunIpc {
         config: &Config,
     ) -> Result<FrameService, RunIpcError> {
         let name = Self::frames_service_name(id);
-        let service_name = ServiceName::new(&name)
-            .map_err(|e| RunIpcError::Ipc { what: format!("service name {name}"), message: format!("{e:?}") })?;
+        let service_name = ServiceName::new(&name).map_err(|e| RunIpcError::Ipc {
+            what: format!("service name {name}"),
+            message: format!("{e:?}"),
+        })?;
         let buffer = config.replay.subscriber_buffer as usize;
         node.service_builder(&service_name)
             .publish_subscribe::<[u8]>()
@@ -133,9 +143,14 @@ impl RunIpc {
     }
 
     /// Opens (or creates) the run's wake-up event service.
-    pub fn wake_service(node: &Node<ipc::Service>, config: &Config) -> Result<WakeService, RunIpcError> {
-        let service_name = ServiceName::new(WAKE_SERVICE)
-            .map_err(|e| RunIpcError::Ipc { what: "wake service name".into(), message: format!("{e:?}") })?;
+    pub fn wake_service(
+        node: &Node<ipc::Service>,
+        config: &Config,
+    ) -> Result<WakeService, RunIpcError> {
+        let service_name = ServiceName::new(WAKE_SERVICE).map_err(|e| RunIpcError::Ipc {
+            what: "wake service name".into(),
+            message: format!("{e:?}"),
+        })?;
         let ports = 2 * config.replay.max_collectors as usize + 8;
         node.service_builder(&service_name)
             .event()
@@ -163,7 +178,9 @@ impl RunIpc {
         let root = PathBuf::from(self.config.global.root_path().to_string());
         let mut dirs = vec![PathBuf::from(SHM_DIR), root];
         while let Some(dir) = dirs.pop() {
-            let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
             for entry in entries.flatten() {
                 let path = entry.path();
                 let name = entry.file_name();

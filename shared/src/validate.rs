@@ -76,7 +76,9 @@ pub fn validate_frame(
     body: &[u8],
 ) -> Result<(), FrameError> {
     if header.magic != FrameHeader::MAGIC {
-        return Err(FrameError::Magic { found: header.magic });
+        return Err(FrameError::Magic {
+            found: header.magic,
+        });
     }
     if header.layout_version != FrameLayout::VERSION || header.layout_hash != layout.hash() {
         return Err(FrameError::Layout {
@@ -86,10 +88,16 @@ pub fn validate_frame(
         });
     }
     if body.len() != layout.body_bytes() {
-        return Err(FrameError::BodyLength { found: body.len(), expected: layout.body_bytes() });
+        return Err(FrameError::BodyLength {
+            found: body.len(),
+            expected: layout.body_bytes(),
+        });
     }
     if header.collector_id != collector_id {
-        return Err(FrameError::CollectorId { found: header.collector_id, expected: collector_id });
+        return Err(FrameError::CollectorId {
+            found: header.collector_id,
+            expected: collector_id,
+        });
     }
     if header.goal_class >= NUM_GOAL_CLASSES {
         return Err(FrameError::GoalClass(header.goal_class));
@@ -97,14 +105,20 @@ pub fn validate_frame(
     if header.flags & !FrameFlags::ALL != 0
         || (header.has(FrameFlags::EPISODE_START) != (header.step == 0))
     {
-        return Err(FrameError::Flags { flags: header.flags, step: header.step });
+        return Err(FrameError::Flags {
+            flags: header.flags,
+            step: header.step,
+        });
     }
     if !all_finite(&header.floats()) {
         return Err(FrameError::NonFinite("header"));
     }
     let found = body_checksum(body);
     if found != header.body_checksum {
-        return Err(FrameError::Checksum { found, expected: header.body_checksum });
+        return Err(FrameError::Checksum {
+            found,
+            expected: header.body_checksum,
+        });
     }
     for (modality, name) in [(Modality::Depth, "depth"), (Modality::Lidar, "lidar")] {
         if let Some(range) = layout.range(modality) {
@@ -121,7 +135,11 @@ pub fn validate_frame(
 /// the loop vectorises.
 fn all_finite(values: &[f32]) -> bool {
     const EXP: u32 = 0x7F80_0000;
-    values.chunks(64).all(|chunk| chunk.iter().fold(true, |ok, v| ok & (v.to_bits() & EXP != EXP)))
+    values.chunks(64).all(|chunk| {
+        chunk
+            .iter()
+            .fold(true, |ok, v| ok & (v.to_bits() & EXP != EXP))
+    })
 }
 
 #[cfg(test)]
@@ -149,29 +167,50 @@ mod tests {
 
         let mut h = header;
         h.magic ^= 1;
-        assert!(matches!(validate_frame(&layout, 2, &h, &body), Err(FrameError::Magic { .. })));
+        assert!(matches!(
+            validate_frame(&layout, 2, &h, &body),
+            Err(FrameError::Magic { .. })
+        ));
         let mut h = header;
         h.layout_hash ^= 1;
         let err = validate_frame(&layout, 2, &h, &body).unwrap_err();
         assert!(err.to_string().contains("64x64"), "{err}");
-        assert!(matches!(validate_frame(&layout, 3, &header, &body), Err(FrameError::CollectorId { .. })));
+        assert!(matches!(
+            validate_frame(&layout, 3, &header, &body),
+            Err(FrameError::CollectorId { .. })
+        ));
         let mut h = header;
         h.goal_class = 9;
-        assert_eq!(validate_frame(&layout, 2, &h, &body), Err(FrameError::GoalClass(9)));
+        assert_eq!(
+            validate_frame(&layout, 2, &h, &body),
+            Err(FrameError::GoalClass(9))
+        );
         let mut h = header;
         h.step = 4;
-        assert!(matches!(validate_frame(&layout, 2, &h, &body), Err(FrameError::Flags { .. })));
+        assert!(matches!(
+            validate_frame(&layout, 2, &h, &body),
+            Err(FrameError::Flags { .. })
+        ));
         let mut h = header;
         h.reward = f32::NAN;
-        assert_eq!(validate_frame(&layout, 2, &h, &body), Err(FrameError::NonFinite("header")));
+        assert_eq!(
+            validate_frame(&layout, 2, &h, &body),
+            Err(FrameError::NonFinite("header"))
+        );
         let mut b = body.clone();
         b[100] ^= 0x40;
-        assert!(matches!(validate_frame(&layout, 2, &header, &b), Err(FrameError::Checksum { .. })));
+        assert!(matches!(
+            validate_frame(&layout, 2, &header, &b),
+            Err(FrameError::Checksum { .. })
+        ));
         let mut b = body.clone();
         layout.body_mut(&mut b).lidar_mut().unwrap()[7][1] = f32::INFINITY;
         let mut h = header;
         h.body_checksum = body_checksum(&b);
-        assert_eq!(validate_frame(&layout, 2, &h, &b), Err(FrameError::NonFinite("lidar")));
+        assert_eq!(
+            validate_frame(&layout, 2, &h, &b),
+            Err(FrameError::NonFinite("lidar"))
+        );
         assert!(matches!(
             validate_frame(&layout, 2, &header, &body[..64]),
             Err(FrameError::BodyLength { .. })

@@ -11,7 +11,11 @@ pub struct BodyRef<'a> {
 
 impl<'a> BodyRef<'a> {
     pub(crate) fn new(layout: &'a FrameLayout, body: &'a [u8]) -> Self {
-        assert_eq!(body.len(), layout.body_bytes(), "body length does not match the layout");
+        assert_eq!(
+            body.len(),
+            layout.body_bytes(),
+            "body length does not match the layout"
+        );
         Self { layout, body }
     }
 
@@ -49,7 +53,11 @@ pub struct BodyMut<'a> {
 
 impl<'a> BodyMut<'a> {
     pub(crate) fn new(layout: &'a FrameLayout, body: &'a mut [u8]) -> Self {
-        assert_eq!(body.len(), layout.body_bytes(), "body length does not match the layout");
+        assert_eq!(
+            body.len(),
+            layout.body_bytes(),
+            "body length does not match the layout"
+        );
         Self { layout, body }
     }
 
@@ -65,7 +73,8 @@ impl<'a> BodyMut<'a> {
 
     /// Depth in metres, `H × W`.
     pub fn depth_mut(&mut self) -> Option<&mut [f32]> {
-        self.bytes_mut(Modality::Depth).map(bytemuck::cast_slice_mut)
+        self.bytes_mut(Modality::Depth)
+            .map(bytemuck::cast_slice_mut)
     }
 
     /// Goal mask, `H × W`.
@@ -75,7 +84,8 @@ impl<'a> BodyMut<'a> {
 
     /// LiDAR hit points, 222 × (x, y, z).
     pub fn lidar_mut(&mut self) -> Option<&mut [[f32; 3]]> {
-        self.bytes_mut(Modality::Lidar).map(bytemuck::cast_slice_mut)
+        self.bytes_mut(Modality::Lidar)
+            .map(bytemuck::cast_slice_mut)
     }
 
     /// The whole body, padding included.

@@ -15,7 +15,11 @@ pub fn bin(name: &str) -> PathBuf {
         dir.pop();
     }
     let path = dir.join(name);
-    assert!(path.is_file(), "{} is missing: run `cargo build --release --bins` first", path.display());
+    assert!(
+        path.is_file(),
+        "{} is missing: run `cargo build --release --bins` first",
+        path.display()
+    );
     path
 }
 
@@ -29,8 +33,14 @@ pub struct Proc {
 impl Proc {
     /// Starts `command` with stdout captured and stderr inherited.
     pub fn spawn(name: &str, command: &mut Command) -> std::io::Result<Self> {
-        let child = command.stdin(Stdio::null()).stdout(Stdio::piped()).spawn()?;
-        Ok(Self { name: name.to_string(), child: Some(child) })
+        let child = command
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .spawn()?;
+        Ok(Self {
+            name: name.to_string(),
+            child: Some(child),
+        })
     }
 
     /// Process id.
@@ -48,7 +58,9 @@ impl Proc {
 
     /// Whether it is still running.
     pub fn is_running(&mut self) -> bool {
-        self.child.as_mut().is_some_and(|c| matches!(c.try_wait(), Ok(None)))
+        self.child
+            .as_mut()
+            .is_some_and(|c| matches!(c.try_wait(), Ok(None)))
     }
 
     /// Waits up to `timeout` for it to exit, returning its status and stdout.
@@ -58,13 +70,18 @@ impl Proc {
         loop {
             match child.try_wait() {
                 Ok(Some(_)) => break,
-                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+                Ok(None) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(10))
+                }
                 _ => return None,
             }
         }
         let child = self.child.take()?;
         let out = child.wait_with_output().ok()?;
-        Some((out.status, String::from_utf8_lossy(&out.stdout).into_owned()))
+        Some((
+            out.status,
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+        ))
     }
 
     /// SIGTERM, then the exit status and stdout (SIGKILL after `timeout`).

@@ -17,10 +17,10 @@ pub fn wait_for_status(
 ) -> Option<serde_json::Value> {
     let deadline = Instant::now() + timeout;
     loop {
-        if let Some(s) = read_status(dir) {
-            if pred(&s) {
-                return Some(s);
-            }
+        if let Some(s) = read_status(dir)
+            && pred(&s)
+        {
+            return Some(s);
         }
         if Instant::now() >= deadline {
             return None;

@@ -44,7 +44,11 @@ impl Run {
         let config_path = dir.path().join("test-config.toml");
         std::fs::write(&config_path, CONFIG).expect("write config");
         let config = Config::from_toml(CONFIG, "test").expect("config");
-        Self { dir, config_path, config }
+        Self {
+            dir,
+            config_path,
+            config,
+        }
     }
 
     fn path(&self) -> &Path {
@@ -53,7 +57,10 @@ impl Run {
 
     fn replay(&self) -> Proc {
         let mut cmd = Command::new(bin("sacnav-replay"));
-        cmd.args(["run", "--dir"]).arg(self.path()).arg("--config").arg(&self.config_path);
+        cmd.args(["run", "--dir"])
+            .arg(self.path())
+            .arg("--config")
+            .arg(&self.config_path);
         Proc::spawn("replay", &mut cmd).expect("spawn replay")
     }
 
@@ -68,22 +75,35 @@ impl Run {
     }
 
     fn frames(&self) -> u64 {
-        read_status(self.path()).and_then(|s| s["frames"].as_u64()).unwrap_or(0)
+        read_status(self.path())
+            .and_then(|s| s["frames"].as_u64())
+            .unwrap_or(0)
     }
 }
 
 impl Drop for Run {
     fn drop(&mut self) {
-        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(self.path()).status();
+        let _ = Command::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(self.path())
+            .status();
     }
 }
 
 /// Reads crops continuously from another process's store and checks every valid step against
 /// the synthetic frame it must be, byte for byte. Returns (crops checked, torn crops).
-fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBool>, checked: Arc<AtomicU64>) -> std::thread::JoinHandle<u64> {
+fn checking_sampler(
+    dir: std::path::PathBuf,
+    config: Config,
+    stop: Arc<AtomicBool>,
+    checked: Arc<AtomicU64>,
+) -> std::thread::JoinHandle<u64> {
     std::thread::spawn(move || {
         let layout = config.layout.clone();
-        let (min, max) = (config.collector.episode_len_min, config.collector.episode_len_max);
+        let (min, max) = (
+            config.collector.episode_len_min,
+            config.collector.episode_len_max,
+        );
         let mut torn = 0;
         let synth = SyntheticFrames::new(&layout);
         let mut sampler = None;
@@ -108,9 +128,16 @@ fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBoo
                 for t in 0..batch.crop_len() {
                     let i = b * batch.crop_len() + t;
                     let valid = (t as u32) < info.len;
-                    assert_eq!(batch.valid[i] == 1, valid, "validity mask of crop {info:?} step {t}");
+                    assert_eq!(
+                        batch.valid[i] == 1,
+                        valid,
+                        "validity mask of crop {info:?} step {t}"
+                    );
                     if !valid {
-                        assert!(batch.headers[i] == FrameHeader::default(), "padding not zeroed");
+                        assert!(
+                            batch.headers[i] == FrameHeader::default(),
+                            "padding not zeroed"
+                        );
                         continue;
                     }
                     let h = batch.headers[i];
@@ -118,7 +145,14 @@ fn checking_sampler(dir: std::path::PathBuf, config: Config, stop: Arc<AtomicBoo
                     let len = episode_len(info.collector_id, info.episode_id, min, max);
                     let mut want = FrameHeader::default();
                     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut expect_body);
-                    synth.write(info.collector_id, info.episode_id, step, len, &mut want, body);
+                    synth.write(
+                        info.collector_id,
+                        info.episode_id,
+                        step,
+                        len,
+                        &mut want,
+                        body,
+                    );
                     if h != want || batch.body_of(&layout, b, t) != *body {
                         torn += 1;
                     }
@@ -137,12 +171,19 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
     let rate = 600;
     let mut collectors: Vec<Proc> = (0..3).map(|id| run.collector(id, rate)).collect();
-    wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() > Some(500))
-        .expect("frames flow");
+    wait_for_status(run.path(), Duration::from_secs(20), |s| {
+        s["frames"].as_u64() > Some(500)
+    })
+    .expect("frames flow");
 
     let stop = Arc::new(AtomicBool::new(false));
     let checked = Arc::new(AtomicU64::new(0));
-    let sampler = checking_sampler(run.path().to_path_buf(), run.config.clone(), Arc::clone(&stop), Arc::clone(&checked));
+    let sampler = checking_sampler(
+        run.path().to_path_buf(),
+        run.config.clone(),
+        Arc::clone(&stop),
+        Arc::clone(&checked),
+    );
 
     let mut rng = SplitMix64::new(0x5EED);
     let mut kills = 0;
@@ -153,31 +194,61 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
         std::thread::sleep(Duration::from_millis(100 + rng.below(400)));
         let victim = rng.below(3) as usize;
         collectors[victim].signal(libc::SIGKILL);
-        let dead = collectors[victim].wait_timeout(Duration::from_secs(5)).expect("killed collector exits");
+        let dead = collectors[victim]
+            .wait_timeout(Duration::from_secs(5))
+            .expect("killed collector exits");
         assert!(!dead.0.success());
         kills += 1;
         let before = run.frames();
-        wait_for_status(run.path(), Duration::from_secs(10), |s| s["frames"].as_u64() > Some(before + 100))
-            .unwrap_or_else(|| panic!("replay stopped ingesting from survivors after kill {kills}"));
+        wait_for_status(run.path(), Duration::from_secs(10), |s| {
+            s["frames"].as_u64() > Some(before + 100)
+        })
+        .unwrap_or_else(|| panic!("replay stopped ingesting from survivors after kill {kills}"));
         collectors[victim] = run.collector(victim as u32, rate);
 
         if round == 5 {
             // SIGKILL the replay; everything committed so far must come back on restart.
             replay.signal(libc::SIGKILL);
-            replay.wait_timeout(Duration::from_secs(5)).expect("killed replay exits");
-            let snapshot = committed_unrolls(run.path()).expect("store readable while replay is dead");
-            assert!(snapshot.len() > 20, "only {} unrolls committed before the replay kill", snapshot.len());
+            replay
+                .wait_timeout(Duration::from_secs(5))
+                .expect("killed replay exits");
+            let snapshot =
+                committed_unrolls(run.path()).expect("store readable while replay is dead");
+            assert!(
+                snapshot.len() > 20,
+                "only {} unrolls committed before the replay kill",
+                snapshot.len()
+            );
             assert!(snapshot.iter().all(|u| u.bad_frames == 0));
             std::fs::remove_file(run.path().join("replay-status.json")).expect("remove old status");
             replay = run.replay();
-            let status = wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("restarted replay status");
-            assert_eq!(status["recovered_unrolls"].as_u64(), Some(snapshot.len() as u64), "{status}");
-            assert_eq!(status["discarded_on_recovery"].as_u64(), Some(0), "{status}");
-            wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() > Some(300))
-                .expect("collectors reconnect to the restarted replay");
-            let after: HashMap<u64, _> = committed_unrolls(run.path()).expect("store").into_iter().map(|u| (u.seq, u)).collect();
+            let status = wait_for_status(run.path(), Duration::from_secs(20), |_| true)
+                .expect("restarted replay status");
+            assert_eq!(
+                status["recovered_unrolls"].as_u64(),
+                Some(snapshot.len() as u64),
+                "{status}"
+            );
+            assert_eq!(
+                status["discarded_on_recovery"].as_u64(),
+                Some(0),
+                "{status}"
+            );
+            wait_for_status(run.path(), Duration::from_secs(20), |s| {
+                s["frames"].as_u64() > Some(300)
+            })
+            .expect("collectors reconnect to the restarted replay");
+            let after: HashMap<u64, _> = committed_unrolls(run.path())
+                .expect("store")
+                .into_iter()
+                .map(|u| (u.seq, u))
+                .collect();
             for u in &snapshot {
-                assert_eq!(after.get(&u.seq), Some(u), "unroll committed before the replay kill changed or vanished");
+                assert_eq!(
+                    after.get(&u.seq),
+                    Some(u),
+                    "unroll committed before the replay kill changed or vanished"
+                );
             }
             snapshot_checked = true;
         }
@@ -185,22 +256,46 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     assert!(kills >= 10 && snapshot_checked);
 
     // A hostile publisher: every garbage frame counted, none stored.
-    let invalid_before = read_status(run.path()).and_then(|s| s["invalid"].as_u64()).unwrap_or(0);
-    assert_eq!(invalid_before, 0, "valid collectors produced invalid frames");
+    let invalid_before = read_status(run.path())
+        .and_then(|s| s["invalid"].as_u64())
+        .unwrap_or(0);
+    assert_eq!(
+        invalid_before, 0,
+        "valid collectors produced invalid frames"
+    );
     let mut hostile_cmd = Command::new(bin("sacnav-hostile"));
-    hostile_cmd.arg("--dir").arg(run.path()).arg("--config").arg(&run.config_path).args(["--id", "99", "--count", "70"]);
+    hostile_cmd
+        .arg("--dir")
+        .arg(run.path())
+        .arg("--config")
+        .arg(&run.config_path)
+        .args(["--id", "99", "--count", "70"]);
     let mut hostile = Proc::spawn("hostile", &mut hostile_cmd).expect("spawn hostile");
-    let (status, out) = hostile.wait_timeout(Duration::from_secs(30)).expect("hostile finishes");
+    let (status, out) = hostile
+        .wait_timeout(Duration::from_secs(30))
+        .expect("hostile finishes");
     assert!(status.success(), "hostile failed: {out}");
     let report: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
     assert_eq!(report["sent"], 70);
-    let s = wait_for_status(run.path(), Duration::from_secs(10), |s| s["invalid"].as_u64() >= Some(70))
-        .expect("garbage counted");
+    let s = wait_for_status(run.path(), Duration::from_secs(10), |s| {
+        s["invalid"].as_u64() >= Some(70)
+    })
+    .expect("garbage counted");
     std::thread::sleep(Duration::from_millis(300));
     let s = read_status(run.path()).unwrap_or(s);
     assert_eq!(s["invalid"].as_u64(), Some(70), "{s}");
-    for kind in ["magic", "checksum", "layout", "collector_id", "goal_class", "non_finite"] {
-        assert!(s["invalid_by_reason"][kind].as_u64() > Some(0), "no {kind} frames counted: {s}");
+    for kind in [
+        "magic",
+        "checksum",
+        "layout",
+        "collector_id",
+        "goal_class",
+        "non_finite",
+    ] {
+        assert!(
+            s["invalid_by_reason"][kind].as_u64() > Some(0),
+            "no {kind} frames counted: {s}"
+        );
     }
 
     std::thread::sleep(Duration::from_millis(300));
@@ -211,15 +306,26 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     assert!(crops > 200, "only {crops} crops checked");
 
     for c in &mut collectors {
-        let (status, _) = c.stop(Duration::from_secs(10)).expect("collector stops on SIGTERM");
+        let (status, _) = c
+            .stop(Duration::from_secs(10))
+            .expect("collector stops on SIGTERM");
         assert!(status.success());
     }
-    let (status, _) = replay.stop(Duration::from_secs(10)).expect("replay stops on SIGTERM");
+    let (status, _) = replay
+        .stop(Duration::from_secs(10))
+        .expect("replay stops on SIGTERM");
     assert!(status.success());
 
     let unrolls = committed_unrolls(run.path()).expect("store");
-    assert!(unrolls.iter().all(|u| u.collector_id < 3), "a hostile frame was stored");
-    let out = Command::new(bin("sacnav-replay")).args(["verify", "--dir"]).arg(run.path()).output().expect("verify");
+    assert!(
+        unrolls.iter().all(|u| u.collector_id < 3),
+        "a hostile frame was stored"
+    );
+    let out = Command::new(bin("sacnav-replay"))
+        .args(["verify", "--dir"])
+        .arg(run.path())
+        .output()
+        .expect("verify");
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("verify json");
     assert!(out.status.success(), "verify failed: {report}");
     assert_eq!(report["bad_frames"], 0);
@@ -228,9 +334,150 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     // Killed processes' shared memory was reclaimed by dead-node cleanup; what remains is only
     // iceoryx2's persistent per-run node counter, which `clean` removes.
     let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
-    let left: Vec<_> = ipc.leftover_files().into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect();
+    let left: Vec<_> = ipc
+        .leftover_files()
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".global_mgmt"))
+        .collect();
     assert!(left.is_empty(), "stale iceoryx2 files: {left:?}");
-    let clean = Command::new(bin("sacnav-replay")).args(["clean", "--keep-shards", "--dir"]).arg(run.path()).status().expect("clean");
+    let clean = Command::new(bin("sacnav-replay"))
+        .args(["clean", "--keep-shards", "--dir"])
+        .arg(run.path())
+        .status()
+        .expect("clean");
     assert!(clean.success());
-    assert!(ipc.leftover_files().is_empty(), "{:?}", ipc.leftover_files());
+    assert!(
+        ipc.leftover_files().is_empty(),
+        "{:?}",
+        ipc.leftover_files()
+    );
+}
+
+#[test]
+fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
+    let run = Run::new();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/launch.sh");
+    let bin_dir = bin("sacnav-replay")
+        .parent()
+        .expect("bin dir")
+        .to_path_buf();
+    let mut cmd = Command::new("bash");
+    cmd.arg(&script)
+        .args([
+            "--collectors",
+            "3",
+            "--seconds",
+            "8",
+            "--source",
+            "synthetic",
+            "--rate",
+            "1500",
+            "--dir",
+        ])
+        .arg(run.path())
+        .arg("--config")
+        .arg(&run.config_path)
+        .env("SACNAV_BIN", &bin_dir);
+    let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
+    let mut seen_pids = Vec::new();
+    let mut killed = 0;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while killed < 3 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(1200));
+        let pid_file = run
+            .path()
+            .join("pids")
+            .join(format!("collector-{}.pid", killed % 3));
+        let Some(pid) = std::fs::read_to_string(&pid_file)
+            .ok()
+            .and_then(|t| t.trim().parse::<i32>().ok())
+        else {
+            continue;
+        };
+        if seen_pids.contains(&pid) {
+            continue;
+        }
+        seen_pids.push(pid);
+        // SAFETY: kill(2) with a pid the launcher wrote for a process it started.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+        killed += 1;
+    }
+    assert_eq!(killed, 3, "could not find collectors to kill");
+    let (status, out) = launcher
+        .wait_timeout(Duration::from_secs(60))
+        .expect("launch.sh exits");
+    assert!(status.success(), "launch.sh failed: {out}");
+    assert!(out.contains("frames/s"), "no status lines: {out}");
+    let log =
+        std::fs::read_to_string(run.path().join("logs").join("launch.log")).expect("launch log");
+    assert!(log.matches("restarting").count() >= 3, "{log}");
+
+    let verify = Command::new(bin("sacnav-replay"))
+        .args(["verify", "--dir"])
+        .arg(run.path())
+        .output()
+        .expect("verify");
+    let report: serde_json::Value = serde_json::from_slice(&verify.stdout).expect("verify json");
+    assert!(verify.status.success(), "{report}");
+    assert!(
+        report["frames"].as_u64() > Some(1000) && report["bad_frames"] == 0,
+        "{report}"
+    );
+
+    for pid in seen_pids {
+        // SAFETY: signal 0 only checks whether the pid exists.
+        let exists = unsafe { libc::kill(pid, 0) } == 0;
+        assert!(!exists, "process {pid} outlived the launcher");
+    }
+    let pids_left: Vec<_> = std::fs::read_dir(run.path().join("pids"))
+        .expect("pids dir")
+        .collect();
+    assert!(pids_left.is_empty(), "pid files left: {pids_left:?}");
+    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
+    assert!(
+        ipc.leftover_files().is_empty(),
+        "stale shared memory: {:?}",
+        ipc.leftover_files()
+    );
+}
+
+#[test]
+fn mismatched_layouts_and_bad_configs_are_refused_with_both_sides_named() {
+    let run = Run::new();
+    let mut replay = run.replay();
+    wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
+    let other = run.path().join("other.toml");
+    std::fs::write(&other, "[layout]\nwidth = 32\nheight = 32\n").expect("write");
+    let out = Command::new(bin("sacnav-collector"))
+        .arg("--dir")
+        .arg(run.path())
+        .arg("--config")
+        .arg(&other)
+        .args(["--frames", "10"])
+        .output()
+        .expect("collector");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("16x16") && err.contains("32x32"), "{err}");
+    replay.stop(Duration::from_secs(10)).expect("replay stops");
+
+    let bad = run.path().join("bad.toml");
+    std::fs::write(&bad, "[replay]\nmax_unroll = 1000\n").expect("write");
+    let out = Command::new(bin("sacnav-replay"))
+        .args(["run", "--dir"])
+        .arg(run.path())
+        .arg("--config")
+        .arg(&bad)
+        .output()
+        .expect("replay");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("replay.max_unroll = 1000"), "{err}");
+    let out = Command::new(bin("sacnav-replay"))
+        .args(["verify", "--dir"])
+        .arg(run.path().join("nowhere"))
+        .output()
+        .expect("verify");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
 }

@@ -4,7 +4,7 @@
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail, ensure};
@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
     #[command(subcommand)]
-    worker: Option<Worker>,
+    worker: Option<Command>,
     /// Also write the results as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -39,7 +39,7 @@ struct Args {
 }
 
 #[derive(Debug, Subcommand)]
-enum Worker {
+enum Command {
     /// (internal) Sample crops from a store for a while and print JSON figures.
     SampleWorker {
         #[arg(long)]
@@ -90,9 +90,14 @@ struct WireFrame {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     match args.worker {
-        Some(Worker::SampleWorker { dir, batch, crop_len, seconds }) => sample_worker(&dir, batch, crop_len, seconds),
-        Some(Worker::SocketSink { socket, frames }) => socket_sink(&socket, frames),
-        Some(Worker::Fill { dir, frames }) => fill_store(&dir, frames).map(|_| ()),
+        Some(Command::SampleWorker {
+            dir,
+            batch,
+            crop_len,
+            seconds,
+        }) => sample_worker(&dir, batch, crop_len, seconds),
+        Some(Command::SocketSink { socket, frames }) => socket_sink(&socket, frames),
+        Some(Command::Fill { dir, frames }) => fill_store(&dir, frames).map(|_| ()),
         None => run_all(&args),
     }
 }
@@ -108,13 +113,19 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
 
     let capacity = config.replay.total_slots() as usize * frame_bytes;
     let memcpy = memcpy_gbps(frame_bytes, capacity);
-    eprintln!("memcpy (frame-sized copies into {} MiB): {memcpy:.2} GB/s", capacity >> 20);
+    eprintln!(
+        "memcpy (frame-sized copies into {} MiB): {memcpy:.2} GB/s",
+        capacity >> 20
+    );
 
     let mut ingest = Vec::new();
     let mut publish = Value::Null;
     for n in [1u32, 2, 4] {
         let r = ingest_run(&base.join(format!("ingest-{n}")), n, args.frames, None)?;
-        eprintln!("ingest, {n} collector(s): {:.0} frames/s, {:.2} GB/s, lost {}", r.frames_per_s, r.gbps, r.lost);
+        eprintln!(
+            "ingest, {n} collector(s): {:.0} frames/s, {:.2} GB/s, lost {}",
+            r.frames_per_s, r.gbps, r.lost
+        );
         if n == 1 {
             publish = json!({ "frames_per_s": r.publish_fps, "gbps": r.publish_fps * frame_bytes as f64 / 1e9 });
         }
@@ -124,7 +135,10 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
     let disk_cfg = disk_dir.with_extension("toml");
     std::fs::write(&disk_cfg, "[replay]\nstorage = \"dir\"\n")?;
     let disk = ingest_run(&disk_dir, 2, args.frames, Some(&disk_cfg))?;
-    eprintln!("ingest to the run directory's file system, 2 collectors: {:.2} GB/s", disk.gbps);
+    eprintln!(
+        "ingest to the run directory's file system, 2 collectors: {:.2} GB/s",
+        disk.gbps
+    );
 
     // Sampling from another process: a small store (larger than the last-level cache, so the
     // comparison measures the sampler and not the cache), one 10× larger, and for reference
@@ -133,11 +147,17 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
     let small_frames = (llc + llc / 4).div_ceil(frame_bytes as u64).max(2048);
     let large_frames = 10 * small_frames;
     let cached_frames = (llc / 4 / frame_bytes as u64).clamp(256, 2048);
-    let (batch, crop_len) = (config.sampler.batch as usize, config.sampler.crop_len as usize);
+    let (batch, crop_len) = (
+        config.sampler.batch as usize,
+        config.sampler.crop_len as usize,
+    );
     let measure = |name: &str, frames: u64| -> anyhow::Result<Value> {
         let dir = fill_store(&base.join(name), frames)?;
         let v = run_sample_worker(&dir, batch, crop_len, args.sample_seconds)?;
-        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(&dir).status();
+        let _ = Process::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(&dir)
+            .status();
         Ok(v)
     };
     let s_cached = measure("sample-cached", cached_frames)?;
@@ -168,7 +188,10 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
         .map(|r| f(r, "gbps"))
         .fold(0.0, f64::max);
     let zero_copy_fps = f(&ingest[0], "frames_per_s");
-    let lost: u64 = ingest.iter().map(|r| r["lost"].as_u64().unwrap_or(u64::MAX)).sum();
+    let lost: u64 = ingest
+        .iter()
+        .map(|r| r["lost"].as_u64().unwrap_or(u64::MAX))
+        .sum();
     let ratios = json!({
         "ingest_vs_memcpy": best_ingest / memcpy,
         "sample_vs_memcpy": f(&sample, "gbps") / memcpy,
@@ -195,32 +218,65 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
     });
     print_table(&result);
     if let Some(path) = &args.json {
-        std::fs::write(path, serde_json::to_string_pretty(&result)?).with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, serde_json::to_string_pretty(&result)?)
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     for dir in ["ingest-1", "ingest-2", "ingest-4", "ingest-disk"] {
-        let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(base.join(dir)).status();
+        let _ = Process::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(base.join(dir))
+            .status();
     }
     Ok(())
 }
 
 fn print_table(r: &Value) {
     let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
-    println!("{:<44} {:>14} {:>10} {:>10}", "hop", "frames/s", "GB/s", "× memcpy");
+    println!(
+        "{:<44} {:>14} {:>10} {:>10}",
+        "hop", "frames/s", "GB/s", "× memcpy"
+    );
     let memcpy = f(&r["memcpy_gbps"]);
     let row = |name: &str, fps: f64, gbps: f64| {
-        println!("{name:<44} {fps:>14.0} {gbps:>10.2} {:>10.2}", gbps / memcpy);
+        println!(
+            "{name:<44} {fps:>14.0} {gbps:>10.2} {:>10.2}",
+            gbps / memcpy
+        );
     };
     row("memcpy, frame-sized copies", f64::NAN, memcpy);
-    row("collector publish (1 collector)", f(&r["publish"]["frames_per_s"]), f(&r["publish"]["gbps"]));
+    row(
+        "collector publish (1 collector)",
+        f(&r["publish"]["frames_per_s"]),
+        f(&r["publish"]["gbps"]),
+    );
     if let Some(list) = r["ingest"].as_array() {
         for i in list {
-            row(&format!("replay ingest, {} collector(s), shm shards", i["collectors"]), f(&i["frames_per_s"]), f(&i["gbps"]));
+            row(
+                &format!(
+                    "replay ingest, {} collector(s), shm shards",
+                    i["collectors"]
+                ),
+                f(&i["frames_per_s"]),
+                f(&i["gbps"]),
+            );
         }
     }
-    row("replay ingest, 2 collectors, run-dir shards", f(&r["ingest_disk"]["frames_per_s"]), f(&r["ingest_disk"]["gbps"]));
+    row(
+        "replay ingest, 2 collectors, run-dir shards",
+        f(&r["ingest_disk"]["frames_per_s"]),
+        f(&r["ingest_disk"]["gbps"]),
+    );
     let s = &r["sample"];
-    row("sampler B=32 T=20 (crops/s), other process", f(&s["crops_per_s"]), f(&s["gbps"]));
-    row("unix socket + bincode baseline", f(&r["socket_baseline"]["frames_per_s"]), f(&r["socket_baseline"]["gbps"]));
+    row(
+        "sampler B=32 T=20 (crops/s), other process",
+        f(&s["crops_per_s"]),
+        f(&s["gbps"]),
+    );
+    row(
+        "unix socket + bincode baseline",
+        f(&r["socket_baseline"]["frames_per_s"]),
+        f(&r["socket_baseline"]["gbps"]),
+    );
     println!(
         "sampler ms/batch: {:.3} at {} frames, {:.3} at {} frames ({:.3} at {} frames, in cache)",
         f(&s["ms_per_batch_small"]),
@@ -239,7 +295,9 @@ fn last_level_cache_bytes() -> Option<u64> {
     let base = Path::new("/sys/devices/system/cpu/cpu0/cache");
     let mut best = None;
     for entry in std::fs::read_dir(base).ok()?.flatten() {
-        let Ok(text) = std::fs::read_to_string(entry.path().join("size")) else { continue };
+        let Ok(text) = std::fs::read_to_string(entry.path().join("size")) else {
+            continue;
+        };
         let text = text.trim();
         let (num, mult) = match text.strip_suffix('K') {
             Some(n) => (n, 1u64 << 10),
@@ -285,10 +343,18 @@ struct IngestResult {
 }
 
 /// Runs a replay and `n` collectors sending `frames` each as fast as they can.
-fn ingest_run(dir: &Path, n: u32, frames: u64, config: Option<&Path>) -> anyhow::Result<IngestResult> {
-    let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(dir).status();
+fn ingest_run(
+    dir: &Path,
+    n: u32,
+    frames: u64,
+    config: Option<&Path>,
+) -> anyhow::Result<IngestResult> {
+    let _ = Process::new(bin("sacnav-replay"))
+        .args(["clean", "--dir"])
+        .arg(dir)
+        .status();
     std::fs::create_dir_all(dir)?;
-    let mut cmd = Command::new(bin("sacnav-replay"));
+    let mut cmd = Process::new(bin("sacnav-replay"));
     cmd.args(["run", "--dir"]).arg(dir);
     if let Some(c) = config {
         cmd.arg("--config").arg(c);
@@ -297,8 +363,10 @@ fn ingest_run(dir: &Path, n: u32, frames: u64, config: Option<&Path>) -> anyhow:
     wait_for_status(dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
     let mut collectors = Vec::new();
     for id in 0..n {
-        let mut c = Command::new(bin("sacnav-collector"));
-        c.arg("--dir").arg(dir).args(["--id", &id.to_string(), "--frames", &frames.to_string()]);
+        let mut c = Process::new(bin("sacnav-collector"));
+        c.arg("--dir")
+            .arg(dir)
+            .args(["--id", &id.to_string(), "--frames", &frames.to_string()]);
         if let Some(cfg) = config {
             c.arg("--config").arg(cfg);
         }
@@ -307,15 +375,19 @@ fn ingest_run(dir: &Path, n: u32, frames: u64, config: Option<&Path>) -> anyhow:
     let mut sent = 0;
     let mut publish_fps = 0.0;
     for c in &mut collectors {
-        let (status, out) = c.wait_timeout(Duration::from_secs(600)).context("collector hung")?;
+        let (status, out) = c
+            .wait_timeout(Duration::from_secs(600))
+            .context("collector hung")?;
         ensure!(status.success(), "collector failed: {out}");
         let v: Value = serde_json::from_str(out.trim())?;
         sent += v["frames"].as_u64().unwrap_or(0);
         publish_fps += v["frames_per_s"].as_f64().unwrap_or(0.0);
     }
-    let status = wait_for_status(dir, Duration::from_secs(30), |s| s["frames"].as_u64() >= Some(sent))
-        .or_else(|| read_status(dir))
-        .context("no replay status")?;
+    let status = wait_for_status(dir, Duration::from_secs(30), |s| {
+        s["frames"].as_u64() >= Some(sent)
+    })
+    .or_else(|| read_status(dir))
+    .context("no replay status")?;
     replay.stop(Duration::from_secs(20));
     let stored = status["frames"].as_u64().unwrap_or(0);
     let secs = (status["last_frame_unix_ns"].as_u64().unwrap_or(0) as f64
@@ -335,7 +407,10 @@ fn ingest_run(dir: &Path, n: u32, frames: u64, config: Option<&Path>) -> anyhow:
 
 /// Fills a store of exactly `frames` slots with synthetic unrolls of 20..=100 steps.
 fn fill_store(dir: &Path, frames: u64) -> anyhow::Result<PathBuf> {
-    let _ = Command::new(bin("sacnav-replay")).args(["clean", "--dir"]).arg(dir).status();
+    let _ = Process::new(bin("sacnav-replay"))
+        .args(["clean", "--dir"])
+        .arg(dir)
+        .status();
     std::fs::create_dir_all(dir)?;
     let base = Config::load(None)?;
     let mib = (frames * base.layout.frame_bytes() as u64).div_ceil(1 << 20) + 1;
@@ -362,9 +437,14 @@ fn fill_store(dir: &Path, frames: u64) -> anyhow::Result<PathBuf> {
     Ok(dir.to_path_buf())
 }
 
-fn run_sample_worker(dir: &Path, batch: usize, crop_len: usize, seconds: f64) -> anyhow::Result<Value> {
+fn run_sample_worker(
+    dir: &Path,
+    batch: usize,
+    crop_len: usize,
+    seconds: f64,
+) -> anyhow::Result<Value> {
     let exe = std::env::current_exe()?;
-    let mut cmd = Command::new(exe);
+    let mut cmd = Process::new(exe);
     cmd.args(["sample-worker", "--dir"]).arg(dir).args([
         "--batch",
         &batch.to_string(),
@@ -374,7 +454,9 @@ fn run_sample_worker(dir: &Path, batch: usize, crop_len: usize, seconds: f64) ->
         &seconds.to_string(),
     ]);
     let mut p = Proc::spawn("sampler", &mut cmd)?;
-    let (status, out) = p.wait_timeout(Duration::from_secs_f64(seconds + 120.0)).context("sampler hung")?;
+    let (status, out) = p
+        .wait_timeout(Duration::from_secs_f64(seconds + 120.0))
+        .context("sampler hung")?;
     ensure!(status.success(), "sampler failed: {out}");
     Ok(serde_json::from_str(out.trim())?)
 }
@@ -415,8 +497,10 @@ fn socket_baseline(base: &Path, layout: &FrameLayout, frames: u64) -> anyhow::Re
     let path = base.join("baseline.sock");
     let _ = std::fs::remove_file(&path);
     let exe = std::env::current_exe()?;
-    let mut cmd = Command::new(exe);
-    cmd.args(["socket-sink", "--socket"]).arg(&path).args(["--frames", &frames.to_string()]);
+    let mut cmd = Process::new(exe);
+    cmd.args(["socket-sink", "--socket"])
+        .arg(&path)
+        .args(["--frames", &frames.to_string()]);
     let mut sink = Proc::spawn("socket-sink", &mut cmd)?;
     let deadline = Instant::now() + Duration::from_secs(10);
     let stream = loop {
@@ -450,7 +534,13 @@ fn socket_baseline(base: &Path, layout: &FrameLayout, frames: u64) -> anyhow::Re
             rgb: v.rgb().unwrap_or_default().to_vec(),
             depth: v.depth().unwrap_or_default().to_vec(),
             mask: v.mask().unwrap_or_default().to_vec(),
-            lidar: v.lidar().unwrap_or_default().iter().flatten().copied().collect(),
+            lidar: v
+                .lidar()
+                .unwrap_or_default()
+                .iter()
+                .flatten()
+                .copied()
+                .collect(),
         };
         let bytes = bincode::serialize(&wire)?;
         out.write_all(&(bytes.len() as u64).to_le_bytes())?;
@@ -458,7 +548,9 @@ fn socket_baseline(base: &Path, layout: &FrameLayout, frames: u64) -> anyhow::Re
     }
     out.flush()?;
     drop(out);
-    let (status, text) = sink.wait_timeout(Duration::from_secs(600)).context("socket sink hung")?;
+    let (status, text) = sink
+        .wait_timeout(Duration::from_secs(600))
+        .context("socket sink hung")?;
     ensure!(status.success(), "socket sink failed: {text}");
     let v: Value = serde_json::from_str(text.trim())?;
     Ok(json!({
@@ -504,7 +596,14 @@ fn socket_sink(path: &Path, frames: u64) -> anyhow::Result<()> {
         }
     }
     let secs = start.map_or(0.0, |s| s.elapsed().as_secs_f64());
-    ensure!(ok == frames, "{} of {frames} frames arrived corrupted", frames - ok);
-    println!("{}", json!({ "frames": frames, "frames_per_s": frames as f64 / secs.max(1e-9) }));
+    ensure!(
+        ok == frames,
+        "{} of {frames} frames arrived corrupted",
+        frames - ok
+    );
+    println!(
+        "{}",
+        json!({ "frames": frames, "frames_per_s": frames as f64 / secs.max(1e-9) })
+    );
     Ok(())
 }

@@ -9,7 +9,15 @@ use sacnav_collector::{FramePublisher, SyntheticSource};
 use sacnav_shared::{Config, FrameHeader, RunIpc, body_checksum};
 
 /// Kinds of corruption, one per frame in turn.
-const KINDS: [&str; 7] = ["random_bytes", "checksum", "layout", "collector_id", "goal_class", "nan_header", "nan_depth"];
+const KINDS: [&str; 7] = [
+    "random_bytes",
+    "checksum",
+    "layout",
+    "collector_id",
+    "goal_class",
+    "nan_header",
+    "nan_depth",
+];
 
 /// Sends `--count` invalid frames on collector service `--id`, cycling through every kind of
 /// corruption, and prints `{"sent": N, "by_kind": {...}}`.
@@ -50,7 +58,9 @@ fn main() -> anyhow::Result<()> {
             match kind {
                 "random_bytes" => {
                     *h = bytemuck::pod_read_unaligned(&garbage);
-                    body.iter_mut().zip(garbage.iter().cycle()).for_each(|(b, g)| *b = *g);
+                    body.iter_mut()
+                        .zip(garbage.iter().cycle())
+                        .for_each(|(b, g)| *b = *g);
                 }
                 "checksum" => body[body.len() / 2] ^= 0x5A,
                 "layout" => h.layout_hash ^= 0xFFFF,
@@ -72,6 +82,9 @@ fn main() -> anyhow::Result<()> {
         })?;
         *by_kind.entry(kind).or_insert(0u64) += 1;
     }
-    println!("{}", serde_json::json!({ "sent": args.count, "by_kind": by_kind }));
+    println!(
+        "{}",
+        serde_json::json!({ "sent": args.count, "by_kind": by_kind })
+    );
     Ok(())
 }

@@ -1,0 +1,139 @@
+#!/usr/bin/env bash
+# Starts a sacnav run: one replay and N collectors, supervised.
+#
+#   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic] [--dir DIR]
+#                     [--config FILE] [--rate HZ]
+#
+# Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any collector that dies (and logs
+# it), prints a status line every second, and on exit stops the collectors, then the replay
+# (which commits what it holds), and removes the run's shared-memory leftovers. The run
+# directory keeps the shards (or a `shards` symlink to /dev/shm), logs/, the pid of every
+# process while it runs (pids/), and the replay's status files.
+set -euo pipefail
+
+usage() {
+  sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+  cat <<'TXT'
+
+Options:
+  --collectors N   collector processes (default 3)
+  --seconds S      run time in seconds, 0 = until interrupted (default 0)
+  --source NAME    frame source of the collectors (default synthetic)
+  --dir DIR        run directory (default runs/latest)
+  --config FILE    TOML config for every process (default: built-in defaults)
+  --rate HZ        frames per second per collector, 0 = as fast as possible (default 0)
+  -h, --help       this text
+
+Environment: SACNAV_BIN, a directory with prebuilt sacnav binaries (default: build
+target/release with cargo).
+TXT
+}
+
+collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --collectors) collectors=${2:?--collectors needs a value}; shift 2 ;;
+    --seconds) seconds=${2:?--seconds needs a value}; shift 2 ;;
+    --source) source=${2:?--source needs a value}; shift 2 ;;
+    --dir) dir=${2:?--dir needs a value}; shift 2 ;;
+    --config) config=${2:?--config needs a value}; shift 2 ;;
+    --rate) rate=${2:?--rate needs a value}; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    *) echo "launch.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+[[ $collectors =~ ^[0-9]+$ && $collectors -ge 1 ]] || { echo "launch.sh: --collectors must be a positive integer, got '$collectors'" >&2; exit 2; }
+[[ $seconds =~ ^[0-9]+$ ]] || { echo "launch.sh: --seconds must be a whole number of seconds, got '$seconds'" >&2; exit 2; }
+[[ -z $config || -f $config ]] || { echo "launch.sh: config file '$config' does not exist" >&2; exit 2; }
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+if [[ -n ${SACNAV_BIN:-} ]]; then
+  bin=$SACNAV_BIN
+else
+  (cd "$root" && cargo build --release --bins --quiet)
+  bin=${CARGO_TARGET_DIR:-$root/target}/release
+fi
+
+mkdir -p "$dir/logs" "$dir/pids"
+dir=$(cd "$dir" && pwd)
+cfg=()
+[[ -n $config ]] && cfg=(--config "$(cd "$(dirname "$config")" && pwd)/$(basename "$config")")
+log() { printf '%s launch: %s\n' "$(date +%H:%M:%S)" "$*" | tee -a "$dir/logs/launch.log" >&2; }
+
+declare -a cpid
+restarts=0
+stop=0
+trap 'stop=1' INT TERM
+
+start_collector() {
+  local i=$1
+  # setsid: a terminal's Ctrl-C reaches only this script, which stops everything in order.
+  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$i" --rate "$rate" "${cfg[@]}" \
+    >>"$dir/logs/collector-$i.log" 2>&1 &
+  cpid[$i]=$!
+  echo "${cpid[$i]}" >"$dir/pids/collector-$i.pid"
+}
+
+alive() { kill -0 "$1" 2>/dev/null; }
+
+stop_pid() {  # stop_pid PID GRACE_SECONDS
+  local pid=$1 grace=$2 waited=0
+  alive "$pid" || { wait "$pid" 2>/dev/null || true; return; }
+  kill -TERM "$pid" 2>/dev/null || true
+  while alive "$pid" && (( waited < grace * 10 )); do sleep 0.1; waited=$((waited + 1)); done
+  if alive "$pid"; then log "pid $pid ignored SIGTERM for ${grace}s; killing it"; kill -KILL "$pid" 2>/dev/null || true; fi
+  wait "$pid" 2>/dev/null || true
+}
+
+rm -f "$dir/replay-status.json"
+setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"$dir/logs/replay.log" &
+rpid=$!
+echo "$rpid" >"$dir/pids/replay.pid"
+for _ in $(seq 600); do
+  [[ -f $dir/replay-status.json ]] && break
+  alive "$rpid" || break
+  sleep 0.1
+done
+if ! alive "$rpid" || [[ ! -f $dir/replay-status.json ]]; then
+  log "the replay did not start; its log ($dir/logs/replay.log) ends with:"
+  tail -n 5 "$dir/logs/replay.log" >&2 || true
+  stop_pid "$rpid" 5
+  rm -f "$dir/pids/replay.pid"
+  exit 1
+fi
+log "replay running (pid $rpid) in $dir"
+for ((i = 0; i < collectors; i++)); do start_collector "$i"; done
+log "$collectors collectors started (source $source)"
+
+start=$SECONDS
+status=0
+while (( stop == 0 )); do
+  sleep 1 & wait $! || true
+  (( stop == 0 )) || break
+  if ! alive "$rpid"; then
+    wait "$rpid" && code=0 || code=$?
+    log "the replay exited (code $code); stopping"
+    status=1
+    break
+  fi
+  for ((i = 0; i < collectors; i++)); do
+    if ! alive "${cpid[$i]}"; then
+      wait "${cpid[$i]}" && code=0 || code=$?
+      restarts=$((restarts + 1))
+      log "collector $i (pid ${cpid[$i]}) died (exit code $code); restarting it"
+      start_collector "$i"
+    fi
+  done
+  line=$(cat "$dir/replay-status.txt" 2>/dev/null || echo "no status yet")
+  printf '[%4ds] %s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$restarts"
+  if (( seconds > 0 && SECONDS - start >= seconds )); then break; fi
+done
+
+log "stopping"
+for ((i = 0; i < collectors; i++)); do stop_pid "${cpid[$i]}" 10; rm -f "$dir/pids/collector-$i.pid"; done
+stop_pid "$rpid" 30
+rm -f "$dir/pids/replay.pid"
+"$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1
+log "final: $(cat "$dir/replay-status.txt" 2>/dev/null || echo 'no status') | restarts $restarts"
+log "check the run with: $bin/sacnav-replay verify --dir $dir"
+exit "$status"
