@@ -462,7 +462,8 @@ impl Ingest {
         let dt = now.duration_since(then).as_secs_f64().max(1e-9);
         let df = self.counters.frames - frames_then;
         self.last_status = (now, self.counters.frames);
-        let live_frames = self.store.live_frames();
+        let counters = self.store.counters();
+        let live_frames = counters.live_frames;
         let total = self.store.total_slots();
         ReplayStatus {
             state,
@@ -471,11 +472,11 @@ impl Ingest {
             counters: self.counters.clone(),
             frames_per_s: df as f64 / dt,
             gbps: df as f64 * self.config.layout.frame_bytes() as f64 / dt / 1e9,
-            live_unrolls: self.store.live_unrolls(),
+            live_unrolls: counters.live_unrolls,
             live_frames,
             total_slots: total,
             fill: live_frames as f64 / total as f64,
-            evicted_unrolls: self.store.evicted_unrolls(),
+            evicted_unrolls: counters.evicted_unrolls,
             recovered_unrolls: self.recovery.unrolls,
             discarded_on_recovery: self.recovery.discarded,
             streams: self

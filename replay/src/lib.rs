@@ -55,6 +55,7 @@ pub use sampler::{CropSampler, SampleError, SamplerStats};
 pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 pub use store_check::StoredFrameError;
 pub use store_map::{
-    StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir, remove_store,
+    StoreCounters, StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir,
+    remove_store,
 };
 pub use verify::{UnrollSummary, VerifyReport, committed_unrolls, verify_run_dir};

@@ -8,7 +8,7 @@ use sacnav_shared::{FrameHeader, FrameLayout, Modality, SplitMix64};
 
 use crate::crop_batch::{CropBatch, CropInfo};
 use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
-use crate::store_map::{StoreMap, StoreOpenError, existing_shard_dir};
+use crate::store_map::{StoreCounters, StoreMap, StoreOpenError, existing_shard_dir};
 
 /// Picks (record, offset) pairs that fail before a crop is given up as unobtainable.
 const MAX_ATTEMPTS: u64 = 1_000_000;
@@ -102,25 +102,9 @@ impl CropSampler {
         self.map.layout()
     }
 
-    /// Frames in live unrolls right now.
-    pub fn live_frames(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::LIVE_FRAMES)
-            .load(Ordering::Relaxed)
-    }
-
-    /// Live unrolls right now.
-    pub fn live_unrolls(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::LIVE_UNROLLS)
-            .load(Ordering::Relaxed)
-    }
-
-    /// Frames committed over the store's life.
-    pub fn committed_frames(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::COMMITTED_FRAMES)
-            .load(Ordering::Relaxed)
+    /// The store's counters right now.
+    pub fn counters(&self) -> StoreCounters {
+        self.map.counters()
     }
 
     /// Work counters so far.

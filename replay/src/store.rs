@@ -8,7 +8,7 @@ use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
 use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
 use crate::store_check::{RecordCheck, check_record};
-use crate::store_map::{StoreGeometry, StoreMap, StoreOpenError, prepare_shard_dir};
+use crate::store_map::{StoreCounters, StoreGeometry, StoreMap, StoreOpenError, prepare_shard_dir};
 use crate::stream_copy::{copy_streaming, store_fence};
 
 /// Owner of a free slot.
@@ -202,32 +202,9 @@ impl ShardStore {
         self.total_slots
     }
 
-    /// Frames in live (committed, not evicted) unrolls.
-    pub fn live_frames(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::LIVE_FRAMES)
-            .load(Ordering::Relaxed)
-    }
-
-    /// Live unrolls.
-    pub fn live_unrolls(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::LIVE_UNROLLS)
-            .load(Ordering::Relaxed)
-    }
-
-    /// Unrolls committed over the store's life.
-    pub fn commit_count(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::COMMIT_COUNT)
-            .load(Ordering::Relaxed)
-    }
-
-    /// Unrolls evicted over the store's life.
-    pub fn evicted_unrolls(&self) -> u64 {
-        self.map
-            .header_atomic(index_field::EVICTED_UNROLLS)
-            .load(Ordering::Relaxed)
+    /// The store's counters.
+    pub fn counters(&self) -> StoreCounters {
+        self.map.counters()
     }
 
     /// Takes the next slot for a frame of an open unroll, evicting the unroll that owns it if

@@ -2,14 +2,14 @@
 
 use std::fs::{File, OpenOptions};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicU64;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use memmap2::{Mmap, MmapMut, MmapOptions};
 use sacnav_shared::{Config, FrameLayout, LayoutConfig, StorageKind};
 
 use crate::format::{
     FORMAT_VERSION, HEADER_BYTES, INDEX_FILE, INDEX_MAGIC, IndexHeader, LAYOUT_DESC_BYTES,
-    RECORD_BYTES, RECORD_GEN, SHARD_MAGIC, ShardHeader, UnrollRecord, shard_file,
+    RECORD_BYTES, RECORD_GEN, SHARD_MAGIC, ShardHeader, UnrollRecord, index_field, shard_file,
 };
 
 /// Why a store could not be opened or created.
@@ -302,6 +302,21 @@ pub fn remove_store(run_dir: &Path) -> std::io::Result<()> {
     }
 }
 
+/// The store's counters, as the writer last published them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StoreCounters {
+    /// Frames in live (committed, not evicted) unrolls.
+    pub live_frames: u64,
+    /// Live unrolls.
+    pub live_unrolls: u64,
+    /// Unrolls committed over the store's life.
+    pub committed_unrolls: u64,
+    /// Frames committed over the store's life.
+    pub committed_frames: u64,
+    /// Unrolls evicted over the store's life.
+    pub evicted_unrolls: u64,
+}
+
 enum Region {
     Ro(#[allow(dead_code)] Mmap),
     Rw(#[allow(dead_code)] MmapMut),
@@ -569,6 +584,18 @@ impl StoreMap {
 
     pub(crate) fn layout(&self) -> &FrameLayout {
         &self.layout
+    }
+
+    /// A snapshot of the counters in the index header.
+    pub(crate) fn counters(&self) -> StoreCounters {
+        let load = |field| self.header_atomic(field).load(Ordering::Relaxed);
+        StoreCounters {
+            live_frames: load(index_field::LIVE_FRAMES),
+            live_unrolls: load(index_field::LIVE_UNROLLS),
+            committed_unrolls: load(index_field::COMMIT_COUNT),
+            committed_frames: load(index_field::COMMITTED_FRAMES),
+            evicted_unrolls: load(index_field::EVICTED_UNROLLS),
+        }
     }
 
     /// The atomic u64 at byte `offset` of the index header.

@@ -153,9 +153,9 @@ fn eviction_removes_the_oldest_unrolls_first() {
     for ep in 0..(3 * total / 37) {
         commit(&mut store, 0, ep, 37);
         committed += 1;
-        assert!(store.live_frames() <= total);
+        assert!(store.counters().live_frames <= total);
     }
-    assert!(store.evicted_unrolls() > 0);
+    assert!(store.counters().evicted_unrolls > 0);
     let live = committed_unrolls(dir.path()).expect("list");
     // Live unrolls are exactly the newest ones, in one contiguous run of sequence numbers.
     let first = live.first().expect("some live").seq;
@@ -169,7 +169,7 @@ fn eviction_removes_the_oldest_unrolls_first() {
     );
     let report = verify_run_dir(dir.path()).expect("verify");
     assert!(report.is_clean(), "{report:?}");
-    assert_eq!(report.frames, store.live_frames());
+    assert_eq!(report.frames, store.counters().live_frames);
     let mut sampler = CropSampler::open(dir.path(), Some(&cfg.layout), 9).expect("sampler");
     let mut batch = CropBatch::new(&cfg.layout, 16, 20);
     for _ in 0..50 {
@@ -277,7 +277,7 @@ fn crops_read_during_overwrites_are_never_torn() {
             commit(&mut store, 1, ep, 20 + (ep % 80) as u32);
             ep += 1;
         }
-        store.evicted_unrolls()
+        store.counters().evicted_unrolls
     });
     let mut sampler = CropSampler::open(dir.path(), Some(&cfg.layout), 5).expect("sampler");
     let mut batch = CropBatch::new(&cfg.layout, 8, 20);

@@ -74,6 +74,17 @@ impl Run {
         Proc::spawn("collector", &mut cmd).expect("spawn collector")
     }
 
+    /// Runs `sacnav-replay verify`; returns whether it passed and its JSON report.
+    fn verify(&self) -> (bool, serde_json::Value) {
+        let out = Command::new(bin("sacnav-replay"))
+            .args(["verify", "--dir"])
+            .arg(self.path())
+            .output()
+            .expect("verify");
+        let report = serde_json::from_slice(&out.stdout).expect("verify json");
+        (out.status.success(), report)
+    }
+
     fn frames(&self) -> u64 {
         read_status(self.path())
             .and_then(|s| s["frames"].as_u64())
@@ -188,6 +199,7 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     let mut rng = SplitMix64::new(0x5EED);
     let mut kills = 0;
     let mut snapshot_checked = false;
+    let mut before_replay_kill = Vec::new();
     for round in 0..12 {
         // Kill a random collector at a random moment, restart it, and check that the replay kept
         // storing frames from the survivors while it was gone.
@@ -251,6 +263,7 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
                 );
             }
             snapshot_checked = true;
+            before_replay_kill = snapshot;
         }
     }
     assert!(kills >= 10 && snapshot_checked);
@@ -317,17 +330,24 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
     assert!(status.success());
 
     let unrolls = committed_unrolls(run.path()).expect("store");
+    // Nothing is evicted at this capacity: every unroll committed before any of the kills is
+    // still there, unchanged, at the end.
+    let at_end: HashMap<u64, _> = unrolls.iter().map(|u| (u.seq, u)).collect();
+    assert!(
+        before_replay_kill
+            .iter()
+            .all(|u| at_end.get(&u.seq) == Some(&u))
+    );
+    assert_eq!(
+        read_status(run.path()).and_then(|s| s["evicted_unrolls"].as_u64()),
+        Some(0)
+    );
     assert!(
         unrolls.iter().all(|u| u.collector_id < 3),
         "a hostile frame was stored"
     );
-    let out = Command::new(bin("sacnav-replay"))
-        .args(["verify", "--dir"])
-        .arg(run.path())
-        .output()
-        .expect("verify");
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("verify json");
-    assert!(out.status.success(), "verify failed: {report}");
+    let (ok, report) = run.verify();
+    assert!(ok, "verify failed: {report}");
     assert_eq!(report["bad_frames"], 0);
     assert_eq!(report["unrolls"].as_u64(), Some(unrolls.len() as u64));
 
@@ -412,13 +432,8 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
         std::fs::read_to_string(run.path().join("logs").join("launch.log")).expect("launch log");
     assert!(log.matches("restarting").count() >= 3, "{log}");
 
-    let verify = Command::new(bin("sacnav-replay"))
-        .args(["verify", "--dir"])
-        .arg(run.path())
-        .output()
-        .expect("verify");
-    let report: serde_json::Value = serde_json::from_slice(&verify.stdout).expect("verify json");
-    assert!(verify.status.success(), "{report}");
+    let (ok, report) = run.verify();
+    assert!(ok, "{report}");
     assert!(
         report["frames"].as_u64() > Some(1000) && report["bad_frames"] == 0,
         "{report}"

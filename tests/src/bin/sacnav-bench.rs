@@ -423,7 +423,9 @@ fn fill_store(dir: &Path, frames: u64) -> anyhow::Result<PathBuf> {
     let mut rng = SplitMix64::new(1);
     let mut episode = 0;
     let synth = SyntheticFrames::new(&layout);
-    while store.live_frames() + 100 <= store.total_slots() && store.evicted_unrolls() == 0 {
+    while store.counters().live_frames + 100 <= store.total_slots()
+        && store.counters().evicted_unrolls == 0
+    {
         let len = 20 + rng.below(81) as u32;
         let mut unroll = OpenUnroll::new(0, episode, 0);
         for step in 0..len {
@@ -485,7 +487,7 @@ fn sample_worker(dir: &Path, batch: usize, crop_len: usize, seconds: f64) -> any
             "gbps": bytes / secs / 1e9,
             "ms_per_batch": secs * 1e3 / batches as f64,
             "torn": sampler.stats().torn,
-            "live_frames": sampler.live_frames(),
+            "live_frames": sampler.counters().live_frames,
         })
     );
     Ok(())
