@@ -56,6 +56,6 @@ pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 pub use store_check::StoredFrameError;
 pub use store_map::{
     StoreCounters, StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir,
-    remove_store,
+    remove_orphans, remove_store, writer_is_running,
 };
 pub use verify::{UnrollSummary, VerifyReport, committed_unrolls, verify_run_dir};

@@ -44,13 +44,18 @@ enum Command {
     },
     /// Remove the iceoryx2 files a run's processes left behind and, unless `--keep-shards`, its
     /// shards (including the /dev/shm directory behind `shards`). Refuses while a replay runs.
+    /// With `--orphans` instead of `--dir`: remove every /dev/shm shard directory whose run
+    /// directory was deleted.
     Clean {
         /// Run directory.
-        #[arg(long)]
-        dir: PathBuf,
+        #[arg(long, required_unless_present = "orphans")]
+        dir: Option<PathBuf>,
         /// Keep the shards; remove only shared-memory leftovers.
         #[arg(long)]
         keep_shards: bool,
+        /// Remove /dev/shm shard directories whose run directory no longer exists.
+        #[arg(long, conflicts_with = "dir")]
+        orphans: bool,
     },
     /// List iceoryx2 files left by the run's processes (exit 1 if there are any).
     Leftovers {
@@ -71,17 +76,28 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Clean { dir, keep_shards } => {
+        Command::Clean {
+            dir,
+            keep_shards,
+            orphans,
+        } => {
+            if orphans {
+                for removed in sacnav_replay::remove_orphans().context("scanning /dev/shm")? {
+                    println!("removed {}", removed.display());
+                }
+                return Ok(());
+            }
+            let Some(dir) = dir else {
+                anyhow::bail!("clean needs --dir DIR or --orphans")
+            };
             if !dir.is_dir() {
                 return Ok(());
             }
-            // A live replay holds the writer lock: refuse to pull anything from under it.
-            if let Ok(file) = std::fs::File::open(dir.join("shards").join("writer.lock")) {
-                use std::os::fd::AsRawFd;
-                // SAFETY: flock on a descriptor we own; released when `file` drops.
-                let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-                anyhow::ensure!(rc == 0, "a replay is still running in {}", dir.display());
-            }
+            anyhow::ensure!(
+                !sacnav_replay::writer_is_running(&dir.join("shards")),
+                "a replay is still running in {}",
+                dir.display()
+            );
             let run = RunIpc::for_dir(&dir)?;
             let node = run.node("clean")?;
             RunIpc::cleanup_dead_nodes(&node);

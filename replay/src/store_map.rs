@@ -247,8 +247,12 @@ pub fn prepare_shard_dir(run_dir: &Path, storage: StorageKind) -> Result<PathBuf
         StorageKind::Shm => {
             let canonical = run_dir.canonicalize().map_err(io_err(run_dir))?;
             let hash = xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes());
-            let target = PathBuf::from(format!("/dev/shm/sacnav-shards-{hash:016x}"));
+            let target = PathBuf::from(format!("{SHM_SHARDS_PREFIX}{hash:016x}"));
             std::fs::create_dir_all(&target).map_err(io_err(&target))?;
+            // A back-reference, so `remove_orphans` can tell when the run directory is gone.
+            let back = target.join(RUN_DIR_FILE);
+            std::fs::write(&back, canonical.as_os_str().as_encoded_bytes())
+                .map_err(io_err(&back))?;
             if link.is_symlink() {
                 let current = std::fs::read_link(&link).map_err(io_err(&link))?;
                 if current != target {
@@ -268,6 +272,47 @@ pub fn prepare_shard_dir(run_dir: &Path, storage: StorageKind) -> Result<PathBuf
             Ok(target)
         }
     }
+}
+
+/// Where shared-memory shard directories live, and their name prefix.
+const SHM_SHARDS_PREFIX: &str = "/dev/shm/sacnav-shards-";
+/// File in a shared-memory shard directory naming its run directory.
+const RUN_DIR_FILE: &str = "run-dir";
+
+/// Removes the `/dev/shm` shard directories whose run directory no longer exists and that no
+/// replay is writing. Returns the directories removed.
+pub fn remove_orphans() -> std::io::Result<Vec<PathBuf>> {
+    let mut removed = Vec::new();
+    let (parent, prefix) = SHM_SHARDS_PREFIX
+        .rsplit_once('/')
+        .unwrap_or(("/dev/shm", "sacnav-shards-"));
+    for entry in std::fs::read_dir(parent)?.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(prefix) {
+            continue;
+        }
+        let dir = entry.path();
+        // Without a back-reference the directory is being created right now: leave it.
+        let Ok(owner) = std::fs::read(dir.join(RUN_DIR_FILE)) else {
+            continue;
+        };
+        let run_dir = PathBuf::from(String::from_utf8_lossy(&owner).into_owned());
+        if run_dir.is_dir() || writer_is_running(&dir) {
+            continue;
+        }
+        std::fs::remove_dir_all(&dir)?;
+        removed.push(dir);
+    }
+    Ok(removed)
+}
+
+/// Whether a replay holds the writer lock of shard directory `dir`.
+pub fn writer_is_running(dir: &Path) -> bool {
+    let Ok(file) = File::open(dir.join("writer.lock")) else {
+        return false;
+    };
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock on a descriptor we own; the lock (if taken) is released when `file` drops.
+    unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) != 0 }
 }
 
 /// The shard directory of an existing run directory.

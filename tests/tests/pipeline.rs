@@ -496,3 +496,25 @@ fn mismatched_layouts_and_bad_configs_are_refused_with_both_sides_named() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
 }
+
+#[test]
+fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
+    let run = Run::new();
+    let mut replay = run.replay();
+    wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
+    replay.stop(Duration::from_secs(10)).expect("replay stops");
+    let target = std::fs::read_link(run.path().join("shards")).expect("shards symlink");
+    assert!(target.starts_with("/dev/shm") && target.join("index.snv").is_file());
+    // The run directory disappears without `clean`: its shards are orphans now.
+    std::fs::remove_dir_all(run.path()).expect("remove run dir");
+    let out = Command::new(bin("sacnav-replay"))
+        .args(["clean", "--orphans"])
+        .output()
+        .expect("clean --orphans");
+    assert!(out.status.success());
+    assert!(
+        !target.exists(),
+        "orphaned shards survived: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}

@@ -103,11 +103,25 @@ fn main() -> anyhow::Result<()> {
 }
 
 fn run_all(args: &Args) -> anyhow::Result<()> {
-    let config = Config::load(None)?;
-    let layout = config.layout.clone();
     let tmp = tempfile::tempdir()?;
     let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
     std::fs::create_dir_all(&base)?;
+    let result = measure_all(args, &base);
+    // Shards live on /dev/shm: remove them whether or not the measurements succeeded.
+    for entry in std::fs::read_dir(&base)?.flatten() {
+        if entry.path().join("shards").exists() {
+            let _ = Process::new(bin("sacnav-replay"))
+                .args(["clean", "--dir"])
+                .arg(entry.path())
+                .status();
+        }
+    }
+    result
+}
+
+fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
+    let config = Config::load(None)?;
+    let layout = config.layout.clone();
     let frame_bytes = layout.frame_bytes();
     eprintln!("frame layout: {layout}");
 
@@ -220,12 +234,6 @@ fn run_all(args: &Args) -> anyhow::Result<()> {
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&result)?)
             .with_context(|| format!("writing {}", path.display()))?;
-    }
-    for dir in ["ingest-1", "ingest-2", "ingest-4", "ingest-disk"] {
-        let _ = Process::new(bin("sacnav-replay"))
-            .args(["clean", "--dir"])
-            .arg(base.join(dir))
-            .status();
     }
     Ok(())
 }
