@@ -301,6 +301,14 @@ pub fn remove_orphans() -> std::io::Result<Vec<PathBuf>> {
         }
         std::fs::remove_dir_all(&dir)?;
         removed.push(dir);
+        // The run's iceoryx2 leftovers (its processes are gone with the directory).
+        if let Ok(run) = sacnav_shared::RunIpc::for_canonical_dir(&run_dir) {
+            for path in run.leftover_files() {
+                if std::fs::remove_file(&path).is_ok() {
+                    removed.push(path);
+                }
+            }
+        }
     }
     Ok(removed)
 }

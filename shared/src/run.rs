@@ -64,6 +64,12 @@ impl RunIpc {
             dir: dir.display().to_string(),
             source,
         })?;
+        Self::for_canonical_dir(&canonical)
+    }
+
+    /// The setup for the run whose directory had the absolute, canonical path `canonical`
+    /// (which need not exist any more, e.g. to clean up after it).
+    pub fn for_canonical_dir(canonical: &Path) -> Result<Self, RunIpcError> {
         let hash = xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes());
         let prefix = format!("snv{:012x}_", hash & 0xFFFF_FFFF_FFFF);
         let mut config = iceoryx2::config::Config::default();

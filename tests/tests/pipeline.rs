@@ -506,6 +506,7 @@ fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
     let target = std::fs::read_link(run.path().join("shards")).expect("shards symlink");
     assert!(target.starts_with("/dev/shm") && target.join("index.snv").is_file());
     // The run directory disappears without `clean`: its shards are orphans now.
+    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
     std::fs::remove_dir_all(run.path()).expect("remove run dir");
     let out = Command::new(bin("sacnav-replay"))
         .args(["clean", "--orphans"])
@@ -516,5 +517,10 @@ fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
         !target.exists(),
         "orphaned shards survived: {}",
         String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        ipc.leftover_files().is_empty(),
+        "{:?}",
+        ipc.leftover_files()
     );
 }

@@ -125,11 +125,14 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
     let frame_bytes = layout.frame_bytes();
     eprintln!("frame layout: {layout}");
 
+    // memcpy is measured at the start, in the middle and at the end; the ratios use the
+    // median, so a shared machine's swings between phases count less.
     let capacity = config.replay.total_slots() as usize * frame_bytes;
-    let memcpy = memcpy_gbps(frame_bytes, capacity);
+    let mut memcpy_samples = vec![memcpy_gbps(frame_bytes, capacity)];
     eprintln!(
-        "memcpy (frame-sized copies into {} MiB): {memcpy:.2} GB/s",
-        capacity >> 20
+        "memcpy (frame-sized copies into {} MiB): {:.2} GB/s",
+        capacity >> 20,
+        memcpy_samples[0]
     );
 
     let mut ingest = Vec::new();
@@ -154,6 +157,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         disk.gbps
     );
 
+    memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
     // Sampling from another process: a small store (larger than the last-level cache, so the
     // comparison measures the sampler and not the cache), one 10× larger, and for reference
     // one that fits in the cache. Each is filled directly through the store's writer.
@@ -193,8 +197,12 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
     });
     eprintln!("sampling: {sample}");
 
-    let socket = socket_baseline(&base, &layout, args.frames)?;
+    let socket = socket_baseline(base, &layout, args.frames)?;
     eprintln!("socket + bincode baseline: {socket}");
+    memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
+    let mut sorted = memcpy_samples.clone();
+    sorted.sort_by(f64::total_cmp);
+    let memcpy = sorted[1];
 
     let best_ingest = ingest
         .iter()
@@ -222,6 +230,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "frame_bytes": frame_bytes,
         "layout": layout.describe(),
         "memcpy_gbps": memcpy,
+        "memcpy_samples_gbps": memcpy_samples,
         "publish": publish,
         "ingest": ingest,
         "ingest_disk": { "collectors": 2, "frames_per_s": disk.frames_per_s, "gbps": disk.gbps, "lost": disk.lost },
