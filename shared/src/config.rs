@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::home_config::{HomeConfig, RawHomeConfig};
 use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
 
 /// Longest unroll a record can hold (slots per index record).
@@ -39,6 +40,8 @@ pub struct RawConfig {
     pub collector: RawCollectorConfig,
     /// `[sampler]`.
     pub sampler: RawSamplerConfig,
+    /// `[home]`.
+    pub home: RawHomeConfig,
 }
 
 /// Where the replay keeps its shard files.
@@ -219,6 +222,8 @@ pub struct Config {
     pub collector: CollectorConfig,
     /// Sampler settings.
     pub sampler: SamplerConfig,
+    /// Home generator settings.
+    pub home: HomeConfig,
     /// The raw values the checked ones came from.
     pub raw: RawConfig,
 }
@@ -358,6 +363,7 @@ impl Config {
                 episode_len_max: c.episode_len_max,
                 send_timeout: std::time::Duration::from_millis(c.send_timeout_ms),
             },
+            home: HomeConfig::from_raw(&raw.home)?,
             sampler: SamplerConfig {
                 crop_len: s.crop_len,
                 batch: s.batch,
@@ -394,6 +400,14 @@ mod tests {
         assert!(e.to_string().starts_with("sampler.crop_len"), "{e}");
         let e = Config::from_toml("[replay]\nbogus = 1\n", "t").unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
+        let e = Config::from_toml("[home]\nextra_room_types = [\"garage\"]\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("home.extra_room_types = \"garage\""), "{e}");
+        let e = Config::from_toml("[home]\narea_min = 300.0\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("home.area_min"), "{e}");
+        let e = Config::from_toml("[home]\ndoor_min = -1.0\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("home.door_min = -1"), "{e}");
+        let e = Config::from_toml("[home]\nrooms_min = 9\nrooms_max = 5\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("home.rooms_min = 9"), "{e}");
         let e = Config::from_toml("[layout]\nwidth = 0\n", "t").unwrap_err();
         assert!(e.to_string().contains("layout.width"), "{e}");
     }

@@ -27,6 +27,7 @@
 mod checksum;
 mod config;
 mod header;
+mod home_config;
 mod layout;
 mod rng;
 mod run;
@@ -38,6 +39,7 @@ pub use config::{
     CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
+pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use rng::SplitMix64;
