@@ -21,6 +21,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod frame_publisher;
+pub mod home;
 mod synthetic;
 
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};

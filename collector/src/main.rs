@@ -6,9 +6,10 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use clap::{Parser, ValueEnum};
+use clap::{Parser, Subcommand, ValueEnum};
+use sacnav_collector::home::{generate_home, write_home_png};
 use sacnav_collector::{FramePublisher, SyntheticSource};
-use sacnav_shared::{Config, RunIpc};
+use sacnav_shared::{Config, GOAL_CLASSES, RunIpc};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Source {
@@ -24,11 +25,45 @@ enum Source {
 /// `collector.send_timeout_ms` is presumed dead, its resources are cleaned, and the frame goes
 /// to the next replay that attaches. SIGINT/SIGTERM stop it cleanly after the current frame.
 #[derive(Debug, Parser)]
-#[command(name = "sacnav-collector", version, about, long_about)]
+#[command(
+    name = "sacnav-collector",
+    version,
+    about,
+    long_about,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    run: Args,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Generate home `--seed` and draw it top-down into a PNG (rooms coloured by type, walls
+    /// black, narrow doors red, goal objects labelled; `*` marks a misplaced one). Prints a
+    /// JSON summary.
+    Home {
+        /// Home seed (train below 1000000, validation below 1100000, test above).
+        #[arg(long)]
+        seed: u64,
+        /// Output PNG file.
+        #[arg(long)]
+        png: PathBuf,
+        /// Config file (TOML) with a `[home]` table.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+}
+
+/// Running a collector.
+#[derive(Debug, clap::Args)]
 struct Args {
     /// Run directory shared with the replay (isolates this run's shared memory).
-    #[arg(long)]
-    dir: PathBuf,
+    #[arg(long, required = true)]
+    dir: Option<PathBuf>,
     /// Where frames come from.
     #[arg(long, value_enum, default_value = "synthetic")]
     source: Source,
@@ -54,7 +89,49 @@ struct Args {
 }
 
 fn main() -> anyhow::Result<()> {
-    let args = Args::parse();
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Home { seed, png, config }) => home(seed, &png, config.as_deref()),
+        None => collect(cli.run),
+    }
+}
+
+fn home(seed: u64, png: &std::path::Path, config: Option<&std::path::Path>) -> anyhow::Result<()> {
+    let config = Config::load(config)?;
+    let start = Instant::now();
+    let home = generate_home(seed, &config.home);
+    let generated = start.elapsed();
+    write_home_png(&home, png)?;
+    let floors: Vec<_> = home
+        .floors
+        .iter()
+        .map(|f| {
+            serde_json::json!({
+                "index": f.index,
+                "area_m2": f.footprint.area(),
+                "rooms": f.rooms.iter().map(|r| r.kind.name()).collect::<Vec<_>>(),
+                "doors": f.doors.len(),
+                "narrow_doors": f.doors.iter().filter(|d| d.narrow).count(),
+                "objects": f.objects.len(),
+                "goal_classes": f.goal_classes().iter().map(|&c| GOAL_CLASSES[c as usize]).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "seed": seed,
+        "split": home.split,
+        "floors": floors,
+        "generate_ms": generated.as_secs_f64() * 1e3,
+        "png": png.display().to_string(),
+    });
+    println!("{summary}");
+    Ok(())
+}
+
+fn collect(args: Args) -> anyhow::Result<()> {
+    let Some(dir) = args.dir.clone() else {
+        bail!("--dir DIR is required")
+    };
     let config = Config::load(args.config.as_deref())?;
     if !args.rate.is_finite() || args.rate < 0.0 {
         bail!(
@@ -65,10 +142,10 @@ fn main() -> anyhow::Result<()> {
     if !args.seconds.is_finite() || args.seconds < 0.0 {
         bail!("--seconds must be non-negative, got {}", args.seconds);
     }
-    std::fs::create_dir_all(&args.dir)
-        .with_context(|| format!("creating run directory {}", args.dir.display()))?;
-    check_layout_file(&args.dir, &config)?;
-    let run = RunIpc::for_dir(&args.dir)?;
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("creating run directory {}", dir.display()))?;
+    check_layout_file(&dir, &config)?;
+    let run = RunIpc::for_dir(&dir)?;
 
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {

@@ -401,7 +401,11 @@ mod tests {
         let e = Config::from_toml("[replay]\nbogus = 1\n", "t").unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
         let e = Config::from_toml("[home]\nextra_room_types = [\"garage\"]\n", "t").unwrap_err();
-        assert!(e.to_string().starts_with("home.extra_room_types = \"garage\""), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("home.extra_room_types = \"garage\""),
+            "{e}"
+        );
         let e = Config::from_toml("[home]\narea_min = 300.0\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("home.area_min"), "{e}");
         let e = Config::from_toml("[home]\ndoor_min = -1.0\n", "t").unwrap_err();

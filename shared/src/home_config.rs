@@ -5,8 +5,15 @@ use serde::{Deserialize, Serialize};
 use crate::config::ConfigError;
 
 /// Room types of generated homes, with their config names.
-pub const ROOM_TYPE_NAMES: [&str; 7] =
-    ["kitchen", "bathroom", "bedroom", "living_room", "dining_room", "hallway", "office"];
+pub const ROOM_TYPE_NAMES: [&str; 7] = [
+    "kitchen",
+    "bathroom",
+    "bedroom",
+    "living_room",
+    "dining_room",
+    "hallway",
+    "office",
+];
 
 /// `[home]` as written. Sizes in metres, areas in square metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -85,17 +92,29 @@ pub struct HomeConfig {
 }
 
 fn bad(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
-    ConfigError::Field { field, value: value.to_string(), reason: reason.into() }
+    ConfigError::Field {
+        field,
+        value: value.to_string(),
+        reason: reason.into(),
+    }
 }
 
 impl HomeConfig {
     /// Checks raw values.
     pub fn from_raw(r: &RawHomeConfig) -> Result<Self, ConfigError> {
         if r.rooms_min < 2 || r.rooms_min > r.rooms_max || r.rooms_max > 24 {
-            return Err(bad("home.rooms_min", r.rooms_min, format!("need 2 <= rooms_min <= rooms_max ({}) <= 24", r.rooms_max)));
+            return Err(bad(
+                "home.rooms_min",
+                r.rooms_min,
+                format!("need 2 <= rooms_min <= rooms_max ({}) <= 24", r.rooms_max),
+            ));
         }
         let finite_pos = |field, v: f32| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be a positive number")) }
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, v, "must be a positive number"))
+            }
         };
         for (field, v) in [
             ("home.area_min", r.area_min),
@@ -107,21 +126,36 @@ impl HomeConfig {
             finite_pos(field, v)?;
         }
         if r.area_min > r.area_max {
-            return Err(bad("home.area_min", r.area_min, format!("must not exceed home.area_max ({})", r.area_max)));
+            return Err(bad(
+                "home.area_min",
+                r.area_min,
+                format!("must not exceed home.area_max ({})", r.area_max),
+            ));
         }
         // Each room needs at least ~2.5 × 2.5 m.
         if r.area_max < 6.25 * r.rooms_min as f32 {
             return Err(bad(
                 "home.area_max",
                 r.area_max,
-                format!("too small for home.rooms_min = {} rooms of at least 6.25 m²", r.rooms_min),
+                format!(
+                    "too small for home.rooms_min = {} rooms of at least 6.25 m²",
+                    r.rooms_min
+                ),
             ));
         }
         if r.door_min > r.door_max || r.door_max > 2.0 {
-            return Err(bad("home.door_min", r.door_min, format!("need door_min <= door_max ({}) <= 2.0", r.door_max)));
+            return Err(bad(
+                "home.door_min",
+                r.door_min,
+                format!("need door_min <= door_max ({}) <= 2.0", r.door_max),
+            ));
         }
         if r.narrow_door > r.door_min {
-            return Err(bad("home.narrow_door", r.narrow_door, "must not exceed home.door_min"));
+            return Err(bad(
+                "home.narrow_door",
+                r.narrow_door,
+                "must not exceed home.door_min",
+            ));
         }
         for (field, v) in [
             ("home.narrow_door_chance", r.narrow_door_chance),

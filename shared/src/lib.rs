@@ -39,8 +39,8 @@ pub use config::{
     CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
-pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
+pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use rng::SplitMix64;
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService};

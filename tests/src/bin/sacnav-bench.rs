@@ -197,6 +197,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
     });
     eprintln!("sampling: {sample}");
 
+    let home = home_generation(&config.home);
+    eprintln!("home generation: {home}");
     let socket = socket_baseline(base, &layout, args.frames)?;
     eprintln!("socket + bincode baseline: {socket}");
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
@@ -236,6 +238,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "ingest_disk": { "collectors": 2, "frames_per_s": disk.frames_per_s, "gbps": disk.gbps, "lost": disk.lost },
         "sample": sample,
         "socket_baseline": socket,
+        "home_generation": home,
         "ratios": ratios,
         "targets_met": targets,
     });
@@ -303,8 +306,39 @@ fn print_table(r: &Value) {
         f(&s["cached"]["ms_per_batch"]),
         s["cached"]["frames"]
     );
+    println!(
+        "home generation + navigation grid + one distance field: {:.1} ms per floor (worst {:.1})",
+        f(&r["home_generation"]["ms_per_floor"]),
+        f(&r["home_generation"]["worst_ms_per_floor"])
+    );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);
+}
+
+/// Milliseconds per floor to generate homes, build their navigation grid and one distance
+/// field, over the first 40 training seeds.
+fn home_generation(config: &sacnav_shared::HomeConfig) -> Value {
+    use sacnav_collector::home::{FloorNav, generate_home};
+    let start = Instant::now();
+    let mut floors = 0u32;
+    let mut worst: f64 = 0.0;
+    for seed in 0..40 {
+        let t = Instant::now();
+        let home = generate_home(seed, config);
+        for floor in &home.floors {
+            let nav = FloorNav::new(floor);
+            if let Some(&class) = floor.goal_classes().first() {
+                std::hint::black_box(nav.field(floor, class));
+            }
+            floors += 1;
+        }
+        worst = worst.max(t.elapsed().as_secs_f64() * 1e3 / home.floors.len().max(1) as f64);
+    }
+    json!({
+        "floors": floors,
+        "ms_per_floor": start.elapsed().as_secs_f64() * 1e3 / f64::from(floors.max(1)),
+        "worst_ms_per_floor": worst,
+    })
 }
 
 /// Size of the last-level cache, from sysfs.
