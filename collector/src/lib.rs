@@ -22,6 +22,7 @@
 
 mod frame_publisher;
 pub mod home;
+pub mod sim;
 mod synthetic;
 
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};

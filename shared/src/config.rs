@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::home_config::{HomeConfig, RawHomeConfig};
 use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
+use crate::sim_config::{RawSimConfig, SimConfig};
 
 /// Longest unroll a record can hold (slots per index record).
 pub const MAX_UNROLL_LIMIT: u32 = 116;
@@ -42,6 +43,8 @@ pub struct RawConfig {
     pub sampler: RawSamplerConfig,
     /// `[home]`.
     pub home: RawHomeConfig,
+    /// `[sim]`.
+    pub sim: RawSimConfig,
 }
 
 /// Where the replay keeps its shard files.
@@ -224,6 +227,8 @@ pub struct Config {
     pub sampler: SamplerConfig,
     /// Home generator settings.
     pub home: HomeConfig,
+    /// Robot and simulation settings.
+    pub sim: SimConfig,
     /// The raw values the checked ones came from.
     pub raw: RawConfig,
 }
@@ -364,6 +369,7 @@ impl Config {
                 send_timeout: std::time::Duration::from_millis(c.send_timeout_ms),
             },
             home: HomeConfig::from_raw(&raw.home)?,
+            sim: SimConfig::from_raw(&raw.sim)?,
             sampler: SamplerConfig {
                 crop_len: s.crop_len,
                 batch: s.batch,
@@ -412,6 +418,10 @@ mod tests {
         assert!(e.to_string().starts_with("home.door_min = -1"), "{e}");
         let e = Config::from_toml("[home]\nrooms_min = 9\nrooms_max = 5\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("home.rooms_min = 9"), "{e}");
+        let e = Config::from_toml("[sim]\nmax_linear = -0.5\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("sim.max_linear = -0.5"), "{e}");
+        let e = Config::from_toml("[sim]\ncollision = \"bounce\"\n", "t").unwrap_err();
+        assert!(e.to_string().contains("bounce"), "{e}");
         let e = Config::from_toml("[layout]\nwidth = 0\n", "t").unwrap_err();
         assert!(e.to_string().contains("layout.width"), "{e}");
     }

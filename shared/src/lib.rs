@@ -31,6 +31,7 @@ mod home_config;
 mod layout;
 mod rng;
 mod run;
+mod sim_config;
 mod validate;
 mod views;
 
@@ -44,5 +45,6 @@ pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use rng::SplitMix64;
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
+pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use validate::{FrameError, validate_frame};
 pub use views::{BodyMut, BodyRef};

@@ -1,0 +1,88 @@
+//! The `[sim]` table: the robot, its limits and how episodes run.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+
+/// What happens when the robot drives into an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CollisionMode {
+    /// Motion into the obstacle stops at contact (the realistic behaviour).
+    Stuck,
+    /// The robot slides along the obstacle (as in Habitat).
+    Slide,
+}
+
+/// `[sim]` as written. Defaults are LoCoBot-like.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RawSimConfig {
+    /// Collision behaviour (default "stuck").
+    pub collision: CollisionMode,
+    /// Seconds per action (default 0.25).
+    pub control_period_s: f32,
+    /// Fastest forward speed, m/s (default 0.5).
+    pub max_linear: f32,
+    /// Fastest backward speed, m/s, as a positive number (default 0.1).
+    pub max_reverse: f32,
+    /// Fastest turn, rad/s (default 1.5).
+    pub max_angular: f32,
+    /// LiDAR range, metres (default 8.0): rays that hit nothing report the point at this range.
+    pub lidar_range: f32,
+}
+
+impl Default for RawSimConfig {
+    fn default() -> Self {
+        Self {
+            collision: CollisionMode::Stuck,
+            control_period_s: 0.25,
+            max_linear: 0.5,
+            max_reverse: 0.1,
+            max_angular: 1.5,
+            lidar_range: 8.0,
+        }
+    }
+}
+
+/// Checked `[sim]` values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Collision behaviour.
+    pub collision: CollisionMode,
+    /// Seconds per action.
+    pub control_period: f32,
+    /// Fastest forward speed.
+    pub max_linear: f32,
+    /// Fastest backward speed (positive).
+    pub max_reverse: f32,
+    /// Fastest turn.
+    pub max_angular: f32,
+    /// LiDAR range.
+    pub lidar_range: f32,
+}
+
+impl SimConfig {
+    /// Checks raw values.
+    pub fn from_raw(r: &RawSimConfig) -> Result<Self, ConfigError> {
+        let check = |field: &'static str, v: f32, lo: f32, hi: f32| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(v)
+            } else {
+                Err(ConfigError::Field {
+                    field,
+                    value: v.to_string(),
+                    reason: format!("must be within {lo}..={hi}"),
+                })
+            }
+        };
+        Ok(Self {
+            collision: r.collision,
+            control_period: check("sim.control_period_s", r.control_period_s, 0.01, 2.0)?,
+            max_linear: check("sim.max_linear", r.max_linear, 0.0, 3.0)?,
+            max_reverse: check("sim.max_reverse", r.max_reverse, 0.0, 3.0)?,
+            max_angular: check("sim.max_angular", r.max_angular, 0.0, 10.0)?,
+            lidar_range: check("sim.lidar_range", r.lidar_range, 0.5, 100.0)?,
+        })
+    }
+}
