@@ -2,7 +2,8 @@
 //! into a loaned iceoryx2 sample, and publishes it to the replay.
 //!
 //! Sources: `synthetic` (deterministic frames derived from collector id, episode and step, for
-//! measuring and crash-testing the pipeline).
+//! measuring and crash-testing the pipeline) and `sim` (the simulator with a scripted policy;
+//! image fields stay zero until the renderer exists).
 //!
 //! ```
 //! use sacnav_collector::SyntheticSource;
@@ -21,9 +22,11 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod frame_publisher;
+mod frame_source;
 pub mod home;
 pub mod sim;
 mod synthetic;
 
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
+pub use frame_source::{FrameSource, PolicyKind, SimSource, episode_seed};
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};

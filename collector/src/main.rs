@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use sacnav_collector::home::{generate_home, write_home_png};
-use sacnav_collector::{FramePublisher, SyntheticSource};
+use sacnav_collector::sim::{Env, EpisodeMode, Policy, RandomPolicy, RoombaPolicy};
+use sacnav_collector::{FramePublisher, FrameSource, PolicyKind, SimSource, SyntheticSource};
 use sacnav_shared::{Config, GOAL_CLASSES, RunIpc};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -16,6 +17,26 @@ enum Source {
     /// Deterministic frames derived from (collector id, episode, step), valid checksums,
     /// random episode lengths (`[collector]` episode_len_min..=episode_len_max).
     Synthetic,
+    /// The simulator: episodes in generated training homes, driven by `--policy`; image fields
+    /// stay zero until the renderer exists.
+    Sim,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PolicyArg {
+    /// Uniformly random twists within the limits.
+    Random,
+    /// Straight until a collision, then turn a random way until free.
+    Roomba,
+}
+
+impl From<PolicyArg> for PolicyKind {
+    fn from(p: PolicyArg) -> Self {
+        match p {
+            PolicyArg::Random => PolicyKind::Random,
+            PolicyArg::Roomba => PolicyKind::Roomba,
+        }
+    }
 }
 
 /// Produces one frame per environment step and publishes it, zero-copy, to the run's replay.
@@ -56,6 +77,27 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Run one episode (seeded by `--seed`) with a seeded policy and write the trajectory as
+    /// JSON: `{"seed", "home", "floor", "goal_class", "start_distance", "steps": [{"pose",
+    /// "action", "reward", "reward_parts", "collision", "distance", "success"}]}`. The same seed
+    /// gives byte-identical output.
+    Rollout {
+        /// Episode seed.
+        #[arg(long)]
+        seed: u64,
+        /// Most steps (the episode may end earlier on success).
+        #[arg(long, default_value_t = 100)]
+        steps: u32,
+        /// Output JSON file.
+        #[arg(long)]
+        json: PathBuf,
+        /// Policy.
+        #[arg(long, value_enum, default_value = "random")]
+        policy: PolicyArg,
+        /// Config file (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 /// Running a collector.
@@ -67,6 +109,9 @@ struct Args {
     /// Where frames come from.
     #[arg(long, value_enum, default_value = "synthetic")]
     source: Source,
+    /// Policy of the `sim` source.
+    #[arg(long, value_enum, default_value = "random")]
+    policy: PolicyArg,
     /// Collector id (names its service; each live collector needs its own).
     #[arg(long, default_value_t = 0)]
     id: u32,
@@ -92,6 +137,13 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Home { seed, png, config }) => home(seed, &png, config.as_deref()),
+        Some(Command::Rollout {
+            seed,
+            steps,
+            json,
+            policy,
+            config,
+        }) => rollout(seed, steps, &json, policy, config.as_deref()),
         None => collect(cli.run),
     }
 }
@@ -128,6 +180,52 @@ fn home(seed: u64, png: &std::path::Path, config: Option<&std::path::Path>) -> a
     Ok(())
 }
 
+fn rollout(
+    seed: u64,
+    steps: u32,
+    json: &std::path::Path,
+    policy: PolicyArg,
+    config: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let config = Config::load(config)?;
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let start = env.reset(seed)?;
+    let mut policy: Box<dyn Policy> = match policy {
+        PolicyArg::Random => Box::new(RandomPolicy::new(seed, &config.sim)),
+        PolicyArg::Roomba => Box::new(RoombaPolicy::new(seed, &config.sim)),
+    };
+    let mut trajectory = Vec::new();
+    for _ in 0..steps {
+        let Some(obs) = env.observation() else { break };
+        let action = policy.act(obs);
+        let Some(info) = env.step(action) else { break };
+        trajectory.push(serde_json::json!({
+            "pose": [info.pose.x, info.pose.y, info.pose.yaw],
+            "action": info.action,
+            "reward": info.reward,
+            "reward_parts": info.reward_parts,
+            "collision": info.collision,
+            "distance": info.distance,
+            "success": info.success,
+        }));
+        if info.done() {
+            break;
+        }
+    }
+    let out = serde_json::json!({
+        "seed": seed,
+        "home": start.home,
+        "floor": start.floor,
+        "goal_class": GOAL_CLASSES[start.goal_class as usize],
+        "start_distance": start.start_distance,
+        "start_pose": [start.pose.x, start.pose.y, start.pose.yaw],
+        "steps": trajectory,
+    });
+    std::fs::write(json, serde_json::to_string_pretty(&out)?)
+        .with_context(|| format!("writing {}", json.display()))?;
+    Ok(())
+}
+
 fn collect(args: Args) -> anyhow::Result<()> {
     let Some(dir) = args.dir.clone() else {
         bail!("--dir DIR is required")
@@ -160,16 +258,23 @@ fn collect(args: Args) -> anyhow::Result<()> {
         // Millisecond clock in the high bits: ids grow across restarts, 2^20 episodes each.
         (now.as_millis() as u64) << 20
     });
-    let Source::Synthetic = args.source;
-    let mut source = SyntheticSource::new(
-        &config.layout,
-        args.id,
-        first_episode,
-        (
-            config.collector.episode_len_min,
-            config.collector.episode_len_max,
-        ),
-    );
+    let mut source: Box<dyn FrameSource> = match args.source {
+        Source::Synthetic => Box::new(SyntheticSource::new(
+            &config.layout,
+            args.id,
+            first_episode,
+            (
+                config.collector.episode_len_min,
+                config.collector.episode_len_max,
+            ),
+        )),
+        Source::Sim => Box::new(SimSource::new(
+            &config,
+            args.id,
+            first_episode,
+            args.policy.into(),
+        )),
+    };
 
     let start = Instant::now();
     let period = (args.rate > 0.0).then(|| Duration::from_secs_f64(1.0 / args.rate));
@@ -182,7 +287,7 @@ fn collect(args: Args) -> anyhow::Result<()> {
         if deadline.is_some_and(|d| Instant::now() >= d) {
             break;
         }
-        source.advance();
+        source.advance()?;
         if !publisher.publish(&stop, |h, body| source.write(h, body))? {
             break;
         }

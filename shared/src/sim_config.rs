@@ -30,6 +30,14 @@ pub struct RawSimConfig {
     pub max_angular: f32,
     /// LiDAR range, metres (default 8.0): rays that hit nothing report the point at this range.
     pub lidar_range: f32,
+    /// Step limit of an episode while collecting (default 100).
+    pub collect_steps: u32,
+    /// Step limit of an episode while evaluating (default 500).
+    pub eval_steps: u32,
+    /// Nearest a start may be to the goal's success region, geodesic metres (default 1.0).
+    pub min_start_distance: f32,
+    /// Farthest a start may be from it (default 15.0).
+    pub max_start_distance: f32,
 }
 
 impl Default for RawSimConfig {
@@ -41,6 +49,10 @@ impl Default for RawSimConfig {
             max_reverse: 0.1,
             max_angular: 1.5,
             lidar_range: 8.0,
+            collect_steps: 100,
+            eval_steps: 500,
+            min_start_distance: 1.0,
+            max_start_distance: 15.0,
         }
     }
 }
@@ -60,6 +72,14 @@ pub struct SimConfig {
     pub max_angular: f32,
     /// LiDAR range.
     pub lidar_range: f32,
+    /// Step limit while collecting.
+    pub collect_steps: u32,
+    /// Step limit while evaluating.
+    pub eval_steps: u32,
+    /// Nearest start (geodesic metres).
+    pub min_start_distance: f32,
+    /// Farthest start.
+    pub max_start_distance: f32,
 }
 
 impl SimConfig {
@@ -76,6 +96,17 @@ impl SimConfig {
                 })
             }
         };
+        let steps = |field: &'static str, v: u32| {
+            if (1..=100_000).contains(&v) {
+                Ok(v)
+            } else {
+                Err(ConfigError::Field {
+                    field,
+                    value: v.to_string(),
+                    reason: "must be within 1..=100000".into(),
+                })
+            }
+        };
         Ok(Self {
             collision: r.collision,
             control_period: check("sim.control_period_s", r.control_period_s, 0.01, 2.0)?,
@@ -83,6 +114,15 @@ impl SimConfig {
             max_reverse: check("sim.max_reverse", r.max_reverse, 0.0, 3.0)?,
             max_angular: check("sim.max_angular", r.max_angular, 0.0, 10.0)?,
             lidar_range: check("sim.lidar_range", r.lidar_range, 0.5, 100.0)?,
+            collect_steps: steps("sim.collect_steps", r.collect_steps)?,
+            eval_steps: steps("sim.eval_steps", r.eval_steps)?,
+            min_start_distance: check(
+                "sim.min_start_distance",
+                r.min_start_distance,
+                0.0,
+                r.max_start_distance,
+            )?,
+            max_start_distance: check("sim.max_start_distance", r.max_start_distance, 0.5, 100.0)?,
         })
     }
 }

@@ -11,7 +11,8 @@ pub const SUCCESS_DISTANCE: f32 = 1.0;
 
 /// Shortest-path distance (metres) from every navigable cell to the success region of one goal
 /// class: navigable cells within [`SUCCESS_DISTANCE`] of the bounding box of any object of the
-/// class. Unreachable cells hold infinity.
+/// class, with no wall between the cell and the box (a cell behind a wall is not near the
+/// object in any useful sense). Unreachable cells hold infinity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistanceField {
     /// The goal class.
@@ -22,6 +23,30 @@ pub struct DistanceField {
     origin: [f32; 2],
     resolution: f32,
     height: usize,
+}
+
+/// Whether the segment from `a` to `b` passes through the interior of `r` (Liang–Barsky).
+fn segment_crosses(a: [f32; 2], b: [f32; 2], r: &super::geometry::Rect) -> bool {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for k in 0..2 {
+        if d[k].abs() < 1e-9 {
+            if a[k] <= r.min[k] || a[k] >= r.max[k] {
+                return false;
+            }
+        } else {
+            let (mut lo, mut hi) = ((r.min[k] - a[k]) / d[k], (r.max[k] - a[k]) / d[k]);
+            if lo > hi {
+                std::mem::swap(&mut lo, &mut hi);
+            }
+            t0 = t0.max(lo);
+            t1 = t1.min(hi);
+            if t0 >= t1 {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 #[derive(PartialEq)]
@@ -60,7 +85,16 @@ impl DistanceField {
             for x in 0..grid.width {
                 let i = y * grid.width + x;
                 let p = grid.center(x, y);
-                if grid.navigable[i] && goals.iter().any(|g| g.distance_to(p) <= SUCCESS_DISTANCE) {
+                let near = |g: &super::geometry::Rect| {
+                    g.distance_to(p) <= SUCCESS_DISTANCE && {
+                        let q = [
+                            p[0].clamp(g.min[0], g.max[0]),
+                            p[1].clamp(g.min[1], g.max[1]),
+                        ];
+                        !floor.walls.iter().any(|w| segment_crosses(p, q, &w.rect))
+                    }
+                };
+                if grid.navigable[i] && goals.iter().any(near) {
                     distance[i] = 0.0;
                     heap.push(Entry(0.0, i));
                 }

@@ -53,11 +53,11 @@ impl NavGrid {
             grid.fill(&room.rect, true);
         }
         for wall in &floor.walls {
-            grid.fill(&wall.rect, false);
+            grid.block(&wall.rect);
         }
         for o in &floor.objects {
             if o.min[2] < BASE_HEIGHT {
-                grid.fill(&o.footprint(), false);
+                grid.block(&o.footprint());
             }
         }
         grid.erode(radius);
@@ -77,6 +77,23 @@ impl NavGrid {
         }
     }
 
+    /// Blocks every cell whose square overlaps `rect` (conservatively: an obstacle's edge
+    /// always lies inside a blocked cell).
+    fn block(&mut self, rect: &Rect) {
+        let (x0, y0) = self.cell_floor([rect.min[0], rect.min[1]]);
+        let (x1, y1) = self.cell_floor([rect.max[0], rect.max[1]]);
+        let r = self.resolution;
+        for y in y0..=y1.min(self.height.saturating_sub(1)) {
+            for x in x0..=x1.min(self.width.saturating_sub(1)) {
+                let [cx, cy] = self.center(x, y);
+                let cell = Rect::new(cx - r / 2.0, cy - r / 2.0, cx + r / 2.0, cy + r / 2.0);
+                if cell.overlaps(rect, 0.0) {
+                    self.free[y * self.width + x] = false;
+                }
+            }
+        }
+    }
+
     fn cell_floor(&self, p: [f32; 2]) -> (usize, usize) {
         let x = ((p[0] - self.origin[0]) / self.resolution).floor().max(0.0) as usize;
         let y = ((p[1] - self.origin[1]) / self.resolution).floor().max(0.0) as usize;
@@ -84,9 +101,10 @@ impl NavGrid {
     }
 
     /// A cell is navigable when no blocked cell centre is closer than `radius` plus half a
-    /// cell (the blocked cell's extent).
+    /// cell diagonal (the farthest an obstacle's edge can lie beyond a blocked cell centre), so
+    /// the robot's base is clear of every obstacle at every navigable cell centre.
     fn erode(&mut self, radius: f32) {
-        let reach = radius + self.resolution / 2.0;
+        let reach = radius + self.resolution * std::f32::consts::FRAC_1_SQRT_2;
         let r = (reach / self.resolution).ceil() as isize;
         let mut offsets = Vec::new();
         for dy in -r..=r {

@@ -14,6 +14,10 @@ pub const BASE_HEIGHT: f32 = 0.3;
 pub const LIDAR_HEIGHT: f32 = 0.2;
 /// Field of view of the LiDAR, radians (220°).
 pub const LIDAR_FOV: f32 = 220.0 * std::f32::consts::PI / 180.0;
+/// Height of the camera above the floor, metres.
+pub const CAMERA_HEIGHT: f32 = 0.88;
+/// Horizontal (and vertical) field of view of the camera, radians (79°).
+pub const CAMERA_FOV: f32 = 79.0 * std::f32::consts::PI / 180.0;
 /// Sub-steps per control period: motion is integrated as short straight moves.
 const SUBSTEPS: u32 = 5;
 /// Gap kept between the base and an obstacle after a stop, metres.
@@ -44,6 +48,8 @@ pub struct MoveOutcome {
 /// The static geometry of a floor, ready for robot motion and LiDAR queries.
 pub struct World {
     physics: PhysicsWorld,
+    /// Collider of each object of the floor, by object index.
+    object_colliders: Vec<ColliderHandle>,
     base: SharedShape,
     controller: KinematicCharacterController,
     config: SimConfig,
@@ -87,7 +93,7 @@ impl World {
             physics.insert_collider(
                 ColliderBuilder::cuboid(half.x, half.y, half.z).translation(center),
                 None,
-            );
+            )
         };
         for w in &floor.walls {
             add_box(
@@ -95,9 +101,11 @@ impl World {
                 [w.rect.max[0], w.rect.max[1], WALL_HEIGHT],
             );
         }
-        for o in &floor.objects {
-            add_box(o.min, o.max);
-        }
+        let object_colliders = floor
+            .objects
+            .iter()
+            .map(|o| add_box(o.min, o.max))
+            .collect();
         physics.detect_collisions(&(), &());
         let controller = KinematicCharacterController {
             up: Vector::Z,
@@ -108,6 +116,7 @@ impl World {
         };
         Self {
             physics,
+            object_colliders,
             base: SharedShape::cylinder(BASE_HEIGHT / 2.0, ROBOT_RADIUS),
             controller,
             config: config.clone(),
@@ -169,16 +178,27 @@ impl World {
                     // A hit is reported where the gap shrinks to the skin, so the base never
                     // ends closer to an obstacle than that; motion away from a close obstacle
                     // is not a hit.
-                    let options = ShapeCastOptions {
-                        max_time_of_impact: 1.0,
-                        target_distance: SKIN,
-                        stop_at_penetration: false,
-                        compute_impact_geometry_on_penetration: true,
+                    let cast = |target: f32| {
+                        let options = ShapeCastOptions {
+                            max_time_of_impact: 1.0,
+                            target_distance: target,
+                            stop_at_penetration: false,
+                            compute_impact_geometry_on_penetration: true,
+                        };
+                        q.cast_shape(&from, want, self.base.as_ref(), options)
                     };
-                    match q.cast_shape(&from, want, self.base.as_ref(), options) {
-                        Some((_, hit)) => {
+                    let mut hit = cast(SKIN);
+                    if let Some((_, h)) = &hit {
+                        // Already at the skin and not moving closer (along a wall): that is
+                        // no collision; cast again with half the skin to catch what lies ahead.
+                        if h.time_of_impact <= 1e-6 && want.dot(h.normal1) >= -1e-7 {
+                            hit = cast(SKIN / 2.0);
+                        }
+                    }
+                    match hit {
+                        Some((_, h)) => {
                             collided = true;
-                            want * hit.time_of_impact
+                            want * h.time_of_impact
                         }
                         None => want,
                     }
@@ -235,6 +255,58 @@ impl World {
             let d = q.cast_ray(&ray, range, true).map_or(range, |(_, toi)| toi);
             *p = [rel.cos() * d, rel.sin() * d, LIDAR_HEIGHT];
         }
+    }
+
+    /// Whether object `index` of the floor is visible from a camera at `pose` (height
+    /// [`CAMERA_HEIGHT`]) within `half_angle` of the optical axis horizontally and within the
+    /// camera's vertical field of view: some point of its box (centre, face centres, corners
+    /// pulled 10 % inwards) is in that window and the first thing a ray to it meets is the
+    /// object itself.
+    pub fn object_visible(
+        &self,
+        floor: &Floor,
+        index: usize,
+        pose: Pose2,
+        half_angle: f32,
+    ) -> bool {
+        let Some(o) = floor.objects.get(index) else {
+            return false;
+        };
+        let Some(&handle) = self.object_colliders.get(index) else {
+            return false;
+        };
+        let q = self.physics.query_pipeline();
+        let eye = Vector::new(pose.x, pose.y, CAMERA_HEIGHT);
+        let (cos, sin) = (pose.yaw.cos(), pose.yaw.sin());
+        let half_vertical = (CAMERA_FOV / 2.0).tan();
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        for tx in [0.1f32, 0.5, 0.9] {
+            for ty in [0.1f32, 0.5, 0.9] {
+                for tz in [0.1f32, 0.5, 0.9] {
+                    let p = Vector::new(
+                        lerp(o.min[0], o.max[0], tx),
+                        lerp(o.min[1], o.max[1], ty),
+                        lerp(o.min[2], o.max[2], tz),
+                    );
+                    let d = p - eye;
+                    let forward = d.x * cos + d.y * sin;
+                    let left = -d.x * sin + d.y * cos;
+                    if forward <= 0.05
+                        || left.abs() > forward * half_angle.tan()
+                        || d.z.abs() > forward * half_vertical
+                    {
+                        continue;
+                    }
+                    let len = d.length();
+                    let ray = Ray::new(eye, d / len);
+                    if let Some((hit, _)) = q.cast_ray(&ray, len + 0.01, true)
+                        && hit == handle {
+                            return true;
+                        }
+                }
+            }
+        }
+        false
     }
 
     /// Distance along the ray from `origin` in direction `dir` (world frame, unit length) to the

@@ -1,0 +1,111 @@
+//! Where a collector's frames come from.
+
+use sacnav_shared::FrameHeader;
+
+use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
+use crate::synthetic::SyntheticSource;
+
+/// A stream of frames: `advance` moves to the next step, `write` writes its frame (and writes
+/// the same bytes again when called again, for a re-send).
+pub trait FrameSource {
+    /// Moves to the next step.
+    fn advance(&mut self) -> Result<(), ResetError>;
+    /// Writes the current step's frame in place.
+    fn write(&self, header: &mut FrameHeader, body: &mut [u8]);
+}
+
+impl FrameSource for SyntheticSource {
+    fn advance(&mut self) -> Result<(), ResetError> {
+        SyntheticSource::advance(self);
+        Ok(())
+    }
+
+    fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
+        SyntheticSource::write(self, header, body);
+    }
+}
+
+/// Which scripted policy drives a simulated collector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PolicyKind {
+    /// Uniformly random twists.
+    Random,
+    /// Straight until a collision, then turn until free.
+    Roomba,
+}
+
+/// Frames from the simulator: episodes in generated training homes, driven by a scripted
+/// policy; episode `e` of collector `c` is seeded from (c, e).
+pub struct SimSource {
+    env: Env,
+    policy: Box<dyn Policy + Send>,
+    collector_id: u32,
+    episode_id: u64,
+    started: bool,
+}
+
+impl std::fmt::Debug for SimSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimSource")
+            .field("collector_id", &self.collector_id)
+            .field("episode_id", &self.episode_id)
+            .finish()
+    }
+}
+
+impl SimSource {
+    /// A source for collector `collector_id`, starting at episode `first_episode`.
+    pub fn new(
+        config: &sacnav_shared::Config,
+        collector_id: u32,
+        first_episode: u64,
+        policy: PolicyKind,
+    ) -> Self {
+        let seed = episode_seed(collector_id, first_episode);
+        let policy: Box<dyn Policy + Send> = match policy {
+            PolicyKind::Random => Box::new(RandomPolicy::new(seed, &config.sim)),
+            PolicyKind::Roomba => Box::new(RoombaPolicy::new(seed, &config.sim)),
+        };
+        Self {
+            env: Env::new(config, EpisodeMode::Collect),
+            policy,
+            collector_id,
+            episode_id: first_episode,
+            started: false,
+        }
+    }
+
+    /// The environment.
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+}
+
+/// The reset seed of episode `episode_id` of collector `collector_id`.
+pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
+    let mut rng = sacnav_shared::SplitMix64::new(episode_id ^ (u64::from(collector_id) << 48));
+    rng.next_u64()
+}
+
+impl FrameSource for SimSource {
+    fn advance(&mut self) -> Result<(), ResetError> {
+        if !self.env.running() {
+            if self.started {
+                self.episode_id += 1;
+            }
+            self.started = true;
+            self.env
+                .reset(episode_seed(self.collector_id, self.episode_id))?;
+        }
+        if let Some(obs) = self.env.observation() {
+            let action = self.policy.act(obs);
+            self.env.step(action);
+        }
+        Ok(())
+    }
+
+    fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
+        self.env
+            .write_frame(self.collector_id, self.episode_id, header, body);
+    }
+}
