@@ -524,3 +524,44 @@ fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
         ipc.leftover_files()
     );
 }
+
+#[test]
+fn simulated_collectors_fill_the_replay_with_valid_episodes() {
+    let run = Run::new();
+    let mut replay = run.replay();
+    wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
+    let mut collectors: Vec<Proc> = ["random", "roomba"]
+        .iter()
+        .enumerate()
+        .map(|(id, policy)| {
+            let mut cmd = Command::new(bin("sacnav-collector"));
+            cmd.args(["--source", "sim", "--policy", policy, "--dir"])
+                .arg(run.path())
+                .arg("--config")
+                .arg(&run.config_path)
+                .args(["--id", &id.to_string(), "--frames", "1500"]);
+            Proc::spawn("sim collector", &mut cmd).expect("spawn")
+        })
+        .collect();
+    for c in &mut collectors {
+        let (status, out) = c.wait_timeout(Duration::from_secs(120)).expect("collector finishes");
+        assert!(status.success(), "{out}");
+    }
+    let s = wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() >= Some(3000))
+        .expect("all frames stored");
+    assert_eq!(s["invalid"], 0, "{s}");
+    replay.stop(Duration::from_secs(10)).expect("replay stops");
+    let (ok, report) = run.verify();
+    assert!(ok && report["frames"].as_u64() >= Some(2900), "{report}");
+    // Crops carry real LiDAR scans and the goal of their episode.
+    let mut sampler = CropSampler::open(run.path(), Some(&run.config.layout), 3).expect("sampler");
+    let mut batch = CropBatch::new(&run.config.layout, 16, 20);
+    sampler.sample(&mut batch).expect("sample");
+    for (i, h) in batch.headers.iter().enumerate() {
+        if batch.valid[i] == 1 {
+            assert!(h.goal_class < 9 && h.geodesic.is_finite() && h.geodesic >= 0.0);
+            let scan = &batch.lidar[i * 666..(i + 1) * 666];
+            assert!(scan.iter().any(|&v| v != 0.0), "empty LiDAR scan");
+        }
+    }
+}

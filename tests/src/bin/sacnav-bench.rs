@@ -199,6 +199,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
 
     let home = home_generation(&config.home);
     eprintln!("home generation: {home}");
+    let sim = sim_throughput(&config);
+    eprintln!("simulator: {sim}");
     let socket = socket_baseline(base, &layout, args.frames)?;
     eprintln!("socket + bincode baseline: {socket}");
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
@@ -239,6 +241,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "sample": sample,
         "socket_baseline": socket,
         "home_generation": home,
+        "sim": sim,
         "ratios": ratios,
         "targets_met": targets,
     });
@@ -311,8 +314,59 @@ fn print_table(r: &Value) {
         f(&r["home_generation"]["ms_per_floor"]),
         f(&r["home_generation"]["worst_ms_per_floor"])
     );
+    println!(
+        "simulator (physics + LiDAR + reward, no images): {:.0} steps/s, {:.0} LiDAR scans/s",
+        f(&r["sim"]["steps_per_s"]),
+        f(&r["sim"]["lidar_scans_per_s"])
+    );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);
+}
+
+/// Simulator steps per second on one core (physics, LiDAR, reward and success; no images),
+/// with a random policy over episodes in training homes, and LiDAR scans per second.
+fn sim_throughput(config: &Config) -> Value {
+    use sacnav_collector::sim::{Env, EpisodeMode, Policy, RandomPolicy};
+    let mut env = Env::new(config, EpisodeMode::Collect);
+    let mut policy = RandomPolicy::new(1, &config.sim);
+    let mut seed = 0;
+    // Warm the home cache, as a long-running collector has it.
+    for s in 0..8 {
+        let _ = env.reset(s);
+    }
+    let steps = 30_000u32;
+    let start = Instant::now();
+    let mut resets = 0;
+    for _ in 0..steps {
+        if !env.running() {
+            let _ = env.reset(seed % 8);
+            seed += 1;
+            resets += 1;
+        }
+        let Some(obs) = env.observation() else { break };
+        let action = policy.act(obs);
+        env.step(action);
+    }
+    let steps_per_s = f64::from(steps) / start.elapsed().as_secs_f64();
+    let mut scans = 0u32;
+    let mut out = vec![[0.0f32; 3]; sacnav_shared::LIDAR_RAYS];
+    let start = Instant::now();
+    if let Some((_, world)) = env.floor_and_world() {
+        let pose = env.observation().map(|o| o.pose);
+        if let Some(pose) = pose {
+            while start.elapsed().as_secs_f64() < 1.0 {
+                world.lidar(pose, &mut out);
+                scans += 1;
+            }
+        }
+    }
+    json!({
+        "steps_per_s": steps_per_s,
+        "episodes": resets,
+        "lidar_scans_per_s": f64::from(scans) / start.elapsed().as_secs_f64(),
+        "lidar_rays": sacnav_shared::LIDAR_RAYS,
+        "images": false,
+    })
 }
 
 /// Milliseconds per floor to generate homes, build their navigation grid and one distance
