@@ -199,7 +199,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
 
     let home = home_generation(&config.home);
     eprintln!("home generation: {home}");
-    let sim = sim_throughput(&config);
+    let mut sim = sim_throughput(&config);
+    sim["home_ms_per_floor"] = home["ms_per_floor"].clone();
     eprintln!("simulator: {sim}");
     let socket = socket_baseline(base, &layout, args.frames)?;
     eprintln!("socket + bincode baseline: {socket}");
