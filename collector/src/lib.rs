@@ -21,6 +21,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+pub mod eval;
 mod frame_publisher;
 mod frame_source;
 pub mod home;

@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use sacnav_collector::home::{generate_home, write_home_png};
 use sacnav_collector::sim::{Env, EpisodeMode, Policy, RandomPolicy, RoombaPolicy};
 use sacnav_collector::{FramePublisher, FrameSource, PolicyKind, SimSource, SyntheticSource};
-use sacnav_shared::{Config, GOAL_CLASSES, RunIpc};
+use sacnav_shared::{CollisionMode, Config, GOAL_CLASSES, RunIpc};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Source {
@@ -74,6 +74,41 @@ enum Command {
         #[arg(long)]
         png: PathBuf,
         /// Config file (TOML) with a `[home]` table.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Evaluate a policy on a fixed, seeded episode set of a split: success rate, SPL, soft
+    /// SPL, collisions, by goal class and start distance. Prints a Markdown table; writes JSON
+    /// (`--json`) and pictures with an index page (`--out`).
+    Eval {
+        /// Policy: random, roomba, tgt (topological graph traversal), oracle, or learned.
+        #[arg(long)]
+        policy: String,
+        /// Split: test (the fixed test homes), validation or train.
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Collision mode: stuck or slide.
+        #[arg(long, default_value = "stuck")]
+        mode: String,
+        /// Episodes per floor.
+        #[arg(long, default_value_t = 10)]
+        episodes_per_floor: usize,
+        /// Checkpoint directory of a learned policy.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
+        /// Write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write episode pictures and an index page here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Episodes drawn (the first ones of the set).
+        #[arg(long, default_value_t = 12)]
+        pictures: usize,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Config file (TOML).
         #[arg(long)]
         config: Option<PathBuf>,
     },
@@ -144,6 +179,29 @@ fn main() -> anyhow::Result<()> {
             policy,
             config,
         }) => rollout(seed, steps, &json, policy, config.as_deref()),
+        Some(Command::Eval {
+            policy,
+            split,
+            mode,
+            episodes_per_floor,
+            checkpoint,
+            json,
+            out,
+            pictures,
+            threads,
+            config,
+        }) => eval(EvalArgs {
+            policy,
+            split,
+            mode,
+            episodes_per_floor,
+            checkpoint,
+            json,
+            out,
+            pictures,
+            threads,
+            config,
+        }),
         None => collect(cli.run),
     }
 }
@@ -177,6 +235,113 @@ fn home(seed: u64, png: &std::path::Path, config: Option<&std::path::Path>) -> a
         "png": png.display().to_string(),
     });
     println!("{summary}");
+    Ok(())
+}
+
+struct EvalArgs {
+    policy: String,
+    split: String,
+    mode: String,
+    episodes_per_floor: usize,
+    checkpoint: Option<PathBuf>,
+    json: Option<PathBuf>,
+    out: Option<PathBuf>,
+    pictures: usize,
+    threads: Option<usize>,
+    config: Option<PathBuf>,
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    use sacnav_collector::eval::{
+        EvalPolicyName, EvalReport, episode_set, run_eval, write_episode_png,
+    };
+    use sacnav_collector::home::{Split, generate_home};
+    let policy = match a.policy.as_str() {
+        "random" => EvalPolicyName::Random,
+        "roomba" => EvalPolicyName::Roomba,
+        "tgt" => EvalPolicyName::Tgt,
+        "oracle" => EvalPolicyName::Oracle,
+        "learned" => match &a.checkpoint {
+            None => bail!("--policy learned needs --checkpoint DIR"),
+            Some(dir) if !dir.is_dir() => {
+                bail!("checkpoint directory {} does not exist", dir.display())
+            }
+            Some(dir) => bail!(
+                "cannot load {}: learned policies need sacnav-learner checkpoints, which this build cannot train or read yet",
+                dir.display()
+            ),
+        },
+        other => bail!("unknown policy {other:?}; known: random, roomba, tgt, oracle, learned"),
+    };
+    let split = match a.split.as_str() {
+        "test" => Split::Test,
+        "validation" => Split::Validation,
+        "train" => Split::Train,
+        other => bail!("unknown split {other:?}; known: test, validation, train"),
+    };
+    let mut config = Config::load(a.config.as_deref())?;
+    config.sim.collision = match a.mode.as_str() {
+        "stuck" => CollisionMode::Stuck,
+        "slide" => CollisionMode::Slide,
+        other => bail!("unknown mode {other:?}; known: stuck, slide"),
+    };
+    let specs = episode_set(split, a.episodes_per_floor, &config.home);
+    if specs.is_empty() {
+        bail!(
+            "the episode set is empty (--episodes-per-floor {})",
+            a.episodes_per_floor
+        );
+    }
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let start = Instant::now();
+    let results = run_eval(&config, policy, &specs, threads)?;
+    let secs = start.elapsed().as_secs_f64();
+    let report = EvalReport::new(policy.name(), &a.split, &a.mode, &results);
+    let table = report.markdown();
+    println!("{table}");
+    eprintln!(
+        "{} episodes in {secs:.1} s on {threads} threads",
+        results.len()
+    );
+    if let Some(path) = &a.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut index = format!(
+            "# {} on the {} split ({} mode)\n\n{table}\n",
+            policy.name(),
+            a.split,
+            a.mode
+        );
+        for r in results.iter().take(a.pictures) {
+            let home = generate_home(r.spec.home, &config.home);
+            let Some(floor) = home.floors.get(r.spec.floor as usize) else {
+                continue;
+            };
+            let name = format!("episode-{:03}.png", r.spec.index);
+            write_episode_png(floor, r.spec.home, r, &dir.join(&name))?;
+            index.push_str(&format!(
+                "## Episode {} — home {} floor {}, goal {}, {}\n\nSPL {:.2}, {} steps, {:.1} m driven for {:.1} m needed, {} collisions\n\n![episode {}]({name})\n\n",
+                r.spec.index,
+                r.spec.home,
+                r.spec.floor,
+                GOAL_CLASSES[r.goal_class as usize],
+                if r.success { "success" } else { "failure" },
+                sacnav_collector::eval::spl(r.success, r.start_distance, r.path_length),
+                r.steps,
+                r.path_length,
+                r.start_distance,
+                r.collisions,
+                r.spec.index,
+            ));
+        }
+        std::fs::write(dir.join("index.md"), index)
+            .with_context(|| format!("writing {}", dir.display()))?;
+    }
     Ok(())
 }
 

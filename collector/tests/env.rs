@@ -34,9 +34,10 @@ fn oracle(env: &Env) -> [f32; 2] {
                 continue;
             }
             if let Some(d) = env.distance_at(q)
-                && d < best.0 {
-                    best = (d, a);
-                }
+                && d < best.0
+            {
+                best = (d, a);
+            }
         }
         best.1
     };

@@ -544,11 +544,15 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
         })
         .collect();
     for c in &mut collectors {
-        let (status, out) = c.wait_timeout(Duration::from_secs(120)).expect("collector finishes");
+        let (status, out) = c
+            .wait_timeout(Duration::from_secs(120))
+            .expect("collector finishes");
         assert!(status.success(), "{out}");
     }
-    let s = wait_for_status(run.path(), Duration::from_secs(20), |s| s["frames"].as_u64() >= Some(3000))
-        .expect("all frames stored");
+    let s = wait_for_status(run.path(), Duration::from_secs(20), |s| {
+        s["frames"].as_u64() >= Some(3000)
+    })
+    .expect("all frames stored");
     assert_eq!(s["invalid"], 0, "{s}");
     replay.stop(Duration::from_secs(10)).expect("replay stops");
     let (ok, report) = run.verify();

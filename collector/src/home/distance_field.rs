@@ -79,8 +79,7 @@ impl DistanceField {
             .filter(|o| o.kind.goal_class() == Some(class))
             .map(|o| o.footprint())
             .collect();
-        let mut distance = vec![f32::INFINITY; grid.width * grid.height];
-        let mut heap = BinaryHeap::new();
+        let mut sources = Vec::new();
         for y in 0..grid.height {
             for x in 0..grid.width {
                 let i = y * grid.width + x;
@@ -95,9 +94,22 @@ impl DistanceField {
                     }
                 };
                 if grid.navigable[i] && goals.iter().any(near) {
-                    distance[i] = 0.0;
-                    heap.push(Entry(0.0, i));
+                    sources.push(i);
                 }
+            }
+        }
+        Self::from_sources(grid, class, &sources)
+    }
+
+    /// Shortest-path distance from every navigable cell to the nearest of `sources` (cell
+    /// indices); `class` only labels the field.
+    pub fn from_sources(grid: &NavGrid, class: u32, sources: &[usize]) -> Self {
+        let mut distance = vec![f32::INFINITY; grid.width * grid.height];
+        let mut heap = BinaryHeap::new();
+        for &i in sources {
+            if i < distance.len() && grid.navigable[i] {
+                distance[i] = 0.0;
+                heap.push(Entry(0.0, i));
             }
         }
         while let Some(Entry(d, i)) = heap.pop() {

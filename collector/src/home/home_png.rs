@@ -32,21 +32,21 @@ pub enum HomePngError {
     },
 }
 
-struct Canvas {
+pub(crate) struct Canvas {
     width: usize,
     height: usize,
     rgb: Vec<u8>,
 }
 
 impl Canvas {
-    fn put(&mut self, x: isize, y: isize, c: [u8; 3]) {
+    pub(crate) fn put(&mut self, x: isize, y: isize, c: [u8; 3]) {
         if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
             let i = (y as usize * self.width + x as usize) * 3;
             self.rgb[i..i + 3].copy_from_slice(&c);
         }
     }
 
-    fn fill(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
+    pub(crate) fn fill(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
         for y in y0.min(y1)..=y0.max(y1) {
             for x in x0.min(x1)..=x0.max(x1) {
                 self.put(x, y, c);
@@ -54,7 +54,7 @@ impl Canvas {
         }
     }
 
-    fn outline(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
+    pub(crate) fn outline(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
         self.fill(x0, y0, x1, y0, c);
         self.fill(x0, y1, x1, y1, c);
         self.fill(x0, y0, x0, y1, c);
@@ -63,7 +63,7 @@ impl Canvas {
 
     /// Draws `text` (upper-cased) with the built-in 3×5 font at `scale` pixels per dot,
     /// centred on (cx, cy).
-    fn text(&mut self, cx: isize, cy: isize, text: &str, scale: isize, c: [u8; 3]) {
+    pub(crate) fn text(&mut self, cx: isize, cy: isize, text: &str, scale: isize, c: [u8; 3]) {
         let n = text.chars().count() as isize;
         let x0 = cx - (n * 4 * scale - scale) / 2;
         let y0 = cy - 5 * scale / 2;
@@ -152,6 +152,35 @@ pub fn write_home_png(home: &Home, path: &Path) -> Result<(), HomePngError> {
         draw_floor(&mut canvas, floor, x_off, size.1, home.seed);
         x_off += size.0;
     }
+    save_png(&canvas, path)
+}
+
+/// Draws one floor, then `overlay` on top, with a function mapping world (x, y) to pixels.
+pub(crate) fn write_floor_png(
+    floor: &Floor,
+    seed: u64,
+    path: &Path,
+    overlay: impl FnOnce(&mut Canvas, &dyn Fn([f32; 2]) -> (isize, isize)),
+) -> Result<(), HomePngError> {
+    let (width, height) = floor_size(floor);
+    let mut canvas = Canvas {
+        width,
+        height,
+        rgb: vec![255; width * height * 3],
+    };
+    draw_floor(&mut canvas, floor, 0, height, seed);
+    let to_px = |p: [f32; 2]| {
+        (
+            MARGIN as isize + (p[0] * SCALE).round() as isize,
+            (height - MARGIN) as isize - (p[1] * SCALE).round() as isize,
+        )
+    };
+    overlay(&mut canvas, &to_px);
+    save_png(&canvas, path)
+}
+
+fn save_png(canvas: &Canvas, path: &Path) -> Result<(), HomePngError> {
+    let (width, height) = (canvas.width, canvas.height);
     let io = |source| HomePngError::Io {
         path: path.display().to_string(),
         source,

@@ -16,6 +16,7 @@ pub use floor::{Door, Floor, Home, Room, Split, WALL_HEIGHT, WALL_THICKNESS, Wal
 pub use floor_nav::FloorNav;
 pub use geometry::Rect;
 pub use home_gen::{floor_from_plan, generate_home, test_seeds};
+pub(crate) use home_png::write_floor_png;
 pub use home_png::{HomePngError, write_home_png};
 pub use nav_grid::{GRID_RESOLUTION, NavGrid, ROBOT_RADIUS};
 pub use object::{Object, ObjectKind, goal};

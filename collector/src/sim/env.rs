@@ -346,6 +346,30 @@ impl Env {
         geodesic(&e.field, &e.sim, p)
     }
 
+    /// The navigation grid of the current floor.
+    pub fn nav_grid(&self) -> Option<&crate::home::NavGrid> {
+        self.episode.as_ref().map(|e| &e.sim.nav.grid)
+    }
+
+    /// Centre (x, y) of the nearest goal object the camera sees now (anywhere in its field of
+    /// view, unoccluded), if any.
+    pub fn goal_in_view(&self) -> Option<[f32; 2]> {
+        let e = self.episode.as_ref()?;
+        let pose = e.obs.pose;
+        e.goals
+            .iter()
+            .filter(|&&g| {
+                e.sim
+                    .world
+                    .object_visible(&e.sim.floor, g, pose, CAMERA_FOV / 2.0)
+            })
+            .map(|&g| e.sim.floor.objects[g].footprint().center())
+            .min_by(|a, b| {
+                let d = |c: &[f32; 2]| (c[0] - pose.x).hypot(c[1] - pose.y);
+                d(a).total_cmp(&d(b))
+            })
+    }
+
     /// The current floor and its physical world.
     pub fn floor_and_world(&self) -> Option<(&Floor, &World)> {
         self.episode.as_ref().map(|e| (&e.sim.floor, &e.sim.world))

@@ -300,9 +300,10 @@ impl World {
                     let len = d.length();
                     let ray = Ray::new(eye, d / len);
                     if let Some((hit, _)) = q.cast_ray(&ray, len + 0.01, true)
-                        && hit == handle {
-                            return true;
-                        }
+                        && hit == handle
+                    {
+                        return true;
+                    }
                 }
             }
         }
