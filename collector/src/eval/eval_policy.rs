@@ -54,7 +54,10 @@ impl<P: Policy> EvalPolicy for BeelineWhenSeen<P> {
     fn begin(&mut self, _env: &Env) {}
 
     fn act(&mut self, env: &Env) -> [f32; 2] {
-        if let Some(goal) = env.goal_in_view() {
+        // Straight at the goal once seen; a collision on the way hands control back to the
+        // exploration for a step (so it can turn away instead of pushing forever).
+        let blocked = env.observation().is_some_and(|o| o.collided);
+        if let Some(goal) = env.goal_in_view().filter(|_| !blocked) {
             let near = env.observation().is_some_and(|o| o.distance <= 0.0);
             return steer(env, goal, &self.config, !near);
         }
@@ -136,8 +139,10 @@ impl EvalPolicy for OraclePolicy {
 #[derive(Debug)]
 pub struct TgtPolicy {
     config: SimConfig,
-    waypoints: Vec<[f32; 2]>,
+    /// Points to pass, snapped to navigable cells, and whether to look around there.
+    waypoints: Vec<([f32; 2], bool)>,
     next: usize,
+    spin: u32,
     fields: HashMap<usize, DistanceField>,
 }
 
@@ -148,6 +153,7 @@ impl TgtPolicy {
             config: config.clone(),
             waypoints: Vec::new(),
             next: 0,
+            spin: 0,
             fields: HashMap::new(),
         }
     }
@@ -172,6 +178,7 @@ impl EvalPolicy for TgtPolicy {
     fn begin(&mut self, env: &Env) {
         self.waypoints.clear();
         self.next = 0;
+        self.spin = 0;
         self.fields.clear();
         let (Some((floor, _)), Some(obs)) = (env.floor_and_world(), env.observation()) else {
             return;
@@ -191,10 +198,11 @@ impl EvalPolicy for TgtPolicy {
             floor: &crate::home::Floor,
             doors: &[&crate::home::Door],
             seen: &mut [bool],
-            out: &mut Vec<[f32; 2]>,
+            out: &mut Vec<([f32; 2], bool)>,
         ) {
             seen[room] = true;
-            out.push(floor.rooms[room].rect.center());
+            // First arrival in a room: look around from its centre.
+            out.push((floor.rooms[room].rect.center(), true));
             for d in doors {
                 let other = if d.rooms[0] == room {
                     d.rooms[1]
@@ -204,34 +212,52 @@ impl EvalPolicy for TgtPolicy {
                     continue;
                 };
                 if !seen[other] {
-                    out.push(d.center);
+                    out.push((d.center, false));
                     visit(other, floor, doors, seen, out);
-                    out.push(d.center);
-                    out.push(floor.rooms[room].rect.center());
+                    out.push((d.center, false));
+                    out.push((floor.rooms[room].rect.center(), false));
                 }
             }
         }
         visit(start, floor, &passable, &mut seen, &mut self.waypoints);
+        // Aim at reachable points: a room's centre may hold furniture.
+        if let Some(grid) = env.nav_grid() {
+            for (w, _) in &mut self.waypoints {
+                if let Some(i) = nearest_navigable(grid, *w) {
+                    *w = grid.center(i % grid.width, i / grid.width);
+                }
+            }
+        }
     }
 
     fn act(&mut self, env: &Env) -> [f32; 2] {
         let Some(obs) = env.observation() else {
             return [0.0; 2];
         };
-        if let Some(goal) = env.goal_in_view() {
+        if let Some(goal) = env.goal_in_view().filter(|_| !obs.collided) {
             return steer(env, goal, &self.config, obs.distance > 0.0);
         }
         let Some(grid) = env.nav_grid() else {
             return [0.0; 2];
         };
+        if self.spin > 0 {
+            self.spin -= 1;
+            return [0.0, self.config.max_angular];
+        }
         let p = [obs.pose.x, obs.pose.y];
-        while let Some(&w) = self.waypoints.get(self.next) {
+        while let Some(&(w, look)) = self.waypoints.get(self.next) {
             if (w[0] - p[0]).hypot(w[1] - p[1]) > 0.35 {
                 break;
             }
             self.next += 1;
+            if look {
+                // One full turn in place.
+                let per_step = (self.config.max_angular * self.config.control_period).max(1e-3);
+                self.spin = (std::f32::consts::TAU / per_step).ceil() as u32;
+                return [0.0, self.config.max_angular];
+            }
         }
-        let Some(&w) = self.waypoints.get(self.next) else {
+        let Some(&(w, _)) = self.waypoints.get(self.next) else {
             // Traversal done without seeing the goal: look around.
             return [0.0, self.config.max_angular];
         };
