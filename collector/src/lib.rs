@@ -25,6 +25,7 @@ pub mod eval;
 mod frame_publisher;
 mod frame_source;
 pub mod home;
+pub mod render;
 pub mod sim;
 mod synthetic;
 

@@ -1,0 +1,156 @@
+//! The camera renderer against physics ray casts and geometric visibility (runs on a GPU or
+//! on Mesa's lavapipe; `.ci/run` installs it).
+
+#![allow(clippy::unwrap_used)]
+
+use sacnav_collector::render::Renderer;
+use sacnav_collector::sim::{CAMERA_FOV, CAMERA_HEIGHT, Env, EpisodeMode, Pose2};
+use sacnav_shared::{Config, FrameLayout, LayoutConfig};
+
+fn renderer(size: u32) -> Renderer {
+    Renderer::new(size, size).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn body_for(layout: &FrameLayout) -> Vec<u64> {
+    vec![0u64; layout.body_bytes() / 8]
+}
+
+#[test]
+fn depth_at_pixel_centres_matches_ray_casts() {
+    let config = Config::load(None).unwrap();
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let mut r = renderer(64);
+    let mut storage = body_for(&layout);
+    let (mut checked, mut close) = (0, 0);
+    for seed in 0..6 {
+        env.reset(seed).unwrap();
+        let (floor, world) = env.floor_and_world().unwrap();
+        r.set_floor(floor);
+        let pose = env.observation().unwrap().pose;
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+        r.render(pose, 0, &layout, body).unwrap();
+        let depth = layout.body(body).depth().unwrap().to_vec();
+        let t = (CAMERA_FOV / 2.0).tan();
+        let (c, s) = (pose.yaw.cos(), pose.yaw.sin());
+        for py in (0..64).step_by(3) {
+            for px in (0..64).step_by(3) {
+                let nx = (px as f32 + 0.5) / 64.0 * 2.0 - 1.0;
+                let ny = 1.0 - (py as f32 + 0.5) / 64.0 * 2.0;
+                let (dx, dy) = (nx * t, ny * t);
+                // Direction with unit forward component: right·dx + up·dy + forward.
+                let d = [s * dx + c, -c * dx + s, dy];
+                let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let dir = [d[0] / norm, d[1] / norm, d[2] / norm];
+                let eye = [pose.x, pose.y, CAMERA_HEIGHT];
+                let plane = if dir[2] < 0.0 {
+                    -CAMERA_HEIGHT / dir[2]
+                } else if dir[2] > 0.0 {
+                    (2.5 - CAMERA_HEIGHT) / dir[2]
+                } else {
+                    f32::INFINITY
+                };
+                let hit = world
+                    .ray_distance(eye, dir, 60.0)
+                    .unwrap_or(f32::INFINITY)
+                    .min(plane);
+                let expected = hit / norm;
+                let got = depth[py * 64 + px];
+                checked += 1;
+                if (got - expected).abs() <= 0.02 + 0.01 * expected {
+                    close += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        close as f64 >= 0.95 * checked as f64,
+        "{close} of {checked} pixels within tolerance"
+    );
+}
+
+#[test]
+fn the_goal_mask_agrees_with_geometric_visibility_and_with_depth() {
+    let config = Config::load(None).unwrap();
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let mut r = renderer(64);
+    let mut storage = body_for(&layout);
+    let (mut agree, mut total, mut visible) = (0, 0, 0);
+    for seed in 0..40 {
+        let start = env.reset(seed).unwrap();
+        let (floor, world) = env.floor_and_world().unwrap();
+        r.set_floor(floor);
+        for k in 0..8 {
+            let pose = Pose2 {
+                yaw: start.pose.yaw + k as f32 * std::f32::consts::FRAC_PI_4,
+                ..start.pose
+            };
+            let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+            r.render(pose, start.goal_class, &layout, body).unwrap();
+            let views = layout.body(body);
+            let mask = views.mask().unwrap();
+            let depth = views.depth().unwrap();
+            assert!(
+                mask.iter().zip(depth).all(|(&m, &d)| m == 0 || d > 0.0),
+                "goal pixels without depth"
+            );
+            let empty = depth.iter().filter(|&&d| d <= 0.0).count();
+            assert!(
+                empty * 200 <= depth.len(),
+                "{empty} pixels show nothing inside a closed home"
+            );
+            let rendered = mask.contains(&1);
+            let geometric = floor
+                .objects
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.kind.goal_class() == Some(start.goal_class))
+                .any(|(i, _)| world.object_visible(floor, i, pose, CAMERA_FOV / 2.0));
+            total += 1;
+            agree += usize::from(rendered == geometric);
+            visible += usize::from(geometric);
+        }
+    }
+    assert!(visible > 20, "only {visible} poses saw the goal");
+    assert!(
+        agree as f64 >= 0.9 * total as f64,
+        "mask and geometric visibility agree on {agree} of {total} poses"
+    );
+}
+
+#[test]
+fn resolutions_change_the_layout_and_render() {
+    for size in [64u32, 128, 256] {
+        let layout = FrameLayout::new(&LayoutConfig {
+            width: size,
+            height: size,
+            ..Default::default()
+        })
+        .unwrap();
+        let config = Config::load(None).unwrap();
+        let mut env = Env::new(&config, EpisodeMode::Eval);
+        let start = env.reset(1).unwrap();
+        let mut r = renderer(size);
+        r.set_floor(env.floor_and_world().unwrap().0);
+        let mut storage = body_for(&layout);
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+        r.render(start.pose, start.goal_class, &layout, body)
+            .unwrap();
+        let rgb = layout.body(body).rgb().unwrap();
+        assert_eq!(rgb.len(), (size * size * 3) as usize);
+        assert!(rgb.iter().any(|&b| b > 0), "black image at {size}");
+        // A layout of another size is refused, naming both.
+        let other = FrameLayout::new(&LayoutConfig {
+            width: size / 2,
+            height: size / 2,
+            ..Default::default()
+        })
+        .unwrap();
+        let mut small = body_for(&other);
+        let err = r
+            .render(start.pose, 0, &other, bytemuck::cast_slice_mut(&mut small))
+            .unwrap_err();
+        assert!(err.to_string().contains(&format!("{size}x{size}")), "{err}");
+    }
+}
