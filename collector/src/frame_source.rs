@@ -2,25 +2,37 @@
 
 use sacnav_shared::FrameHeader;
 
+use crate::render::RenderError;
 use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
+
+/// Why a source cannot produce its next frame.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    /// No episode could start.
+    #[error(transparent)]
+    Reset(#[from] ResetError),
+    /// The camera failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
 use crate::synthetic::SyntheticSource;
 
 /// A stream of frames: `advance` moves to the next step, `write` writes its frame (and writes
 /// the same bytes again when called again, for a re-send).
 pub trait FrameSource {
-    /// Moves to the next step.
-    fn advance(&mut self) -> Result<(), ResetError>;
+    /// Moves to the next step (reporting a failure of the previous `write` too).
+    fn advance(&mut self) -> Result<(), SourceError>;
     /// Writes the current step's frame in place.
-    fn write(&self, header: &mut FrameHeader, body: &mut [u8]);
+    fn write(&mut self, header: &mut FrameHeader, body: &mut [u8]);
 }
 
 impl FrameSource for SyntheticSource {
-    fn advance(&mut self) -> Result<(), ResetError> {
+    fn advance(&mut self) -> Result<(), SourceError> {
         SyntheticSource::advance(self);
         Ok(())
     }
 
-    fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
+    fn write(&mut self, header: &mut FrameHeader, body: &mut [u8]) {
         SyntheticSource::write(self, header, body);
     }
 }
@@ -42,6 +54,7 @@ pub struct SimSource {
     collector_id: u32,
     episode_id: u64,
     started: bool,
+    failed: Option<RenderError>,
 }
 
 impl std::fmt::Debug for SimSource {
@@ -72,7 +85,14 @@ impl SimSource {
             collector_id,
             episode_id: first_episode,
             started: false,
+            failed: None,
         }
+    }
+
+    /// Turns the camera on (see [`Env::enable_camera`]).
+    pub fn with_camera(mut self) -> Result<Self, RenderError> {
+        self.env.enable_camera()?;
+        Ok(self)
     }
 
     /// The environment.
@@ -88,7 +108,10 @@ pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
 }
 
 impl FrameSource for SimSource {
-    fn advance(&mut self) -> Result<(), ResetError> {
+    fn advance(&mut self) -> Result<(), SourceError> {
+        if let Some(e) = self.failed.take() {
+            return Err(e.into());
+        }
         if !self.env.running() {
             if self.started {
                 self.episode_id += 1;
@@ -104,8 +127,13 @@ impl FrameSource for SimSource {
         Ok(())
     }
 
-    fn write(&self, header: &mut FrameHeader, body: &mut [u8]) {
-        self.env
-            .write_frame(self.collector_id, self.episode_id, header, body);
+    fn write(&mut self, header: &mut FrameHeader, body: &mut [u8]) {
+        if let Err(e) = self
+            .env
+            .write_frame(self.collector_id, self.episode_id, header, body)
+        {
+            // The frame goes out without images; the next `advance` reports the failure.
+            self.failed = Some(e);
+        }
     }
 }

@@ -30,5 +30,5 @@ pub mod sim;
 mod synthetic;
 
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
-pub use frame_source::{FrameSource, PolicyKind, SimSource, episode_seed};
+pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};

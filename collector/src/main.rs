@@ -147,6 +147,10 @@ struct Args {
     /// Policy of the `sim` source.
     #[arg(long, value_enum, default_value = "random")]
     policy: PolicyArg,
+    /// With the `sim` source: leave the camera off (image fields stay zero, success is decided
+    /// geometrically). By default frames carry rendered RGB, depth and goal mask.
+    #[arg(long)]
+    no_camera: bool,
     /// Collector id (names its service; each live collector needs its own).
     #[arg(long, default_value_t = 0)]
     id: u32,
@@ -433,12 +437,14 @@ fn collect(args: Args) -> anyhow::Result<()> {
                 config.collector.episode_len_max,
             ),
         )),
-        Source::Sim => Box::new(SimSource::new(
-            &config,
-            args.id,
-            first_episode,
-            args.policy.into(),
-        )),
+        Source::Sim => {
+            let source = SimSource::new(&config, args.id, first_episode, args.policy.into());
+            if args.no_camera {
+                Box::new(source)
+            } else {
+                Box::new(source.with_camera()?)
+            }
+        }
     };
 
     let start = Instant::now();

@@ -133,14 +133,14 @@ fn frames_carry_the_observation_action_and_reward() {
     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
     let mut h = FrameHeader::default();
     assert!(
-        !env.write_frame(4, 9, &mut h, body),
+        !env.write_frame(4, 9, &mut h, body).unwrap(),
         "no frame before the first step"
     );
     let mut steps = 0;
     loop {
         let obs = env.observation().unwrap().clone();
         let info = env.step([0.3, 0.4]).unwrap();
-        assert!(env.write_frame(4, 9, &mut h, body));
+        assert!(env.write_frame(4, 9, &mut h, body).unwrap());
         validate_frame(&config.layout, 4, &h, body).unwrap();
         assert_eq!((h.episode_id, h.step), (9, steps));
         assert_eq!(h.has(FrameFlags::EPISODE_START), steps == 0);

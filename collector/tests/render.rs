@@ -154,3 +154,57 @@ fn resolutions_change_the_layout_and_render() {
         assert!(err.to_string().contains(&format!("{size}x{size}")), "{err}");
     }
 }
+
+#[test]
+fn success_by_rendered_mask_agrees_with_the_geometric_test() {
+    let config = Config::load(None).unwrap();
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let mut r = renderer(64);
+    let mut storage = body_for(&layout);
+    let half = (0.2 * (CAMERA_FOV / 2.0).tan()).atan();
+    let (mut agree, mut total, mut seen) = (0, 0, 0);
+    for seed in 0..30 {
+        let start = env.reset(seed).unwrap();
+        let goals = env.goal_centers();
+        let (floor, world) = env.floor_and_world().unwrap();
+        r.set_floor(floor);
+        for g in goals {
+            for k in 0..12 {
+                let a = k as f32 * std::f32::consts::TAU / 12.0;
+                for radius in [0.9f32, 1.3] {
+                    let p = [g[0] + radius * a.cos(), g[1] + radius * a.sin()];
+                    if !env.is_navigable(p) {
+                        continue;
+                    }
+                    let facing = (g[1] - p[1]).atan2(g[0] - p[0]);
+                    for off in [0.0f32, 0.12, -0.3] {
+                        let pose = Pose2 {
+                            x: p[0],
+                            y: p[1],
+                            yaw: facing + off,
+                        };
+                        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+                        r.render(pose, start.goal_class, &layout, body).unwrap();
+                        let mask = layout.body(body).mask().unwrap();
+                        let rendered = (0..64).any(|y| mask[y * 64 + 25..y * 64 + 39].contains(&1));
+                        let geometric = floor
+                            .objects
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, o)| o.kind.goal_class() == Some(start.goal_class))
+                            .any(|(i, _)| world.object_visible(floor, i, pose, half));
+                        total += 1;
+                        seen += usize::from(geometric);
+                        agree += usize::from(rendered == geometric);
+                    }
+                }
+            }
+        }
+    }
+    assert!(seen > 50, "only {seen} poses had the goal in the centre");
+    assert!(
+        agree as f64 >= 0.9 * total as f64,
+        "rendered and geometric success agree on {agree} of {total} poses"
+    );
+}

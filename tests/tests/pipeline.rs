@@ -566,6 +566,12 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
             assert!(h.goal_class < 9 && h.geodesic.is_finite() && h.geodesic >= 0.0);
             let scan = &batch.lidar[i * 666..(i + 1) * 666];
             assert!(scan.iter().any(|&v| v != 0.0), "empty LiDAR scan");
+            let rgb = &batch.rgb[i * 768..(i + 1) * 768];
+            assert!(rgb.iter().any(|&v| v != 0), "the camera image is empty");
+            let depth = &batch.depth[i * 256..(i + 1) * 256];
+            assert!(
+                depth.iter().all(|&d| d.is_finite() && d >= 0.0) && depth.iter().any(|&d| d > 0.0)
+            );
         }
     }
 }

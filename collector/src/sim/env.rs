@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::reward::RewardParts;
 use super::world::{CAMERA_FOV, Pose2, World, wrap_angle};
 use crate::home::{DistanceField, Floor, FloorNav, Split, generate_home};
+use crate::render::{RenderError, Renderer};
 
 /// Homes (floors) kept ready, with their physics and navigation data.
 const CACHED_FLOORS: usize = 8;
@@ -148,6 +149,14 @@ pub struct Env {
     mode: EpisodeMode,
     cache: Vec<((u64, u32), Arc<FloorSim>)>,
     episode: Option<Episode>,
+    camera: Option<Camera>,
+}
+
+/// The renderer of an environment, with the floor it holds and a scratch frame body.
+struct Camera {
+    renderer: Renderer,
+    floor: Option<(u64, u32)>,
+    scratch: Vec<u64>,
 }
 
 impl std::fmt::Debug for Env {
@@ -167,7 +176,56 @@ impl Env {
             mode,
             cache: Vec::new(),
             episode: None,
+            camera: None,
         }
+    }
+
+    /// Turns the camera on: frames get rendered RGB, depth and goal mask, and success is
+    /// decided on the rendered mask (goal pixels in the central 20 % of the image columns).
+    pub fn enable_camera(&mut self) -> Result<(), RenderError> {
+        let (w, h) = self.config.layout.image_size();
+        let renderer = Renderer::new(w as u32, h as u32)?;
+        self.camera = Some(Camera {
+            renderer,
+            floor: None,
+            scratch: vec![0; self.config.layout.body_bytes() / 8],
+        });
+        Ok(())
+    }
+
+    /// Whether the camera is on.
+    pub fn camera_enabled(&self) -> bool {
+        self.camera.is_some()
+    }
+
+    /// Makes the renderer hold the current floor.
+    fn sync_camera(&mut self) {
+        let (Some(cam), Some(e)) = (self.camera.as_mut(), self.episode.as_ref()) else {
+            return;
+        };
+        let key = (e.start.home, e.start.floor);
+        if cam.floor != Some(key) {
+            cam.renderer.set_floor(&e.sim.floor);
+            cam.floor = Some(key);
+        }
+    }
+
+    /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
+    fn mask_success(&mut self, pose: Pose2, goal: u32) -> Result<bool, RenderError> {
+        self.sync_camera();
+        let layout = self.config.layout.clone();
+        let Some(cam) = self.camera.as_mut() else {
+            return Ok(false);
+        };
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut cam.scratch);
+        cam.renderer.render(pose, goal, &layout, body)?;
+        let (w, h) = layout.image_size();
+        let Some(mask) = layout.body(body).mask() else {
+            return Ok(false);
+        };
+        let lo = ((1.0 - SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).floor() as usize;
+        let hi = ((1.0 + SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).ceil() as usize;
+        Ok((0..h).any(|y| mask[y * w + lo..y * w + hi.min(w)].contains(&1)))
     }
 
     /// The frame layout observations are written in.
@@ -423,10 +481,25 @@ impl Env {
         // Near: inside the success region of the distance field (within 1 m of a goal's box on
         // the navigation grid, no wall between); then the goal must be in view.
         let near = after <= 0.0;
-        let success = near
+        let goal = e.obs.goal_class;
+        let geometric = near
             && e.goals
                 .iter()
                 .any(|&g| sim.world.object_visible(&sim.floor, g, out.pose, half));
+        let success = if near && self.camera.is_some() {
+            match self.mask_success(out.pose, goal) {
+                Ok(seen) => seen,
+                Err(e) => {
+                    eprintln!(
+                        "sim: rendering for the success test failed ({e}); using geometric visibility"
+                    );
+                    geometric
+                }
+            }
+        } else {
+            geometric
+        };
+        let e = self.episode.as_mut()?;
         let parts = RewardParts::new(out.collided, before, after, success);
         let info = StepInfo {
             step: e.steps,
@@ -452,19 +525,36 @@ impl Env {
 
     /// Writes the frame of the last step into a frame buffer (the loaned sample): the
     /// observation the action was chosen on, the action, its reward and flags. Images stay
-    /// zero until the renderer fills them. False if no step was taken yet.
+    /// zero unless the camera is on ([`Env::enable_camera`]). False if no step was taken yet.
     pub fn write_frame(
-        &self,
+        &mut self,
         collector_id: u32,
         episode_id: u64,
         header: &mut FrameHeader,
         body: &mut [u8],
-    ) -> bool {
+    ) -> Result<bool, RenderError> {
+        if self
+            .episode
+            .as_ref()
+            .and_then(|e| e.last.as_ref())
+            .is_none()
+        {
+            return Ok(false);
+        }
+        body.fill(0);
+        self.sync_camera();
+        if let (Some(cam), Some((obs, _))) = (
+            self.camera.as_mut(),
+            self.episode.as_ref().and_then(|e| e.last.as_ref()),
+        ) {
+            // Straight into the frame: one readback per image.
+            cam.renderer
+                .render(obs.pose, obs.goal_class, &self.config.layout, body)?;
+        }
         let Some((obs, info)) = self.episode.as_ref().and_then(|e| e.last.as_ref()) else {
-            return false;
+            return Ok(false);
         };
         let layout = &self.config.layout;
-        body.fill(0);
         if let Some(lidar) = layout.body_mut(body).lidar_mut() {
             lidar.copy_from_slice(&obs.lidar);
         }
@@ -493,7 +583,7 @@ impl Env {
         h.flags = flags;
         h.body_checksum = body_checksum(body);
         *header = h;
-        true
+        Ok(true)
     }
 }
 

@@ -51,6 +51,11 @@ enum Command {
         #[arg(long)]
         seconds: f64,
     },
+    /// (internal) Render the camera view for a while and print JSON figures.
+    RenderWorker {
+        #[arg(long)]
+        seconds: f64,
+    },
     /// Fill the store of a run directory with `frames` synthetic frames (for sampling runs).
     Fill {
         #[arg(long)]
@@ -98,6 +103,7 @@ fn main() -> anyhow::Result<()> {
         }) => sample_worker(&dir, batch, crop_len, seconds),
         Some(Command::SocketSink { socket, frames }) => socket_sink(&socket, frames),
         Some(Command::Fill { dir, frames }) => fill_store(&dir, frames).map(|_| ()),
+        Some(Command::RenderWorker { seconds }) => render_worker(seconds),
         None => run_all(&args),
     }
 }
@@ -199,6 +205,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
 
     let home = home_generation(&config.home);
     eprintln!("home generation: {home}");
+    let render = render_throughput(base)?;
+    eprintln!("render: {render}");
     let mut sim = sim_throughput(&config);
     sim["home_ms_per_floor"] = home["ms_per_floor"].clone();
     eprintln!("simulator: {sim}");
@@ -243,6 +251,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "socket_baseline": socket,
         "home_generation": home,
         "sim": sim,
+        "render": render["render"],
+        "collector": render["collector"],
         "ratios": ratios,
         "targets_met": targets,
     });
@@ -320,8 +330,101 @@ fn print_table(r: &Value) {
         f(&r["sim"]["steps_per_s"]),
         f(&r["sim"]["lidar_scans_per_s"])
     );
+    println!(
+        "render 64x64 RGB+depth+mask ({}): {:.0} steps/s on one lavapipe thread, {:.0} on all; full sim collector step: {:.0} steps/s",
+        r["render"]["adapter"],
+        f(&r["render"]["steps_per_s_one_thread"]),
+        f(&r["render"]["steps_per_s"]),
+        f(&r["collector"]["steps_per_s"])
+    );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);
+}
+
+/// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
+/// separate process, with lavapipe on one thread and on all; and the full simulated collector
+/// step (physics, LiDAR, render, publish) against a replay.
+fn render_throughput(base: &Path) -> anyhow::Result<Value> {
+    let exe = std::env::current_exe()?;
+    let run = |threads: Option<&str>| -> anyhow::Result<Value> {
+        let mut cmd = Process::new(&exe);
+        cmd.args(["render-worker", "--seconds", "2"]);
+        if let Some(t) = threads {
+            cmd.env("LP_NUM_THREADS", t);
+        }
+        let mut p = Proc::spawn("render", &mut cmd)?;
+        let (status, out) = p
+            .wait_timeout(Duration::from_secs(120))
+            .context("render worker hung")?;
+        ensure!(status.success(), "render worker failed: {out}");
+        Ok(serde_json::from_str(out.trim())?)
+    };
+    let one = run(Some("1"))?;
+    let all = run(None)?;
+    // The full collector step: a simulated collector with its camera, publishing to a replay.
+    let dir = base.join("collector-sim");
+    std::fs::create_dir_all(&dir)?;
+    let mut replay = Proc::spawn(
+        "replay",
+        Process::new(bin("sacnav-replay"))
+            .args(["run", "--dir"])
+            .arg(&dir),
+    )?;
+    wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
+    let collector_fps = |threads: &str| -> anyhow::Result<f64> {
+        let mut c = Process::new(bin("sacnav-collector"));
+        c.args(["--source", "sim", "--frames", "4000", "--dir"])
+            .arg(&dir)
+            .env("LP_NUM_THREADS", threads);
+        let mut p = Proc::spawn("collector", &mut c)?;
+        let (status, out) = p
+            .wait_timeout(Duration::from_secs(300))
+            .context("collector hung")?;
+        ensure!(status.success(), "sim collector failed: {out}");
+        let v: Value = serde_json::from_str(out.trim())?;
+        Ok(v["frames_per_s"].as_f64().unwrap_or(0.0))
+    };
+    let one_core = collector_fps("1")?;
+    replay.stop(Duration::from_secs(20));
+    Ok(json!({
+        "render": {
+            "adapter": one["adapter"],
+            "width": one["width"],
+            "height": one["height"],
+            "steps_per_s_one_thread": one["renders_per_s"],
+            "steps_per_s": all["renders_per_s"],
+        },
+        "collector": { "steps_per_s": one_core, "lavapipe_threads": 1 },
+    }))
+}
+
+fn render_worker(seconds: f64) -> anyhow::Result<()> {
+    use sacnav_collector::render::Renderer;
+    use sacnav_collector::sim::{Env, EpisodeMode};
+    let config = Config::load(None)?;
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let start = env.reset(1)?;
+    let (w, h) = layout.image_size();
+    let mut renderer = Renderer::new(w as u32, h as u32)?;
+    if let Some((floor, _)) = env.floor_and_world() {
+        renderer.set_floor(floor);
+    }
+    let mut storage = vec![0u64; layout.body_bytes() / 8];
+    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    let mut pose = start.pose;
+    let t0 = Instant::now();
+    let mut n = 0u64;
+    while t0.elapsed().as_secs_f64() < seconds {
+        pose.yaw += 0.05;
+        renderer.render(pose, start.goal_class, &layout, body)?;
+        n += 1;
+    }
+    println!(
+        "{}",
+        json!({ "renders_per_s": n as f64 / t0.elapsed().as_secs_f64(), "adapter": renderer.adapter_name(), "width": w, "height": h })
+    );
+    Ok(())
 }
 
 /// Simulator steps per second on one core (physics, LiDAR, reward and success; no images),
