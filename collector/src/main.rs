@@ -112,6 +112,26 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Render what the robot sees: run episode `--seed` with the Roomba policy and write the
+    /// RGB, depth and goal-mask images of a few of its poses (`view-NN-rgb.png`, `-depth.png`,
+    /// `-mask.png`) and a top-down picture of the floor with the path (`path.png`).
+    View {
+        /// Episode seed.
+        #[arg(long)]
+        seed: u64,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Poses written.
+        #[arg(long, default_value_t = 4)]
+        poses: usize,
+        /// Steps between them.
+        #[arg(long, default_value_t = 12)]
+        every: usize,
+        /// Config file (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
     /// Run one episode (seeded by `--seed`) with a seeded policy and write the trajectory as
     /// JSON: `{"seed", "home", "floor", "goal_class", "start_distance", "steps": [{"pose",
     /// "action", "reward", "reward_parts", "collision", "distance", "success"}]}`. The same seed
@@ -206,6 +226,13 @@ fn main() -> anyhow::Result<()> {
             threads,
             config,
         }),
+        Some(Command::View {
+            seed,
+            out,
+            poses,
+            every,
+            config,
+        }) => view(seed, &out, poses, every, config.as_deref()),
         None => collect(cli.run),
     }
 }
@@ -239,6 +266,86 @@ fn home(seed: u64, png: &std::path::Path, config: Option<&std::path::Path>) -> a
         "png": png.display().to_string(),
     });
     println!("{summary}");
+    Ok(())
+}
+
+fn view(
+    seed: u64,
+    out: &std::path::Path,
+    poses: usize,
+    every: usize,
+    config: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    use sacnav_collector::eval::{EpisodeResult, EpisodeSpec, write_episode_png};
+    use sacnav_collector::render::{write_depth_png, write_mask_png, write_rgb_png};
+    let config = Config::load(config)?;
+    let layout = config.layout.clone();
+    if layout.range(sacnav_shared::Modality::Rgb).is_none() {
+        bail!("the configured layout has no RGB image to view");
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    env.enable_camera()?;
+    let start = env.reset(seed)?;
+    let mut policy = RoombaPolicy::new(seed, &config.sim);
+    let mut storage = vec![0u64; layout.body_bytes() / 8];
+    let (w, h) = layout.image_size();
+    let mut path = vec![[start.pose.x, start.pose.y]];
+    let mut collided = Vec::new();
+    let mut written = 0;
+    let mut header = sacnav_shared::FrameHeader::default();
+    for step in 0..poses * every.max(1) {
+        let Some(obs) = env.observation() else { break };
+        let action = policy.act(obs);
+        let Some(info) = env.step(action) else { break };
+        path.push([info.pose.x, info.pose.y]);
+        collided.push(info.collision);
+        if step % every.max(1) == 0 && written < poses {
+            let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+            env.write_frame(0, 0, &mut header, body)?;
+            let v = layout.body(body);
+            let name = |kind: &str| out.join(format!("view-{written:02}-{kind}.png"));
+            if let Some(rgb) = v.rgb() {
+                write_rgb_png(&name("rgb"), w, h, rgb)?;
+            }
+            if let Some(depth) = v.depth() {
+                write_depth_png(&name("depth"), w, h, depth, config.sim.lidar_range)?;
+            }
+            if let Some(mask) = v.mask() {
+                write_mask_png(&name("mask"), w, h, mask)?;
+            }
+            written += 1;
+        }
+        if info.done() {
+            break;
+        }
+    }
+    let result = EpisodeResult {
+        spec: EpisodeSpec {
+            index: 0,
+            home: start.home,
+            floor: start.floor,
+            seed,
+        },
+        goal_class: start.goal_class,
+        start_distance: start.start_distance,
+        final_distance: env
+            .observation()
+            .map_or(start.start_distance, |o| o.distance),
+        path_length: env.path_length(),
+        success: false,
+        steps: collided.len() as u32,
+        collisions: collided.iter().filter(|&&c| c).count() as u32,
+        path,
+        collided,
+    };
+    if let Some((floor, _)) = env.floor_and_world() {
+        write_episode_png(floor, start.home, &result, &out.join("path.png"))?;
+    }
+    println!(
+        "{}",
+        serde_json::json!({ "seed": seed, "home": start.home, "floor": start.floor, "goal_class": GOAL_CLASSES[start.goal_class as usize], "views": written, "out": out.display().to_string() })
+    );
     Ok(())
 }
 

@@ -208,3 +208,28 @@ fn success_by_rendered_mask_agrees_with_the_geometric_test() {
         "rendered and geometric success agree on {agree} of {total} poses"
     );
 }
+
+#[test]
+fn the_view_command_writes_images_of_a_few_poses_and_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sacnav-collector"))
+        .args([
+            "view", "--seed", "4", "--poses", "3", "--every", "5", "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for k in 0..3 {
+        for kind in ["rgb", "depth", "mask"] {
+            let p = dir.path().join(format!("view-{k:02}-{kind}.png"));
+            let bytes = std::fs::read(&p).unwrap_or_else(|_| panic!("{} missing", p.display()));
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        }
+    }
+    assert!(dir.path().join("path.png").is_file());
+}
