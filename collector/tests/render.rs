@@ -233,3 +233,37 @@ fn the_view_command_writes_images_of_a_few_poses_and_the_path() {
     }
     assert!(dir.path().join("path.png").is_file());
 }
+
+/// The view of episode 3's start, rendered once and kept: later renders must match it closely.
+const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/episode3-start-rgb.png");
+
+fn golden_view() -> Vec<u8> {
+    let config = Config::load(None).unwrap();
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let start = env.reset(3).unwrap();
+    let mut r = renderer(64);
+    r.set_floor(env.floor_and_world().unwrap().0);
+    let mut storage = body_for(&layout);
+    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    r.render(start.pose, start.goal_class, &layout, body).unwrap();
+    layout.body(body).rgb().unwrap().to_vec()
+}
+
+#[test]
+fn a_fixed_view_matches_its_golden_image() {
+    let rgb = golden_view();
+    if std::env::var_os("SACNAV_WRITE_GOLDEN").is_some() {
+        sacnav_collector::render::write_rgb_png(GOLDEN.as_ref(), 64, 64, &rgb).unwrap();
+    }
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(GOLDEN).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut golden = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut golden).unwrap();
+    assert_eq!((info.width, info.height), (64, 64));
+    let diffs: Vec<u8> = rgb.iter().zip(&golden).map(|(a, b)| a.abs_diff(*b)).collect();
+    let mean = diffs.iter().map(|&d| f64::from(d)).sum::<f64>() / diffs.len() as f64;
+    let far = diffs.iter().filter(|&&d| d > 24).count();
+    // A GPU may rasterise edges a little differently from lavapipe: tolerate a few pixels.
+    assert!(mean < 2.0 && far * 100 <= diffs.len(), "mean difference {mean:.2}, {far} values off by more than 24");
+}
