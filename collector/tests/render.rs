@@ -235,7 +235,10 @@ fn the_view_command_writes_images_of_a_few_poses_and_the_path() {
 }
 
 /// The view of episode 3's start, rendered once and kept: later renders must match it closely.
-const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/episode3-start-rgb.png");
+const GOLDEN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/golden/episode3-start-rgb.png"
+);
 
 fn golden_view() -> Vec<u8> {
     let config = Config::load(None).unwrap();
@@ -246,7 +249,8 @@ fn golden_view() -> Vec<u8> {
     r.set_floor(env.floor_and_world().unwrap().0);
     let mut storage = body_for(&layout);
     let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
-    r.render(start.pose, start.goal_class, &layout, body).unwrap();
+    r.render(start.pose, start.goal_class, &layout, body)
+        .unwrap();
     layout.body(body).rgb().unwrap().to_vec()
 }
 
@@ -256,14 +260,97 @@ fn a_fixed_view_matches_its_golden_image() {
     if std::env::var_os("SACNAV_WRITE_GOLDEN").is_some() {
         sacnav_collector::render::write_rgb_png(GOLDEN.as_ref(), 64, 64, &rgb).unwrap();
     }
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(GOLDEN).unwrap()));
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(GOLDEN).unwrap(),
+    ));
     let mut reader = decoder.read_info().unwrap();
     let mut golden = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut golden).unwrap();
     assert_eq!((info.width, info.height), (64, 64));
-    let diffs: Vec<u8> = rgb.iter().zip(&golden).map(|(a, b)| a.abs_diff(*b)).collect();
+    let diffs: Vec<u8> = rgb
+        .iter()
+        .zip(&golden)
+        .map(|(a, b)| a.abs_diff(*b))
+        .collect();
     let mean = diffs.iter().map(|&d| f64::from(d)).sum::<f64>() / diffs.len() as f64;
     let far = diffs.iter().filter(|&&d| d > 24).count();
     // A GPU may rasterise edges a little differently from lavapipe: tolerate a few pixels.
-    assert!(mean < 2.0 && far * 100 <= diffs.len(), "mean difference {mean:.2}, {far} values off by more than 24");
+    assert!(
+        mean < 2.0 && far * 100 <= diffs.len(),
+        "mean difference {mean:.2}, {far} values off by more than 24"
+    );
+}
+
+#[test]
+fn a_batch_of_tiled_views_equals_the_views_rendered_one_by_one() {
+    use sacnav_collector::render::View;
+    let config = Config::load(None).unwrap();
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let mut single = renderer(64);
+    let mut batch = Renderer::tiled(64, 64, 9).unwrap();
+    assert_eq!(batch.tiles(), 9);
+    // Three environments (floor slots), three poses each.
+    let mut views = Vec::new();
+    let mut floors = Vec::new();
+    for (slot, seed) in [2u64, 5, 9].into_iter().enumerate() {
+        let start = env.reset(seed).unwrap();
+        let floor = env.floor_and_world().unwrap().0.clone();
+        batch.set_floor_slot(slot, &floor);
+        for k in 0..3 {
+            let pose = Pose2 {
+                yaw: start.pose.yaw + k as f32 * 2.0,
+                ..start.pose
+            };
+            views.push(View {
+                pose,
+                goal_class: start.goal_class,
+                slot,
+            });
+        }
+        floors.push(floor);
+    }
+    let mut storages: Vec<Vec<u64>> = (0..views.len()).map(|_| body_for(&layout)).collect();
+    {
+        let mut bodies: Vec<&mut [u8]> = storages
+            .iter_mut()
+            .map(|s| bytemuck::cast_slice_mut::<u64, u8>(s))
+            .collect();
+        batch.render_batch(&views, &layout, &mut bodies).unwrap();
+    }
+    for (v, stored) in views.iter().zip(&storages) {
+        single.set_floor(&floors[v.slot]);
+        let mut one = body_for(&layout);
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut one);
+        single.render(v.pose, v.goal_class, &layout, body).unwrap();
+        let tiled: &[u8] = bytemuck::cast_slice(stored);
+        let (a, b) = (layout.body(body), layout.body(tiled));
+        // Rasterising at another place of the target may move an edge pixel; depth values may
+        // differ in their last bits.
+        let rgb_off = a
+            .rgb()
+            .unwrap()
+            .chunks(3)
+            .zip(b.rgb().unwrap().chunks(3))
+            .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 2))
+            .count();
+        let mask_off = a
+            .mask()
+            .unwrap()
+            .iter()
+            .zip(b.mask().unwrap())
+            .filter(|(x, y)| x != y)
+            .count();
+        let depth_off = a
+            .depth()
+            .unwrap()
+            .iter()
+            .zip(b.depth().unwrap())
+            .filter(|(x, y)| (*x - *y).abs() > 1e-3 * x.abs().max(1.0))
+            .count();
+        assert!(
+            rgb_off <= 40 && mask_off <= 40 && depth_off <= 40,
+            "tile differs: {rgb_off} RGB, {mask_off} mask, {depth_off} depth pixels"
+        );
+    }
 }

@@ -6,5 +6,5 @@ mod renderer;
 mod scene;
 
 pub use image_png::{write_depth_png, write_mask_png, write_rgb_png};
-pub use renderer::{RenderError, Renderer, camera_matrices};
+pub use renderer::{RenderError, Renderer, View, camera_matrices};
 pub use scene::{Vertex, floor_triangles};

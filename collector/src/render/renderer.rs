@@ -65,10 +65,27 @@ pub struct Renderer {
     bind_group: wgpu::BindGroup,
     targets: [Target; 3],
     zbuffer: wgpu::TextureView,
-    vertices: Option<(wgpu::Buffer, u32)>,
+    /// Triangles of each floor slot.
+    floors: Vec<Option<(wgpu::Buffer, u32)>>,
+    /// Size of one view.
     width: u32,
     height: u32,
+    /// Tiles per row and rows of tiles in the targets.
+    cols: u32,
+    rows: u32,
+    uniform_stride: u64,
     adapter_name: String,
+}
+
+/// One view of a batch: where the camera is, which goal the mask shows, which floor slot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Camera pose.
+    pub pose: Pose2,
+    /// Goal class of the mask.
+    pub goal_class: u32,
+    /// Floor slot (see [`Renderer::set_floor_slot`]).
+    pub slot: usize,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -127,6 +144,15 @@ impl Renderer {
     /// A renderer for `width` × `height` images on the first Vulkan adapter (a GPU, or Mesa's
     /// lavapipe on the CPU).
     pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::tiled(width, height, 1)
+    }
+
+    /// A renderer that draws up to `tiles` views of `width` × `height` together, as tiles of
+    /// one target, with one readback for all of them.
+    pub fn tiled(width: u32, height: u32, tiles: u32) -> Result<Self, RenderError> {
+        let tiles = tiles.max(1);
+        let cols = (f64::from(tiles).sqrt().ceil() as u32).max(1);
+        let rows = tiles.div_ceil(cols);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
@@ -146,9 +172,11 @@ impl Renderer {
             label: Some("sacnav-camera"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
         });
+        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
+        let uniform_stride = (size_of::<CameraUniform>() as u64).next_multiple_of(align);
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
-            size: size_of::<CameraUniform>() as u64,
+            size: uniform_stride * u64::from(cols * rows),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -159,8 +187,8 @@ impl Renderer {
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<CameraUniform>() as u64),
                 },
                 count: None,
             }],
@@ -170,7 +198,11 @@ impl Renderer {
             layout: &layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: uniform.as_entire_binding(),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &uniform,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size_of::<CameraUniform>() as u64),
+                }),
             }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -228,9 +260,10 @@ impl Renderer {
             multiview_mask: None,
             cache: None,
         });
+        let (full_w, full_h) = (width * cols, height * rows);
         let size = wgpu::Extent3d {
-            width,
-            height,
+            width: full_w,
+            height: full_h,
             depth_or_array_layers: 1,
         };
         let make_target = |format: wgpu::TextureFormat, bytes_per_pixel: u32| {
@@ -247,7 +280,7 @@ impl Renderer {
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
             let readback = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("camera readback"),
-                size: u64::from(padded_row(width, bytes_per_pixel) * height),
+                size: u64::from(padded_row(full_w, bytes_per_pixel) * full_h),
                 usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                 mapped_at_creation: false,
             });
@@ -283,9 +316,12 @@ impl Renderer {
             bind_group,
             targets,
             zbuffer,
-            vertices: None,
+            floors: Vec::new(),
             width,
             height,
+            cols,
+            rows,
+            uniform_stride,
             adapter_name,
         })
     }
@@ -295,8 +331,19 @@ impl Renderer {
         &self.adapter_name
     }
 
-    /// Uploads the triangles of `floor`; later renders show it.
+    /// Views drawn together at most.
+    pub fn tiles(&self) -> usize {
+        (self.cols * self.rows) as usize
+    }
+
+    /// Uploads the triangles of `floor` into slot 0; later renders show it.
     pub fn set_floor(&mut self, floor: &Floor) {
+        self.set_floor_slot(0, floor);
+    }
+
+    /// Uploads the triangles of `floor` into floor slot `slot` (one per environment of a
+    /// batch).
+    pub fn set_floor_slot(&mut self, slot: usize, floor: &Floor) {
         let tris = floor_triangles(floor);
         let buffer = self
             .device
@@ -305,7 +352,10 @@ impl Renderer {
                 contents: bytemuck::cast_slice(&tris),
                 usage: wgpu::BufferUsages::VERTEX,
             });
-        self.vertices = Some((buffer, tris.len() as u32));
+        if self.floors.len() <= slot {
+            self.floors.resize_with(slot + 1, || None);
+        }
+        self.floors[slot] = Some((buffer, tris.len() as u32));
     }
 
     /// Renders the view from `pose` and writes RGB, depth (metres along the optical axis, 0
@@ -318,6 +368,25 @@ impl Renderer {
         layout: &FrameLayout,
         body: &mut [u8],
     ) -> Result<(), RenderError> {
+        self.render_batch(
+            &[View {
+                pose,
+                goal_class,
+                slot: 0,
+            }],
+            layout,
+            &mut [body],
+        )
+    }
+
+    /// Renders up to [`Renderer::tiles`] views in one pass (each a tile of the targets) and
+    /// writes view `i` into `bodies[i]`.
+    pub fn render_batch(
+        &mut self,
+        views: &[View],
+        layout: &FrameLayout,
+        bodies: &mut [&mut [u8]],
+    ) -> Result<(), RenderError> {
         let (lw, lh) = layout.image_size();
         if (lw, lh) != (self.width as usize, self.height as usize) {
             return Err(RenderError::Size {
@@ -327,15 +396,22 @@ impl Renderer {
                 h: self.height as usize,
             });
         }
-        let (view, proj) = camera_matrices(pose, self.width as f32 / self.height as f32);
-        let uniform = CameraUniform {
-            view_proj: mul(&proj, &view),
-            view,
-            goal: goal_class,
-            pad: [0; 3],
-        };
-        self.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let n = views.len().min(bodies.len()).min(self.tiles());
+        let aspect = self.width as f32 / self.height as f32;
+        for (i, v) in views.iter().take(n).enumerate() {
+            let (view, proj) = camera_matrices(v.pose, aspect);
+            let uniform = CameraUniform {
+                view_proj: mul(&proj, &view),
+                view,
+                goal: v.goal_class,
+                pad: [0; 3],
+            };
+            self.queue.write_buffer(
+                &self.uniform,
+                i as u64 * self.uniform_stride,
+                bytemuck::bytes_of(&uniform),
+            );
+        }
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -372,16 +448,37 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some((buffer, count)) = &self.vertices {
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(&self.pipeline);
+            for (i, v) in views.iter().take(n).enumerate() {
+                let Some(Some((buffer, count))) = self.floors.get(v.slot) else {
+                    continue;
+                };
+                let (tx, ty) = (
+                    (i as u32 % self.cols) * self.width,
+                    (i as u32 / self.cols) * self.height,
+                );
+                pass.set_viewport(
+                    tx as f32,
+                    ty as f32,
+                    self.width as f32,
+                    self.height as f32,
+                    0.0,
+                    1.0,
+                );
+                pass.set_scissor_rect(tx, ty, self.width, self.height);
+                pass.set_bind_group(
+                    0,
+                    &self.bind_group,
+                    &[(i as u64 * self.uniform_stride) as u32],
+                );
                 pass.set_vertex_buffer(0, buffer.slice(..));
                 pass.draw(0..*count, 0..1);
             }
         }
+        let (full_w, full_h) = (self.width * self.cols, self.height * self.rows);
         let size = wgpu::Extent3d {
-            width: self.width,
-            height: self.height,
+            width: full_w,
+            height: full_h,
             depth_or_array_layers: 1,
         };
         for t in &self.targets {
@@ -396,8 +493,8 @@ impl Renderer {
                     buffer: &t.readback,
                     layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
-                        bytes_per_row: Some(padded_row(self.width, t.bytes_per_pixel)),
-                        rows_per_image: Some(self.height),
+                        bytes_per_row: Some(padded_row(full_w, t.bytes_per_pixel)),
+                        rows_per_image: Some(full_h),
                     },
                 },
                 size,
@@ -410,51 +507,65 @@ impl Renderer {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let (w, h) = (self.width as usize, self.height as usize);
+        let result = self.copy_out(n, layout, bodies);
+        for t in &self.targets {
+            t.readback.unmap();
+        }
+        result
+    }
+
+    /// Copies tile `i` of the mapped readbacks into `bodies[i]`: one copy per image.
+    fn copy_out(
+        &self,
+        n: usize,
+        layout: &FrameLayout,
+        bodies: &mut [&mut [u8]],
+    ) -> Result<(), RenderError> {
         let mapped = |t: &Target| {
             t.readback
                 .slice(..)
                 .get_mapped_range()
                 .map_err(|e| RenderError::Readback(format!("{e:?}")))
         };
-        let mut views = layout.body_mut(body);
-        {
-            let data = mapped(&self.targets[0])?;
-            let row = padded_row(self.width, 4) as usize;
+        let (rgb_map, depth_map, mask_map) = (
+            mapped(&self.targets[0])?,
+            mapped(&self.targets[1])?,
+            mapped(&self.targets[2])?,
+        );
+        let row = padded_row(self.width * self.cols, 4) as usize;
+        let (w, h) = (self.width as usize, self.height as usize);
+        for (i, body) in bodies.iter_mut().take(n).enumerate() {
+            let (tx, ty) = ((i % self.cols as usize) * w, (i / self.cols as usize) * h);
+            let mut views = layout.body_mut(body);
             if let Some(rgb) = views.rgb_mut() {
                 for y in 0..h {
-                    for x in 0..w {
-                        let s = y * row + x * 4;
-                        let d = (y * w + x) * 3;
-                        rgb[d..d + 3].copy_from_slice(&data[s..s + 3]);
+                    let src = &rgb_map[(ty + y) * row + tx * 4..(ty + y) * row + (tx + w) * 4];
+                    for (d, s) in rgb[y * w * 3..(y + 1) * w * 3]
+                        .chunks_exact_mut(3)
+                        .zip(src.chunks_exact(4))
+                    {
+                        d.copy_from_slice(&s[..3]);
                     }
                 }
             }
-        }
-        {
-            let data = mapped(&self.targets[1])?;
-            let row = padded_row(self.width, 4) as usize;
             if let Some(depth) = views.depth_mut() {
                 for y in 0..h {
-                    let src: &[f32] = bytemuck::cast_slice(&data[y * row..y * row + w * 4]);
+                    let src: &[f32] = bytemuck::cast_slice(
+                        &depth_map[(ty + y) * row + tx * 4..(ty + y) * row + (tx + w) * 4],
+                    );
                     depth[y * w..(y + 1) * w].copy_from_slice(src);
                 }
             }
-        }
-        {
-            let data = mapped(&self.targets[2])?;
-            let row = padded_row(self.width, 4) as usize;
             if let Some(mask) = views.mask_mut() {
                 for y in 0..h {
-                    let src: &[u32] = bytemuck::cast_slice(&data[y * row..y * row + w * 4]);
+                    let src: &[u32] = bytemuck::cast_slice(
+                        &mask_map[(ty + y) * row + tx * 4..(ty + y) * row + (tx + w) * 4],
+                    );
                     for (m, &v) in mask[y * w..(y + 1) * w].iter_mut().zip(src) {
                         *m = u8::from(v != 0);
                     }
                 }
             }
-        }
-        for t in &self.targets {
-            t.readback.unmap();
         }
         Ok(())
     }

@@ -55,6 +55,8 @@ enum Command {
     RenderWorker {
         #[arg(long)]
         seconds: f64,
+        #[arg(long, default_value_t = 1)]
+        tiles: u32,
     },
     /// Fill the store of a run directory with `frames` synthetic frames (for sampling runs).
     Fill {
@@ -103,7 +105,7 @@ fn main() -> anyhow::Result<()> {
         }) => sample_worker(&dir, batch, crop_len, seconds),
         Some(Command::SocketSink { socket, frames }) => socket_sink(&socket, frames),
         Some(Command::Fill { dir, frames }) => fill_store(&dir, frames).map(|_| ()),
-        Some(Command::RenderWorker { seconds }) => render_worker(seconds),
+        Some(Command::RenderWorker { seconds, tiles }) => render_worker(seconds, tiles),
         None => run_all(&args),
     }
 }
@@ -331,10 +333,11 @@ fn print_table(r: &Value) {
         f(&r["sim"]["lidar_scans_per_s"])
     );
     println!(
-        "render 64x64 RGB+depth+mask ({}): {:.0} steps/s on one lavapipe thread, {:.0} on all; full sim collector step: {:.0} steps/s",
+        "render 64x64 RGB+depth+mask ({}): {:.0} steps/s on one lavapipe thread, {:.0} on all, {:.0} views/s tiled 16 to a target on one thread; full sim collector step: {:.0} steps/s",
         r["render"]["adapter"],
         f(&r["render"]["steps_per_s_one_thread"]),
         f(&r["render"]["steps_per_s"]),
+        f(&r["render"]["tiled_16_views_per_s_one_thread"]),
         f(&r["collector"]["steps_per_s"])
     );
     println!("ratios: {}", r["ratios"]);
@@ -346,9 +349,15 @@ fn print_table(r: &Value) {
 /// step (physics, LiDAR, render, publish) against a replay.
 fn render_throughput(base: &Path) -> anyhow::Result<Value> {
     let exe = std::env::current_exe()?;
-    let run = |threads: Option<&str>| -> anyhow::Result<Value> {
+    let run = |threads: Option<&str>, tiles: u32| -> anyhow::Result<Value> {
         let mut cmd = Process::new(&exe);
-        cmd.args(["render-worker", "--seconds", "2"]);
+        cmd.args([
+            "render-worker",
+            "--seconds",
+            "2",
+            "--tiles",
+            &tiles.to_string(),
+        ]);
         if let Some(t) = threads {
             cmd.env("LP_NUM_THREADS", t);
         }
@@ -359,8 +368,9 @@ fn render_throughput(base: &Path) -> anyhow::Result<Value> {
         ensure!(status.success(), "render worker failed: {out}");
         Ok(serde_json::from_str(out.trim())?)
     };
-    let one = run(Some("1"))?;
-    let all = run(None)?;
+    let one = run(Some("1"), 1)?;
+    let all = run(None, 1)?;
+    let tiled = run(Some("1"), 16)?;
     // The full collector step: a simulated collector with its camera, publishing to a replay.
     let dir = base.join("collector-sim");
     std::fs::create_dir_all(&dir)?;
@@ -393,32 +403,51 @@ fn render_throughput(base: &Path) -> anyhow::Result<Value> {
             "height": one["height"],
             "steps_per_s_one_thread": one["renders_per_s"],
             "steps_per_s": all["renders_per_s"],
+            "tiled_16_views_per_s_one_thread": tiled["renders_per_s"],
         },
         "collector": { "steps_per_s": one_core, "lavapipe_threads": 1 },
     }))
 }
 
-fn render_worker(seconds: f64) -> anyhow::Result<()> {
-    use sacnav_collector::render::Renderer;
+fn render_worker(seconds: f64, tiles: u32) -> anyhow::Result<()> {
+    use sacnav_collector::render::{Renderer, View};
     use sacnav_collector::sim::{Env, EpisodeMode};
     let config = Config::load(None)?;
     let layout = config.layout.clone();
     let mut env = Env::new(&config, EpisodeMode::Eval);
     let start = env.reset(1)?;
     let (w, h) = layout.image_size();
-    let mut renderer = Renderer::new(w as u32, h as u32)?;
+    let mut renderer = Renderer::tiled(w as u32, h as u32, tiles)?;
     if let Some((floor, _)) = env.floor_and_world() {
         renderer.set_floor(floor);
     }
-    let mut storage = vec![0u64; layout.body_bytes() / 8];
-    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
+    let tiles = renderer.tiles();
+    let mut storages: Vec<Vec<u64>> = (0..tiles)
+        .map(|_| vec![0u64; layout.body_bytes() / 8])
+        .collect();
     let mut pose = start.pose;
     let t0 = Instant::now();
     let mut n = 0u64;
     while t0.elapsed().as_secs_f64() < seconds {
-        pose.yaw += 0.05;
-        renderer.render(pose, start.goal_class, &layout, body)?;
-        n += 1;
+        let views: Vec<View> = (0..tiles)
+            .map(|k| {
+                pose.yaw += 0.05;
+                View {
+                    pose: sacnav_collector::sim::Pose2 {
+                        yaw: pose.yaw + k as f32 * 0.3,
+                        ..pose
+                    },
+                    goal_class: start.goal_class,
+                    slot: 0,
+                }
+            })
+            .collect();
+        let mut bodies: Vec<&mut [u8]> = storages
+            .iter_mut()
+            .map(|s| bytemuck::cast_slice_mut::<u64, u8>(s))
+            .collect();
+        renderer.render_batch(&views, &layout, &mut bodies)?;
+        n += tiles as u64;
     }
     println!(
         "{}",
