@@ -354,3 +354,19 @@ fn a_batch_of_tiled_views_equals_the_views_rendered_one_by_one() {
         );
     }
 }
+
+#[test]
+fn without_a_vulkan_adapter_the_error_says_what_to_install() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sacnav-collector"))
+        .args(["view", "--seed", "1", "--out"])
+        .arg(dir.path())
+        .env("VK_ICD_FILENAMES", dir.path().join("no-such-driver.json"))
+        .env("VK_DRIVER_FILES", dir.path().join("no-such-driver.json"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
