@@ -80,38 +80,7 @@ enum Command {
     /// Evaluate a policy on a fixed, seeded episode set of a split: success rate, SPL, soft
     /// SPL, collisions, by goal class and start distance. Prints a Markdown table; writes JSON
     /// (`--json`) and pictures with an index page (`--out`).
-    Eval {
-        /// Policy: random, roomba, tgt (topological graph traversal), oracle, or learned.
-        #[arg(long)]
-        policy: String,
-        /// Split: test (the fixed test homes), validation or train.
-        #[arg(long, default_value = "test")]
-        split: String,
-        /// Collision mode: stuck or slide.
-        #[arg(long, default_value = "stuck")]
-        mode: String,
-        /// Episodes per floor.
-        #[arg(long, default_value_t = 10)]
-        episodes_per_floor: usize,
-        /// Checkpoint directory of a learned policy.
-        #[arg(long)]
-        checkpoint: Option<PathBuf>,
-        /// Write the report as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Write episode pictures and an index page here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Episodes drawn (the first ones of the set).
-        #[arg(long, default_value_t = 12)]
-        pictures: usize,
-        /// Worker threads (default: every core).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Config file (TOML).
-        #[arg(long)]
-        config: Option<PathBuf>,
-    },
+    Eval(EvalArgs),
     /// Render what the robot sees: run episode `--seed` with the Roomba policy and write the
     /// RGB, depth and goal-mask images of a few of its poses (`view-NN-rgb.png`, `-depth.png`,
     /// `-mask.png`) and a top-down picture of the floor with the path (`path.png`).
@@ -203,29 +172,7 @@ fn main() -> anyhow::Result<()> {
             policy,
             config,
         }) => rollout(seed, steps, &json, policy, config.as_deref()),
-        Some(Command::Eval {
-            policy,
-            split,
-            mode,
-            episodes_per_floor,
-            checkpoint,
-            json,
-            out,
-            pictures,
-            threads,
-            config,
-        }) => eval(EvalArgs {
-            policy,
-            split,
-            mode,
-            episodes_per_floor,
-            checkpoint,
-            json,
-            out,
-            pictures,
-            threads,
-            config,
-        }),
+        Some(Command::Eval(args)) => eval(args),
         Some(Command::View {
             seed,
             out,
@@ -349,16 +296,38 @@ fn view(
     Ok(())
 }
 
+/// Arguments of `eval`.
+#[derive(Debug, clap::Args)]
 struct EvalArgs {
+    /// Policy: random, roomba, tgt (topological graph traversal), oracle, or learned.
+    #[arg(long)]
     policy: String,
+    /// Split: test (the fixed test homes), validation or train.
+    #[arg(long, default_value = "test")]
     split: String,
+    /// Collision mode: stuck or slide.
+    #[arg(long, default_value = "stuck")]
     mode: String,
+    /// Episodes per floor.
+    #[arg(long, default_value_t = 10)]
     episodes_per_floor: usize,
+    /// Checkpoint directory of a learned policy.
+    #[arg(long)]
     checkpoint: Option<PathBuf>,
+    /// Write the report as JSON here.
+    #[arg(long)]
     json: Option<PathBuf>,
+    /// Write episode pictures and an index page here.
+    #[arg(long)]
     out: Option<PathBuf>,
+    /// Episodes drawn (the first ones of the set).
+    #[arg(long, default_value_t = 12)]
     pictures: usize,
+    /// Worker threads (default: every core).
+    #[arg(long)]
     threads: Option<usize>,
+    /// Config file (TOML).
+    #[arg(long)]
     config: Option<PathBuf>,
 }
 
