@@ -1,23 +1,19 @@
 //! The synthetic frame source: deterministic frames whose every byte derives from
 //! (collector id, episode id, step), for measuring and crash-testing the pipeline.
 
-use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, Modality, body_checksum};
-
-/// SplitMix64's finaliser, the one hash all synthetic content derives from.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, Modality, body_checksum, mix64};
 
 fn frame_seed(collector_id: u32, episode_id: u64, step: u32) -> u64 {
-    mix(u64::from(collector_id) ^ mix(episode_id ^ mix(u64::from(step).wrapping_add(0x5AC0_0000))))
+    mix64(
+        u64::from(collector_id)
+            ^ mix64(episode_id ^ mix64(u64::from(step).wrapping_add(0x5AC0_0000))),
+    )
 }
 
 /// Length of synthetic episode `episode_id` of `collector_id`, uniform in `min..=max`.
 pub fn episode_len(collector_id: u32, episode_id: u64, min: u32, max: u32) -> u32 {
     let span = u64::from(max - min) + 1;
-    min + (mix(frame_seed(collector_id, episode_id, u32::MAX)) % span) as u32
+    min + (mix64(frame_seed(collector_id, episode_id, u32::MAX)) % span) as u32
 }
 
 fn action(seed: u64) -> [f32; 2] {
@@ -49,7 +45,7 @@ impl SyntheticFrames {
         let mut state = 0x5AC_u64;
         let mut next = move || {
             state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            mix(state)
+            mix64(state)
         };
         let rgb = (0..len(Modality::Rgb) + 64 * OFFSETS)
             .map(|_| next() as u8)
@@ -123,7 +119,7 @@ impl SyntheticFrames {
         h.collector_id = collector_id;
         h.episode_id = episode_id;
         h.step = step;
-        h.goal_class = (mix(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
+        h.goal_class = (mix64(frame_seed(collector_id, episode_id, u32::MAX - 1)) % 9) as u32;
         h.action = action(seed);
         h.prev_action = if step == 0 {
             [0.0; 2]

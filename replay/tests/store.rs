@@ -214,14 +214,13 @@ fn reopening_recovers_committed_unrolls_and_drops_open_ones() {
     );
 }
 
-fn corrupt_first_frame_of(dir: &Path, cfg: &Config) {
+fn corrupt_first_frame_of(dir: &Path) {
     // Slot 0 of shard 0 holds the first frame written; flip a byte of its body.
     let path = dir.join("shards").join("shard-0000.snv");
     let mut bytes = std::fs::read(&path).expect("read shard");
     let at = sacnav_replay::format::HEADER_BYTES + FrameHeader::SIZE + 17;
     bytes[at] ^= 0xFF;
     std::fs::write(&path, bytes).expect("write shard");
-    let _ = cfg;
 }
 
 #[test]
@@ -234,7 +233,7 @@ fn verify_finds_a_corrupted_frame_and_recovery_drops_its_unroll() {
             commit(&mut store, 0, ep, 25);
         }
     }
-    corrupt_first_frame_of(dir.path(), &cfg);
+    corrupt_first_frame_of(dir.path());
     let report = verify_run_dir(dir.path()).expect("verify");
     assert_eq!((report.unrolls, report.bad_frames), (4, 1), "{report:?}");
     assert!(!report.is_clean());

@@ -43,7 +43,7 @@ pub use config::{
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
-pub use rng::SplitMix64;
+pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use validate::{FrameError, validate_frame};

@@ -221,7 +221,7 @@ fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: 
         rect(c, &door.opening(), [220, 0, 0]);
     }
     for room in &floor.rooms {
-        let [x, y] = room.rect.center();
+        let [x, _] = room.rect.center();
         c.text(
             px(x),
             py(room.rect.max[1]) + 12,
@@ -229,7 +229,6 @@ fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: 
             2,
             [40, 40, 40],
         );
-        let _ = y;
     }
     for o in &floor.objects {
         let fp = o.footprint();

@@ -482,23 +482,27 @@ impl Env {
         // the navigation grid, no wall between); then the goal must be in view.
         let near = after <= 0.0;
         let goal = e.obs.goal_class;
-        let geometric = near
-            && e.goals
+        // Copied only when near (an empty Vec does not allocate): `mask_success` borrows `self`.
+        let goals = if near { e.goals.clone() } else { Vec::new() };
+        let geometric = || {
+            goals
                 .iter()
-                .any(|&g| sim.world.object_visible(&sim.floor, g, out.pose, half));
-        let success = if near && self.camera.is_some() {
-            match self.mask_success(out.pose, goal) {
-                Ok(seen) => seen,
-                Err(e) => {
-                    eprintln!(
-                        "sim: rendering for the success test failed ({e}); using geometric visibility"
-                    );
-                    geometric
-                }
-            }
-        } else {
-            geometric
+                .any(|&g| sim.world.object_visible(&sim.floor, g, out.pose, half))
         };
+        // The geometric test runs only when it decides: camera off, or the render failed.
+        let success = near
+            && match self.camera.is_some() {
+                true => match self.mask_success(out.pose, goal) {
+                    Ok(seen) => seen,
+                    Err(e) => {
+                        eprintln!(
+                            "sim: rendering for the success test failed ({e}); using geometric visibility"
+                        );
+                        geometric()
+                    }
+                },
+                false => geometric(),
+            };
         let e = self.episode.as_mut()?;
         let parts = RewardParts::new(out.collided, before, after, success);
         let info = StepInfo {
