@@ -2,7 +2,7 @@
 # Starts a sacnav run: one replay and N collectors, supervised.
 #
 #   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic] [--dir DIR]
-#                     [--config FILE] [--rate HZ]
+#                     [--config FILE] [--rate HZ] [--envs E]
 #
 # Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any collector that dies (and logs
 # it), prints a status line every second, and on exit stops the collectors, then the replay
@@ -21,7 +21,10 @@ Options:
   --source NAME    frame source of the collectors (default synthetic)
   --dir DIR        run directory (default runs/latest)
   --config FILE    TOML config for every process (default: built-in defaults)
-  --rate HZ        frames per second per collector, 0 = as fast as possible (default 0)
+  --rate HZ        steps per second per collector, 0 = as fast as possible (default 0)
+  --envs E         with --source sim: environments each collector steps together, their
+                   views rendered in one pass (default 1); collector i publishes as ids
+                   i*E .. i*E+E-1
   -h, --help       this text
 
 Environment: SACNAV_BIN, a directory with prebuilt sacnav binaries (default: build
@@ -29,7 +32,7 @@ target/release with cargo).
 TXT
 }
 
-collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0
+collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --collectors) collectors=${2:?--collectors needs a value}; shift 2 ;;
@@ -38,11 +41,14 @@ while [[ $# -gt 0 ]]; do
     --dir) dir=${2:?--dir needs a value}; shift 2 ;;
     --config) config=${2:?--config needs a value}; shift 2 ;;
     --rate) rate=${2:?--rate needs a value}; shift 2 ;;
+    --envs) envs=${2:?--envs needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 [[ $collectors =~ ^[0-9]+$ && $collectors -ge 1 ]] || { echo "launch.sh: --collectors must be a positive integer, got '$collectors'" >&2; exit 2; }
+[[ $envs =~ ^[0-9]+$ && $envs -ge 1 ]] || { echo "launch.sh: --envs must be a positive integer, got '$envs'" >&2; exit 2; }
+[[ $envs -eq 1 || $source == sim ]] || { echo "launch.sh: --envs $envs needs --source sim" >&2; exit 2; }
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "launch.sh: --seconds must be a whole number of seconds, got '$seconds'" >&2; exit 2; }
 [[ -z $config || -f $config ]] || { echo "launch.sh: config file '$config' does not exist" >&2; exit 2; }
 
@@ -68,7 +74,7 @@ trap 'stop=1' INT TERM
 start_collector() {
   local i=$1
   # setsid: a terminal's Ctrl-C reaches only this script, which stops everything in order.
-  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$i" --rate "$rate" "${cfg[@]}" \
+  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${cfg[@]}" \
     >>"$dir/logs/collector-$i.log" 2>&1 &
   cpid[$i]=$!
   echo "${cpid[$i]}" >"$dir/pids/collector-$i.pid"
@@ -103,7 +109,7 @@ if ! alive "$rpid" || [[ ! -f $dir/replay-status.json ]]; then
 fi
 log "replay running (pid $rpid) in $dir"
 for ((i = 0; i < collectors; i++)); do start_collector "$i"; done
-log "$collectors collectors started (source $source)"
+log "$collectors collectors started (source $source, $envs environment(s) each)"
 
 start=$SECONDS
 status=0

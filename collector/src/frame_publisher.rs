@@ -10,6 +10,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut::SampleMut;
 use sacnav_shared::{Config, FrameHeader, FrameService, RunIpc, RunIpcError};
 use serde::Serialize;
 
@@ -47,6 +48,9 @@ pub struct PublishStats {
     /// Times a replay was presumed dead after the bounded wait and dead nodes were cleaned.
     pub reconnects: u64,
 }
+
+/// A loaned frame sample: the header and the body bytes are written in place, then it is sent.
+pub type FrameSample = SampleMut<ipc::Service, [u8], FrameHeader>;
 
 /// The publishing side of one collector.
 #[derive(Debug)]
@@ -123,17 +127,37 @@ impl FramePublisher {
         stop: &AtomicBool,
         mut fill: impl FnMut(&mut FrameHeader, &mut [u8]),
     ) -> Result<bool, PublishError> {
+        loop {
+            let Some(mut sample) = self.loan(stop)? else {
+                return Ok(false);
+            };
+            let mut header: FrameHeader = bytemuck::Zeroable::zeroed();
+            fill(&mut header, sample.payload_mut());
+            *sample.user_header_mut() = header;
+            if self.send(sample)? {
+                return Ok(true);
+            }
+        }
+    }
+
+    /// Loans a sample to write a frame into, once a replay is attached: the first half of
+    /// [`FramePublisher::publish`], for callers that fill several publishers' samples at once
+    /// (batched rendering). `None` when `stop` was set first.
+    pub fn loan(&mut self, stop: &AtomicBool) -> Result<Option<FrameSample>, PublishError> {
         let mut loan_failing_since: Option<Instant> = None;
         loop {
             if stop.load(Ordering::Relaxed) {
-                return Ok(false);
+                return Ok(None);
             }
             if !self.has_replay() {
                 std::thread::sleep(Duration::from_millis(2));
                 continue;
             }
-            let mut sample = match self.publisher.loan_slice_uninit(self.body_bytes) {
-                Ok(s) => s,
+            match self.publisher.loan_slice_uninit(self.body_bytes) {
+                // SAFETY: the payload is shared memory that the OS zero-filled when it was
+                // mapped and that only ever holds fully written frames since, so every byte is
+                // initialised; the caller overwrites them with the new frame before sending.
+                Ok(sample) => return Ok(Some(unsafe { sample.assume_init() })),
                 Err(e) => {
                     let since = *loan_failing_since.get_or_insert_with(Instant::now);
                     if since.elapsed() > LOAN_GIVE_UP {
@@ -142,51 +166,44 @@ impl FramePublisher {
                     RunIpc::cleanup_dead_nodes(&self.node);
                     let _ = self.publisher.update_connections();
                     std::thread::sleep(Duration::from_millis(1));
-                    continue;
                 }
-            };
-            loan_failing_since = None;
-            let payload = sample.payload_mut();
-            // SAFETY: the payload is shared memory that the OS zero-filled when it was mapped
-            // and that only ever holds fully written frames since, so every byte is initialised;
-            // `fill` overwrites all of them before the sample is marked initialised and sent.
-            let body: &mut [u8] = unsafe {
-                std::slice::from_raw_parts_mut(payload.as_mut_ptr().cast::<u8>(), payload.len())
-            };
-            let mut header: FrameHeader = bytemuck::Zeroable::zeroed();
-            fill(&mut header, body);
-            *sample.user_header_mut() = header;
-            // SAFETY: every payload byte was written by `fill` above.
-            let sample = unsafe { sample.assume_init() };
-            let started = Instant::now();
-            let sent = sample.send();
-            if started.elapsed() >= self.send_timeout / 2 {
-                // A send that waited this long met a dead or stalled replay: clean up dead nodes
-                // now so the next frame does not wait on it again.
+            }
+        }
+    }
+
+    /// Sends a sample from [`FramePublisher::loan`] whose header and body the caller wrote.
+    /// True when a replay took it; false when none did (the caller writes the frame again,
+    /// into a new loan, e.g. with [`FramePublisher::publish`]).
+    pub fn send(&mut self, sample: FrameSample) -> Result<bool, PublishError> {
+        let started = Instant::now();
+        let sent = sample.send();
+        if started.elapsed() >= self.send_timeout / 2 {
+            // A send that waited this long met a dead or stalled replay: clean up dead nodes
+            // now so the next frame does not wait on it again.
+            if RunIpc::cleanup_dead_nodes(&self.node) > 0 {
+                self.stats.reconnects += 1;
+            }
+            let _ = self.publisher.update_connections();
+        }
+        match sent {
+            Ok(n) if n > 0 => {
+                self.stats.frames += 1;
+                // A lost wake-up only delays the replay until its next periodic tick.
+                let _ = self.notifier.notify();
+                Ok(true)
+            }
+            Ok(_) => {
+                // Nobody took it: a replay is attaching, or the only one is dead or stalled past
+                // the bounded wait. Clean dead nodes; the caller sends the same frame again.
+                self.stats.resends += 1;
                 if RunIpc::cleanup_dead_nodes(&self.node) > 0 {
                     self.stats.reconnects += 1;
                 }
                 let _ = self.publisher.update_connections();
+                std::thread::sleep(Duration::from_millis(1));
+                Ok(false)
             }
-            match sent {
-                Ok(n) if n > 0 => {
-                    self.stats.frames += 1;
-                    // A lost wake-up only delays the replay until its next periodic tick.
-                    let _ = self.notifier.notify();
-                    return Ok(true);
-                }
-                Ok(_) => {
-                    // Nobody took it: a replay is attaching, or the only one is dead or stalled
-                    // past the bounded wait. Clean dead nodes and send the same frame again.
-                    self.stats.resends += 1;
-                    if RunIpc::cleanup_dead_nodes(&self.node) > 0 {
-                        self.stats.reconnects += 1;
-                    }
-                    let _ = self.publisher.update_connections();
-                    std::thread::sleep(Duration::from_millis(1));
-                }
-                Err(e) => return Err(PublishError::Send(format!("{e:?}"))),
-            }
+            Err(e) => Err(PublishError::Send(format!("{e:?}"))),
         }
     }
 }

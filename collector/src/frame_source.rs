@@ -95,9 +95,34 @@ impl SimSource {
         Ok(self)
     }
 
+    /// Turns the camera on with a renderer shared by a batch (see [`Env::share_camera`]).
+    pub fn with_shared_camera(
+        mut self,
+        renderer: std::sync::Arc<std::sync::Mutex<crate::render::Renderer>>,
+        slot: usize,
+    ) -> Self {
+        self.env.share_camera(renderer, slot);
+        self
+    }
+
     /// The environment.
     pub fn env(&self) -> &Env {
         &self.env
+    }
+
+    /// The environment, to render its view as part of a batch.
+    pub fn env_mut(&mut self) -> &mut Env {
+        &mut self.env
+    }
+
+    /// The collector id its frames carry (and its service is named by).
+    pub fn collector_id(&self) -> u32 {
+        self.collector_id
+    }
+
+    /// The episode running now.
+    pub fn episode_id(&self) -> u64 {
+        self.episode_id
     }
 }
 

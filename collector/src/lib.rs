@@ -2,8 +2,9 @@
 //! into a loaned iceoryx2 sample, and publishes it to the replay.
 //!
 //! Sources: `synthetic` (deterministic frames derived from collector id, episode and step, for
-//! measuring and crash-testing the pipeline) and `sim` (the simulator with a scripted policy;
-//! image fields stay zero until the renderer exists).
+//! measuring and crash-testing the pipeline) and `sim` (the simulator with a scripted policy,
+//! its camera rendered by [`render::Renderer`]; [`SimBatch`] steps several environments per
+//! process and renders their views in one pass).
 //!
 //! ```
 //! use sacnav_collector::SyntheticSource;
@@ -27,8 +28,11 @@ mod frame_source;
 pub mod home;
 pub mod render;
 pub mod sim;
+mod sim_batch;
 mod synthetic;
 
+pub use frame_publisher::FrameSample;
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
 pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+pub use sim_batch::SimBatch;
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};

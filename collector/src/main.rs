@@ -9,16 +9,18 @@ use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use sacnav_collector::home::{generate_home, write_home_png};
 use sacnav_collector::sim::{Env, EpisodeMode, Policy, RandomPolicy, RoombaPolicy};
-use sacnav_collector::{FramePublisher, FrameSource, PolicyKind, SimSource, SyntheticSource};
-use sacnav_shared::{CollisionMode, Config, GOAL_CLASSES, RunIpc};
+use sacnav_collector::{
+    FramePublisher, FrameSample, FrameSource, PolicyKind, SimBatch, SyntheticSource,
+};
+use sacnav_shared::{CollisionMode, Config, FrameHeader, GOAL_CLASSES, RunIpc};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Source {
     /// Deterministic frames derived from (collector id, episode, step), valid checksums,
     /// random episode lengths (`[collector]` episode_len_min..=episode_len_max).
     Synthetic,
-    /// The simulator: episodes in generated training homes, driven by `--policy`; image fields
-    /// stay zero until the renderer exists.
+    /// The simulator: episodes in generated training homes, driven by `--policy`, with the
+    /// camera's RGB, depth and goal mask rendered into each frame (unless `--no-camera`).
     Sim,
 }
 
@@ -140,16 +142,22 @@ struct Args {
     /// geometrically). By default frames carry rendered RGB, depth and goal mask.
     #[arg(long)]
     no_camera: bool,
-    /// Collector id (names its service; each live collector needs its own).
+    /// With the `sim` source: environments stepped together by this process, their views
+    /// rendered in one pass (faster per step on lavapipe). Environment k publishes as
+    /// collector `--id` + k, so give collectors ids at least this far apart.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    envs: u32,
+    /// Collector id (names its service; each live collector needs its own; with `--envs E`
+    /// this process uses ids `--id` .. `--id` + E − 1).
     #[arg(long, default_value_t = 0)]
     id: u32,
     /// Config file (TOML); defaults apply to everything it leaves out.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Frames per second (0: as fast as possible).
+    /// Steps per second (0: as fast as possible).
     #[arg(long, default_value_t = 0.0)]
     rate: f64,
-    /// Stop after this many frames (0: no limit).
+    /// Stop after this many steps (0: no limit); each step publishes one frame per environment.
     #[arg(long, default_value_t = 0)]
     frames: u64,
     /// Stop after this many seconds (0: no limit).
@@ -495,7 +503,16 @@ fn collect(args: Args) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
 
-    let mut publisher = FramePublisher::connect(&run, &config, args.id)?;
+    if args.envs > 1 && args.source != Source::Sim {
+        bail!("--envs {} needs --source sim", args.envs);
+    }
+    let Some(last_id) = args.id.checked_add(args.envs - 1) else {
+        bail!(
+            "--id {} with --envs {} overflows the collector ids",
+            args.id,
+            args.envs
+        );
+    };
     let first_episode = args.first_episode.unwrap_or_else(|| {
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -503,8 +520,11 @@ fn collect(args: Args) -> anyhow::Result<()> {
         // Millisecond clock in the high bits: ids grow across restarts, 2^20 episodes each.
         (now.as_millis() as u64) << 20
     });
-    let mut source: Box<dyn FrameSource> = match args.source {
-        Source::Synthetic => Box::new(SyntheticSource::new(
+    let mut publishers = (args.id..=last_id)
+        .map(|id| FramePublisher::connect(&run, &config, id))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut stepper = match args.source {
+        Source::Synthetic => Stepper::Synthetic(SyntheticSource::new(
             &config.layout,
             args.id,
             first_episode,
@@ -513,34 +533,43 @@ fn collect(args: Args) -> anyhow::Result<()> {
                 config.collector.episode_len_max,
             ),
         )),
-        Source::Sim => {
-            let source = SimSource::new(&config, args.id, first_episode, args.policy.into());
-            if args.no_camera {
-                Box::new(source)
-            } else {
-                Box::new(source.with_camera()?)
-            }
-        }
+        Source::Sim => Stepper::Sim(SimBatch::new(
+            &config,
+            args.id,
+            args.envs,
+            first_episode,
+            args.policy.into(),
+            !args.no_camera,
+        )?),
     };
 
     let start = Instant::now();
     let period = (args.rate > 0.0).then(|| Duration::from_secs_f64(1.0 / args.rate));
     let deadline = (args.seconds > 0.0).then(|| start + Duration::from_secs_f64(args.seconds));
-    let mut sent = 0u64;
+    let mut steps = 0u64;
     loop {
-        if args.frames > 0 && sent >= args.frames {
+        if args.frames > 0 && steps >= args.frames {
             break;
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
             break;
         }
-        source.advance()?;
-        if !publisher.publish(&stop, |h, body| source.write(h, body))? {
+        let delivered = match &mut stepper {
+            Stepper::Synthetic(source) => {
+                FrameSource::advance(source)?;
+                publishers[0].publish(&stop, |h, body| FrameSource::write(source, h, body))?
+            }
+            Stepper::Sim(batch) => {
+                batch.advance()?;
+                publish_batch(batch, &mut publishers, &stop)?
+            }
+        };
+        if !delivered {
             break;
         }
-        sent += 1;
+        steps += 1;
         if let Some(p) = period {
-            let due = start + p.mul_f64(sent as f64);
+            let due = start + p.mul_f64(steps as f64);
             let now = Instant::now();
             if due > now {
                 std::thread::sleep(due - now);
@@ -548,18 +577,57 @@ fn collect(args: Args) -> anyhow::Result<()> {
         }
     }
     let secs = start.elapsed().as_secs_f64();
-    let stats = publisher.stats();
+    let frames: u64 = publishers.iter().map(|p| p.stats().frames).sum();
     let summary = serde_json::json!({
         "collector": args.id,
-        "frames": stats.frames,
-        "resends": stats.resends,
-        "reconnects": stats.reconnects,
+        "envs": args.envs,
+        "steps": steps,
+        "frames": frames,
+        "resends": publishers.iter().map(|p| p.stats().resends).sum::<u64>(),
+        "reconnects": publishers.iter().map(|p| p.stats().reconnects).sum::<u64>(),
         "seconds": secs,
-        "frames_per_s": stats.frames as f64 / secs.max(1e-9),
+        "frames_per_s": frames as f64 / secs.max(1e-9),
         "frame_bytes": config.layout.frame_bytes(),
     });
     println!("{summary}");
     Ok(())
+}
+
+/// What a collector steps: one synthetic stream, or a batch of simulated environments.
+enum Stepper {
+    Synthetic(SyntheticSource),
+    Sim(SimBatch),
+}
+
+/// Publishes the current frame of every lane of `batch`: one loaned sample per lane, all views
+/// rendered into them at once, then sent. A lane whose frame reached no replay writes it again
+/// alone until one takes it. False when stopped first.
+fn publish_batch(
+    batch: &mut SimBatch,
+    publishers: &mut [FramePublisher],
+    stop: &AtomicBool,
+) -> anyhow::Result<bool> {
+    let mut samples: Vec<FrameSample> = Vec::with_capacity(publishers.len());
+    for p in publishers.iter_mut() {
+        let Some(sample) = p.loan(stop)? else {
+            return Ok(false);
+        };
+        samples.push(sample);
+    }
+    let mut headers = vec![<FrameHeader as bytemuck::Zeroable>::zeroed(); samples.len()];
+    {
+        let mut bodies: Vec<&mut [u8]> = samples.iter_mut().map(|s| s.payload_mut()).collect();
+        batch.write_all(&mut headers, &mut bodies)?;
+    }
+    for (k, (mut sample, header)) in samples.into_iter().zip(headers).enumerate() {
+        *sample.user_header_mut() = header;
+        if !publishers[k].send(sample)?
+            && !publishers[k].publish(stop, |h, body| batch.lane_mut(k).write(h, body))?
+        {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// Refuses to start when the replay of this run directory uses another frame layout.

@@ -530,16 +530,18 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
     let run = Run::new();
     let mut replay = run.replay();
     wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
-    let mut collectors: Vec<Proc> = ["random", "roomba"]
+    // One collector with one environment (id 0), one stepping three (ids 1, 2, 3) and
+    // rendering their views together.
+    let mut collectors: Vec<Proc> = [("random", 0, 1, 1500), ("roomba", 1, 3, 500)]
         .iter()
-        .enumerate()
-        .map(|(id, policy)| {
+        .map(|&(policy, id, envs, steps)| {
             let mut cmd = Command::new(bin("sacnav-collector"));
             cmd.args(["--source", "sim", "--policy", policy, "--dir"])
                 .arg(run.path())
                 .arg("--config")
                 .arg(&run.config_path)
-                .args(["--id", &id.to_string(), "--frames", "1500"]);
+                .args(["--id", &id.to_string(), "--envs", &envs.to_string()])
+                .args(["--frames", &steps.to_string()]);
             Proc::spawn("sim collector", &mut cmd).expect("spawn")
         })
         .collect();
@@ -560,7 +562,20 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
     // Crops carry real LiDAR scans and the goal of their episode.
     let mut sampler = CropSampler::open(run.path(), Some(&run.config.layout), 3).expect("sampler");
     let mut batch = CropBatch::new(&run.config.layout, 16, 20);
-    sampler.sample(&mut batch).expect("sample");
+    let mut ids = std::collections::BTreeSet::new();
+    for _ in 0..12 {
+        sampler.sample(&mut batch).expect("sample");
+        for (i, h) in batch.headers.iter().enumerate() {
+            if batch.valid[i] == 1 {
+                ids.insert(h.collector_id);
+            }
+        }
+    }
+    assert_eq!(
+        ids.into_iter().collect::<Vec<_>>(),
+        [0, 1, 2, 3],
+        "every environment's frames are stored under its own collector id"
+    );
     for (i, h) in batch.headers.iter().enumerate() {
         if batch.valid[i] == 1 {
             assert!(h.goal_class < 9 && h.geodesic.is_finite() && h.geodesic >= 0.0);

@@ -1,7 +1,7 @@
 //! The navigation environment: episodes in generated homes, the paper's reward and success,
 //! observations written straight into frames.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use sacnav_shared::{
     Config, FrameFlags, FrameHeader, FrameLayout, LIDAR_RAYS, SplitMix64, body_checksum,
@@ -11,7 +11,7 @@ use serde::Serialize;
 use super::reward::RewardParts;
 use super::world::{CAMERA_FOV, Pose2, World, wrap_angle};
 use crate::home::{DistanceField, Floor, FloorNav, Split, generate_home};
-use crate::render::{RenderError, Renderer};
+use crate::render::{RenderError, Renderer, View};
 
 /// Homes (floors) kept ready, with their physics and navigation data.
 const CACHED_FLOORS: usize = 8;
@@ -152,9 +152,12 @@ pub struct Env {
     camera: Option<Camera>,
 }
 
-/// The renderer of an environment, with the floor it holds and a scratch frame body.
+/// The renderer of an environment (its own, or one shared by the environments of a batch),
+/// the floor slot it draws this environment's floor from, the floor that slot holds, and a
+/// scratch frame body.
 struct Camera {
-    renderer: Renderer,
+    renderer: Arc<Mutex<Renderer>>,
+    slot: usize,
     floor: Option<(u64, u32)>,
     scratch: Vec<u64>,
 }
@@ -185,12 +188,19 @@ impl Env {
     pub fn enable_camera(&mut self) -> Result<(), RenderError> {
         let (w, h) = self.config.layout.image_size();
         let renderer = Renderer::new(w as u32, h as u32)?;
+        self.share_camera(Arc::new(Mutex::new(renderer)), 0);
+        Ok(())
+    }
+
+    /// Turns the camera on with a renderer shared by several environments (a batch), this one
+    /// drawing its floor from floor slot `slot` of it: each environment needs its own slot.
+    pub fn share_camera(&mut self, renderer: Arc<Mutex<Renderer>>, slot: usize) {
         self.camera = Some(Camera {
             renderer,
+            slot,
             floor: None,
             scratch: vec![0; self.config.layout.body_bytes() / 8],
         });
-        Ok(())
     }
 
     /// Whether the camera is on.
@@ -205,9 +215,23 @@ impl Env {
         };
         let key = (e.start.home, e.start.floor);
         if cam.floor != Some(key) {
-            cam.renderer.set_floor(&e.sim.floor);
+            lock(&cam.renderer).set_floor_slot(cam.slot, &e.sim.floor);
             cam.floor = Some(key);
         }
+    }
+
+    /// The camera view of the frame [`Env::write_frame`] would write now (the observation of
+    /// the last step), with this environment's floor loaded into its slot; `None` when the
+    /// camera is off or no step was taken. For rendering several environments in one batch.
+    pub fn frame_view(&mut self) -> Option<View> {
+        self.sync_camera();
+        let slot = self.camera.as_ref()?.slot;
+        let (obs, _) = self.episode.as_ref()?.last.as_ref()?;
+        Some(View {
+            pose: obs.pose,
+            goal_class: obs.goal_class,
+            slot,
+        })
     }
 
     /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
@@ -218,7 +242,12 @@ impl Env {
             return Ok(false);
         };
         let body: &mut [u8] = bytemuck::cast_slice_mut(&mut cam.scratch);
-        cam.renderer.render(pose, goal, &layout, body)?;
+        let view = View {
+            pose,
+            goal_class: goal,
+            slot: cam.slot,
+        };
+        lock(&cam.renderer).render_batch(&[view], &layout, &mut [body])?;
         let (w, h) = layout.image_size();
         let Some(mask) = layout.body(body).mask() else {
             return Ok(false);
@@ -546,17 +575,25 @@ impl Env {
             return Ok(false);
         }
         body.fill(0);
-        self.sync_camera();
-        if let (Some(cam), Some((obs, _))) = (
-            self.camera.as_mut(),
-            self.episode.as_ref().and_then(|e| e.last.as_ref()),
-        ) {
+        if let (Some(view), Some(cam)) = (self.frame_view(), self.camera.as_ref()) {
             // Straight into the frame: one readback per image.
-            cam.renderer
-                .render(obs.pose, obs.goal_class, &self.config.layout, body)?;
+            lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [&mut *body])?;
         }
+        Ok(self.finish_frame(collector_id, episode_id, header, body))
+    }
+
+    /// Writes everything of the last step's frame but the images, which `body` already holds
+    /// (rendered from [`Env::frame_view`] into a zeroed body, e.g. as one view of a batch):
+    /// the LiDAR scan, the header and the checksum. False if no step was taken yet.
+    pub fn finish_frame(
+        &self,
+        collector_id: u32,
+        episode_id: u64,
+        header: &mut FrameHeader,
+        body: &mut [u8],
+    ) -> bool {
         let Some((obs, info)) = self.episode.as_ref().and_then(|e| e.last.as_ref()) else {
-            return Ok(false);
+            return false;
         };
         let layout = &self.config.layout;
         if let Some(lidar) = layout.body_mut(body).lidar_mut() {
@@ -587,8 +624,16 @@ impl Env {
         h.flags = flags;
         h.body_checksum = body_checksum(body);
         *header = h;
-        Ok(true)
+        true
     }
+}
+
+/// The renderer, also when another environment of the batch panicked while holding it (the
+/// renderer keeps no state between renders that a panic could leave half-changed).
+fn lock(renderer: &Mutex<Renderer>) -> MutexGuard<'_, Renderer> {
+    renderer
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// Geodesic distance at `p`: the field at its cell, or, next to walls where cells are not

@@ -240,6 +240,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "sample_at_least_0_7_memcpy": f(&ratios, "sample_vs_memcpy") >= 0.7,
         "large_batch_within_1_25_small": f(&ratios, "large_vs_small_ms_per_batch") <= 1.25,
         "zero_copy_at_least_3x_socket": f(&ratios, "zero_copy_vs_socket_frames") >= 3.0,
+        "render_at_least_1500_steps_one_core": f(&render["render"], "batched_steps_per_s_one_thread") >= 1500.0,
+        "collector_at_least_1134_steps_one_core": f(&render["collector"], "steps_per_s") >= 1134.0,
     });
     let result = json!({
         "frame_bytes": frame_bytes,
@@ -333,16 +335,24 @@ fn print_table(r: &Value) {
         f(&r["sim"]["lidar_scans_per_s"])
     );
     println!(
-        "render 64x64 RGB+depth+mask ({}): {:.0} steps/s on one lavapipe thread, {:.0} on all, {:.0} views/s tiled 16 to a target on one thread; full sim collector step: {:.0} steps/s",
+        "render 64x64 RGB+depth+mask ({}): single views {:.0} steps/s on one lavapipe thread, {:.0} on all; tiled 16 to a target {:.0} steps/s on one thread",
         r["render"]["adapter"],
         f(&r["render"]["steps_per_s_one_thread"]),
         f(&r["render"]["steps_per_s"]),
-        f(&r["render"]["tiled_16_views_per_s_one_thread"]),
-        f(&r["collector"]["steps_per_s"])
+        f(&r["render"]["batched_steps_per_s_one_thread"]),
+    );
+    println!(
+        "full sim collector step (physics, LiDAR, render, publish), one lavapipe thread: {:.0} steps/s with {} environments batched, {:.0} with one",
+        f(&r["collector"]["steps_per_s"]),
+        r["collector"]["envs"],
+        f(&r["collector"]["single_env_steps_per_s"]),
     );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);
 }
+
+/// Environments a collector steps together in the batched collector measurement (`--envs`).
+const COLLECTOR_BATCH: u32 = 16;
 
 /// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
 /// separate process, with lavapipe on one thread and on all; and the full simulated collector
@@ -374,18 +384,38 @@ fn render_throughput(base: &Path) -> anyhow::Result<Value> {
     // The full collector step: a simulated collector with its camera, publishing to a replay.
     let dir = base.join("collector-sim");
     std::fs::create_dir_all(&dir)?;
-    let mut replay = Proc::spawn(
-        "replay",
+    // Steps of every environment per second, over 6,000 frames, start-up included, with the
+    // collector pinned to core 0 (its lavapipe thread too) and the replay kept off it, where
+    // `taskset` exists and there is more than one core.
+    let pinned = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
+        && Process::new("taskset")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success());
+    let mut replay_cmd = if pinned {
+        let mut c = Process::new("taskset");
+        c.args(["-c", "1-1023"]).arg(bin("sacnav-replay"));
+        c
+    } else {
         Process::new(bin("sacnav-replay"))
-            .args(["run", "--dir"])
-            .arg(&dir),
-    )?;
+    };
+    let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
     wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
-    let collector_fps = |threads: &str| -> anyhow::Result<f64> {
-        let mut c = Process::new(bin("sacnav-collector"));
-        c.args(["--source", "sim", "--frames", "4000", "--dir"])
+    let collector_fps = |envs: u32| -> anyhow::Result<f64> {
+        let mut c = if pinned {
+            let mut c = Process::new("taskset");
+            c.args(["-c", "0"]).arg(bin("sacnav-collector"));
+            c
+        } else {
+            Process::new(bin("sacnav-collector"))
+        };
+        c.args(["--source", "sim", "--id", "100", "--envs"])
+            .arg(envs.to_string())
+            .arg("--frames")
+            .arg((6000 / envs).to_string())
+            .arg("--dir")
             .arg(&dir)
-            .env("LP_NUM_THREADS", threads);
+            .env("LP_NUM_THREADS", "1");
         let mut p = Proc::spawn("collector", &mut c)?;
         let (status, out) = p
             .wait_timeout(Duration::from_secs(300))
@@ -394,7 +424,8 @@ fn render_throughput(base: &Path) -> anyhow::Result<Value> {
         let v: Value = serde_json::from_str(out.trim())?;
         Ok(v["frames_per_s"].as_f64().unwrap_or(0.0))
     };
-    let one_core = collector_fps("1")?;
+    let single = collector_fps(1)?;
+    let batched = collector_fps(COLLECTOR_BATCH)?;
     replay.stop(Duration::from_secs(20));
     Ok(json!({
         "render": {
@@ -404,8 +435,15 @@ fn render_throughput(base: &Path) -> anyhow::Result<Value> {
             "steps_per_s_one_thread": one["renders_per_s"],
             "steps_per_s": all["renders_per_s"],
             "tiled_16_views_per_s_one_thread": tiled["renders_per_s"],
+            "batched_steps_per_s_one_thread": tiled["renders_per_s"],
         },
-        "collector": { "steps_per_s": one_core, "lavapipe_threads": 1 },
+        "collector": {
+            "steps_per_s": batched,
+            "envs": COLLECTOR_BATCH,
+            "single_env_steps_per_s": single,
+            "lavapipe_threads": 1,
+            "pinned_to_one_core": pinned,
+        },
     }))
 }
 

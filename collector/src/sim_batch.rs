@@ -1,0 +1,140 @@
+//! Several simulated environments stepped together by one collector, their camera views
+//! rendered in one pass.
+
+use std::sync::{Arc, Mutex};
+
+use sacnav_shared::{Config, FrameHeader, FrameLayout};
+
+use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError};
+use crate::render::{RenderError, Renderer, View};
+
+/// `E` simulated environments ("lanes") of one collector process. Lane `k` publishes as
+/// collector `first_id + k` on its own service and is seeded exactly like a single-environment
+/// collector with that id, so the replay sees `E` ordinary collectors. With the camera on, the
+/// lanes share one renderer and their views are drawn as tiles of one target with one readback
+/// per step ([`Renderer::render_batch`]), which is what makes batching faster.
+pub struct SimBatch {
+    lanes: Vec<SimSource>,
+    renderer: Option<Arc<Mutex<Renderer>>>,
+    layout: FrameLayout,
+    views: Vec<View>,
+    lane_of_view: Vec<usize>,
+}
+
+impl std::fmt::Debug for SimBatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimBatch")
+            .field("lanes", &self.lanes)
+            .field("camera", &self.renderer.is_some())
+            .finish()
+    }
+}
+
+impl SimBatch {
+    /// `envs` lanes with collector ids `first_id..first_id + envs`, all starting at episode
+    /// `first_episode`, driven by `policy`; `camera` turns on one renderer with a tile per lane.
+    pub fn new(
+        config: &Config,
+        first_id: u32,
+        envs: u32,
+        first_episode: u64,
+        policy: PolicyKind,
+        camera: bool,
+    ) -> Result<Self, RenderError> {
+        let renderer = if camera {
+            let (w, h) = config.layout.image_size();
+            Some(Arc::new(Mutex::new(Renderer::tiled(
+                w as u32,
+                h as u32,
+                envs.max(1),
+            )?)))
+        } else {
+            None
+        };
+        let lanes = (0..envs.max(1))
+            .map(|k| {
+                let lane = SimSource::new(config, first_id + k, first_episode, policy);
+                match &renderer {
+                    Some(r) => lane.with_shared_camera(Arc::clone(r), k as usize),
+                    None => lane,
+                }
+            })
+            .collect();
+        Ok(Self {
+            lanes,
+            renderer,
+            layout: config.layout.clone(),
+            views: Vec::new(),
+            lane_of_view: Vec::new(),
+        })
+    }
+
+    /// Number of lanes.
+    pub fn len(&self) -> usize {
+        self.lanes.len()
+    }
+
+    /// Whether there are no lanes (never: a batch has at least one).
+    pub fn is_empty(&self) -> bool {
+        self.lanes.is_empty()
+    }
+
+    /// Lane `k`.
+    pub fn lane(&self, k: usize) -> &SimSource {
+        &self.lanes[k]
+    }
+
+    /// Lane `k`, e.g. to write its frame alone again for a re-send ([`FrameSource::write`]).
+    pub fn lane_mut(&mut self, k: usize) -> &mut SimSource {
+        &mut self.lanes[k]
+    }
+
+    /// Steps every lane once (starting new episodes where one ended).
+    pub fn advance(&mut self) -> Result<(), SourceError> {
+        for lane in &mut self.lanes {
+            lane.advance()?;
+        }
+        Ok(())
+    }
+
+    /// Writes every lane's frame of the current step: `bodies[k]` gets lane `k`'s body (images
+    /// rendered together, in place), `headers[k]` its header. Both slices hold one entry per lane.
+    pub fn write_all(
+        &mut self,
+        headers: &mut [FrameHeader],
+        bodies: &mut [&mut [u8]],
+    ) -> Result<(), RenderError> {
+        assert_eq!(bodies.len(), self.lanes.len(), "one body per lane");
+        assert_eq!(headers.len(), self.lanes.len(), "one header per lane");
+        self.views.clear();
+        self.lane_of_view.clear();
+        for (k, (lane, body)) in self.lanes.iter_mut().zip(bodies.iter_mut()).enumerate() {
+            body.fill(0);
+            if let Some(view) = lane.env_mut().frame_view() {
+                self.views.push(view);
+                self.lane_of_view.push(k);
+            }
+        }
+        if let Some(renderer) = &self.renderer
+            && !self.views.is_empty()
+        {
+            let mut targets: Vec<&mut [u8]> = Vec::with_capacity(self.views.len());
+            let mut next = self.lane_of_view.iter().peekable();
+            for (k, body) in bodies.iter_mut().enumerate() {
+                if next.peek() == Some(&&k) {
+                    next.next();
+                    targets.push(&mut **body);
+                }
+            }
+            renderer
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .render_batch(&self.views, &self.layout, &mut targets)?;
+        }
+        for ((lane, header), body) in self.lanes.iter().zip(headers).zip(bodies.iter_mut()) {
+            lane.env()
+                .finish_frame(lane.collector_id(), lane.episode_id(), header, body);
+        }
+        Ok(())
+    }
+}
