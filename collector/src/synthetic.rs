@@ -104,6 +104,12 @@ impl SyntheticFrames {
                 Modality::Mask => part.copy_from_slice(&self.mask[pick(16) * 64..][..n]),
                 Modality::Lidar => part
                     .copy_from_slice(bytemuck::cast_slice(&self.lidar[pick(24) * 16..][..n / 4])),
+                Modality::State => {
+                    for (i, v) in part.chunks_exact_mut(4).enumerate() {
+                        let x = (mix64(seed ^ i as u64) >> 40) as f32 / (1u32 << 24) as f32;
+                        v.copy_from_slice(&x.to_le_bytes());
+                    }
+                }
             }
             if !stamped && matches!(modality, Modality::Rgb | Modality::Mask) && n >= 8 {
                 // Make every body unique: its first 8 bytes are the frame's hash.

@@ -1,17 +1,44 @@
-//! The sacnav learner. It trains Soft Actor-Critic on crops of consecutive steps sampled from
-//! the replay's shards, which it maps read-only; the networks and the training loop are not
-//! part of this crate yet. What it has is the feeding side: the crop sampler and the batch
-//! buffers it fills, one contiguous buffer per modality of shape `B × T × …`.
+//! The sacnav learner: Soft Actor-Critic in burn, trained on crops that the replay's sampler
+//! copies out of the shards (one upload per modality, no deserialisation).
+//!
+//! What exists: the SAC core ([`Sac`]: twin critics with Polyak targets, a tanh-squashed
+//! Gaussian actor, a learned temperature) over MLPs, [`Transitions`] cut from a
+//! [`CropBatch`] with padding, truncation and terminal steps handled, and the reference check
+//! of it, the pendulum swing-up ([`train_pendulum`]), fed through the same store and sampler.
+//! The recurrent image networks and the weights channel to the collectors are not built yet.
 //!
 //! ```no_run
-//! use sacnav_learner::{CropBatch, CropSampler};
-//! use sacnav_shared::Config;
+//! use sacnav_learner::{PendulumTrainerConfig, select_device, train_pendulum};
 //!
-//! let config = Config::load(None).unwrap();
-//! let mut sampler = CropSampler::open("runs/latest".as_ref(), Some(&config.layout), 0).unwrap();
-//! let mut batch = CropBatch::new(&config.layout, config.sampler.batch as usize, config.sampler.crop_len as usize);
-//! sampler.sample(&mut batch).unwrap();
-//! // batch.rgb is B × T × H × W × 3 bytes, batch.valid marks padded steps.
+//! let device = select_device("flex").unwrap();
+//! let config = PendulumTrainerConfig { steps: 5_000, ..Default::default() };
+//! let report = train_pendulum(&config, "runs/pendulum".as_ref(), &device, |step, mean, _| {
+//!     println!("{step}: {mean:.1}");
+//! })
+//! .unwrap();
+//! println!("final mean return {:.1}", report.final_mean_return);
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod device;
+mod gaussian_actor;
+mod mlp;
+pub mod pendulum;
+mod pendulum_trainer;
+mod polyak;
+mod sac;
+mod transitions;
+mod twin_critic;
+
+pub use device::{DeviceError, select_device};
+pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
+pub use mlp::{Mlp, MlpConfig};
+pub use pendulum_trainer::{
+    PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
+};
+pub use polyak::polyak_update;
+pub use sac::{Sac, SacConfig, SacStats};
 pub use sacnav_replay::{CropBatch, CropInfo, CropSampler, SampleError, SamplerStats};
+pub use transitions::{TransitionError, Transitions};
+pub use twin_critic::{TwinCritic, TwinCriticConfig};

@@ -29,6 +29,7 @@ pub struct CropInfo {
 /// - `depth`: `B × T × H × W` f32
 /// - `mask`: `B × T × H × W` u8
 /// - `lidar`: `B × T × 222 × 3` f32
+/// - `state`: `B × T × S` f32 (`S` = `layout.state`)
 /// - `valid`: `B × T` u8, 1 for real steps and 0 for padding
 ///
 /// Buffers of modalities the layout lacks are empty.
@@ -47,6 +48,8 @@ pub struct CropBatch {
     pub mask: Vec<u8>,
     /// LiDAR scans.
     pub lidar: Vec<f32>,
+    /// State vectors.
+    pub state: Vec<f32>,
     /// Validity mask.
     pub valid: Vec<u8>,
     /// Per-crop provenance.
@@ -74,6 +77,7 @@ impl CropBatch {
             depth: vec![0.0; len(Modality::Depth, w * h)],
             mask: vec![0; len(Modality::Mask, w * h)],
             lidar: vec![0.0; len(Modality::Lidar, LIDAR_RAYS * 3)],
+            state: vec![0.0; len(Modality::State, layout.state_len())],
             valid: vec![0; n],
             crops: vec![CropInfo::default(); batch],
         }
@@ -101,7 +105,8 @@ impl CropBatch {
             + self.rgb.len()
             + self.depth.len() * 4
             + self.mask.len()
-            + self.lidar.len() * 4)
+            + self.lidar.len() * 4
+            + self.state.len() * 4)
             / n
     }
 
@@ -110,11 +115,12 @@ impl CropBatch {
     pub fn body_of(&self, layout: &FrameLayout, b: usize, t: usize) -> Vec<u8> {
         let i = b * self.crop_len + t;
         let mut body = vec![0u8; layout.body_bytes()];
-        let parts: [(Modality, &[u8]); 4] = [
+        let parts: [(Modality, &[u8]); 5] = [
             (Modality::Rgb, &self.rgb),
             (Modality::Depth, bytemuck::cast_slice(&self.depth)),
             (Modality::Mask, &self.mask),
             (Modality::Lidar, bytemuck::cast_slice(&self.lidar)),
+            (Modality::State, bytemuck::cast_slice(&self.state)),
         ];
         for (m, buf) in parts {
             if let Some(r) = layout.range(m) {

@@ -9,7 +9,7 @@ pub const RECORD_BYTES: usize = 512;
 /// Slot ids one record holds.
 pub const RECORD_SLOTS: usize = 116;
 /// Version of the store format.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Magic of `index.snv`.
 pub const INDEX_MAGIC: [u8; 8] = *b"SNVINDX1";
 /// Magic of `shard-NNNN.snv`.
@@ -89,8 +89,8 @@ pub struct IndexHeader {
     pub layout_height: u32,
     /// Modalities of the frame layout: bit 0 RGB, 1 depth, 2 mask, 3 LiDAR.
     pub layout_modalities: u32,
-    /// Reserved, zero.
-    pub reserved0: u32,
+    /// Floats of the state vector of the frame layout (0: none).
+    pub layout_state: u32,
     /// Reserved, zero.
     pub reserved: [u64; 7],
     /// The layout description (UTF-8), zero-padded.

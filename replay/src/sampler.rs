@@ -206,11 +206,12 @@ impl CropSampler {
         let ranges = Modality::ALL.map(|m| layout.range(m));
         for t in 0..t_len {
             let i = b * t_len + t;
-            let dsts: [&mut [u8]; 4] = [
+            let dsts: [&mut [u8]; 5] = [
                 &mut batch.rgb,
                 bytemuck::cast_slice_mut(&mut batch.depth),
                 &mut batch.mask,
                 bytemuck::cast_slice_mut(&mut batch.lidar),
+                bytemuck::cast_slice_mut(&mut batch.state),
             ];
             if let Some(&slot) = slots.get(t) {
                 let src = self.map.slot_ptr(u64::from(slot));

@@ -132,6 +132,7 @@ impl StoreGeometry {
                 depth: bit(1),
                 mask: bit(2),
                 lidar: bit(3),
+                state: h.layout_state,
             },
             layout_hash: h.layout_hash,
             layout_version: h.layout_version as u16,
@@ -158,6 +159,7 @@ impl StoreGeometry {
             | u32::from(l.depth) << 1
             | u32::from(l.mask) << 2
             | u32::from(l.lidar) << 3;
+        h.layout_state = l.state;
         h.slot_bytes = self.slot_bytes;
         h.slots_per_shard = self.slots_per_shard;
         h.shard_count = self.shard_count;

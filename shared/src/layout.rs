@@ -28,15 +28,19 @@ pub enum Modality {
     Mask,
     /// LiDAR, `222 × 3` f32: agent-relative (x, y, z) hit points, metres.
     Lidar,
+    /// A low-dimensional state vector, `layout.state` f32 (control tasks such as the pendulum,
+    /// or proprioception).
+    State,
 }
 
 impl Modality {
     /// Every modality, in body order.
-    pub const ALL: [Modality; 4] = [
+    pub const ALL: [Modality; 5] = [
         Modality::Rgb,
         Modality::Depth,
         Modality::Mask,
         Modality::Lidar,
+        Modality::State,
     ];
 
     /// Short lowercase name.
@@ -46,6 +50,7 @@ impl Modality {
             Modality::Depth => "depth",
             Modality::Mask => "mask",
             Modality::Lidar => "lidar",
+            Modality::State => "state",
         }
     }
 }
@@ -66,6 +71,8 @@ pub struct LayoutConfig {
     pub mask: bool,
     /// Carry the LiDAR scan (default true).
     pub lidar: bool,
+    /// Floats of the state vector, 0 for none (default 0).
+    pub state: u32,
 }
 
 impl Default for LayoutConfig {
@@ -77,6 +84,7 @@ impl Default for LayoutConfig {
             depth: true,
             mask: true,
             lidar: true,
+            state: 0,
         }
     }
 }
@@ -92,7 +100,13 @@ pub enum LayoutError {
         /// The value given.
         value: u32,
     },
+    /// The state vector is too long.
+    #[error("layout.state = {0}: a state vector holds at most {MAX_STATE} floats")]
+    BadState(u32),
 }
+
+/// Longest state vector, in floats.
+const MAX_STATE: u32 = 4096;
 
 /// The checked, computed layout of a run's frames: sizes and byte offsets of each modality.
 ///
@@ -102,14 +116,14 @@ pub enum LayoutError {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FrameLayout {
     config: LayoutConfig,
-    ranges: [Option<Range<usize>>; 4],
+    ranges: [Option<Range<usize>>; 5],
     body_bytes: usize,
     hash: u64,
 }
 
 impl FrameLayout {
     /// Version of the header and body rules; bumped whenever either changes meaning.
-    pub const VERSION: u16 = 1;
+    pub const VERSION: u16 = 2;
 
     /// Computes the layout for `config`.
     pub fn new(config: &LayoutConfig) -> Result<Self, LayoutError> {
@@ -118,15 +132,19 @@ impl FrameLayout {
                 return Err(LayoutError::BadSide { field, value });
             }
         }
+        if config.state > MAX_STATE {
+            return Err(LayoutError::BadState(config.state));
+        }
         let pixels = config.width as usize * config.height as usize;
         let mut offset = 0usize;
-        let mut ranges: [Option<Range<usize>>; 4] = Default::default();
+        let mut ranges: [Option<Range<usize>>; 5] = Default::default();
         for (i, modality) in Modality::ALL.into_iter().enumerate() {
             let (present, bytes) = match modality {
                 Modality::Rgb => (config.rgb, pixels * 3),
                 Modality::Depth => (config.depth, pixels * 4),
                 Modality::Mask => (config.mask, pixels),
                 Modality::Lidar => (config.lidar, LIDAR_RAYS * 3 * 4),
+                Modality::State => (config.state > 0, config.state as usize * 4),
             };
             if present {
                 ranges[i] = Some(offset..offset + bytes);
@@ -162,6 +180,11 @@ impl FrameLayout {
     /// Header plus body, in bytes.
     pub fn frame_bytes(&self) -> usize {
         FrameHeader::SIZE + self.body_bytes
+    }
+
+    /// Floats of the state vector (0 when the layout has none).
+    pub fn state_len(&self) -> usize {
+        self.config.state as usize
     }
 
     /// Image width and height.

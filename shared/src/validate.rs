@@ -120,7 +120,11 @@ pub fn validate_frame(
             expected: header.body_checksum,
         });
     }
-    for (modality, name) in [(Modality::Depth, "depth"), (Modality::Lidar, "lidar")] {
+    for (modality, name) in [
+        (Modality::Depth, "depth"),
+        (Modality::Lidar, "lidar"),
+        (Modality::State, "state"),
+    ] {
         if let Some(range) = layout.range(modality) {
             let floats: &[f32] = bytemuck::cast_slice(&body[range]);
             if !all_finite(floats) {

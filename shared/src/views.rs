@@ -42,6 +42,11 @@ impl<'a> BodyRef<'a> {
     pub fn lidar(&self) -> Option<&'a [[f32; 3]]> {
         self.bytes(Modality::Lidar).map(bytemuck::cast_slice)
     }
+
+    /// The state vector.
+    pub fn state(&self) -> Option<&'a [f32]> {
+        self.bytes(Modality::State).map(bytemuck::cast_slice)
+    }
 }
 
 /// Mutable typed access to the modalities of one frame body.
@@ -85,6 +90,12 @@ impl<'a> BodyMut<'a> {
     /// LiDAR hit points, 222 × (x, y, z).
     pub fn lidar_mut(&mut self) -> Option<&mut [[f32; 3]]> {
         self.bytes_mut(Modality::Lidar)
+            .map(bytemuck::cast_slice_mut)
+    }
+
+    /// The state vector.
+    pub fn state_mut(&mut self) -> Option<&mut [f32]> {
+        self.bytes_mut(Modality::State)
             .map(bytemuck::cast_slice_mut)
     }
 

@@ -1,0 +1,98 @@
+//! A multi-layer perceptron: linear layers with ReLU between them.
+
+use burn::module::{Module, Param};
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_shared::SplitMix64;
+
+/// Sizes of an [`Mlp`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MlpConfig {
+    /// Input features.
+    pub input: usize,
+    /// Widths of the hidden layers (default two of 256).
+    pub hidden: Vec<usize>,
+    /// Output features.
+    pub output: usize,
+}
+
+impl MlpConfig {
+    /// `input` → 256 → 256 → `output`.
+    pub fn new(input: usize, output: usize) -> Self {
+        Self {
+            input,
+            hidden: vec![256, 256],
+            output,
+        }
+    }
+
+    /// The same with hidden layers of `widths`.
+    pub fn with_hidden(mut self, widths: &[usize]) -> Self {
+        self.hidden = widths.to_vec();
+        self
+    }
+
+    /// The layers, initialised on `device`.
+    pub fn init(&self, device: &Device) -> Mlp {
+        let mut sizes = vec![self.input];
+        sizes.extend(&self.hidden);
+        sizes.push(self.output);
+        Mlp {
+            layers: sizes
+                .windows(2)
+                .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+                .collect(),
+        }
+    }
+
+    /// The layers, initialised on `device` from `seed` alone (uniform in ±1/√fan-in, weights
+    /// and biases), so the same seed gives the same network whatever else uses the device's
+    /// generator.
+    pub fn init_seeded(&self, device: &Device, seed: u64) -> Mlp {
+        let mut rng = SplitMix64::new(seed);
+        let mut sizes = vec![self.input];
+        sizes.extend(&self.hidden);
+        sizes.push(self.output);
+        let layers = sizes
+            .windows(2)
+            .map(|w| {
+                let (fan_in, fan_out) = (w[0], w[1]);
+                let k = 1.0 / (fan_in.max(1) as f32).sqrt();
+                let mut uniform = |n: usize| -> Vec<f32> {
+                    (0..n).map(|_| (rng.unit_f32() * 2.0 - 1.0) * k).collect()
+                };
+                let weight = uniform(fan_in * fan_out);
+                let bias = uniform(fan_out);
+                let mut layer = LinearConfig::new(fan_in, fan_out).init(device);
+                layer.weight = Param::from_tensor(Tensor::from_data(
+                    TensorData::new(weight, [fan_in, fan_out]),
+                    device,
+                ));
+                layer.bias = Some(Param::from_tensor(Tensor::from_data(
+                    TensorData::new(bias, [fan_out]),
+                    device,
+                )));
+                layer
+            })
+            .collect();
+        Mlp { layers }
+    }
+}
+
+/// Linear layers with ReLU after every one but the last.
+#[derive(Module, Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+}
+
+impl Mlp {
+    /// `[N, input]` → `[N, output]`.
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len().saturating_sub(1);
+        self.layers.iter().enumerate().fold(x, |x, (i, layer)| {
+            let y = layer.forward(x);
+            if i < last { relu(y) } else { y }
+        })
+    }
+}

@@ -1,0 +1,253 @@
+//! Soft Actor-Critic: twin critics with Polyak-averaged targets, a squashed Gaussian actor and
+//! a learned entropy temperature.
+
+use burn::module::{Module, Param};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_shared::SplitMix64;
+
+use crate::gaussian_actor::{GaussianActor, GaussianActorConfig};
+use crate::polyak::polyak_update;
+use crate::transitions::Transitions;
+use crate::twin_critic::{TwinCritic, TwinCriticConfig};
+
+/// SAC hyper-parameters (the paper's: γ = 0.99, τ = 0.005, Adam at 3.16e-4, target entropy
+/// −|A|).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SacConfig {
+    /// Discount.
+    pub gamma: f32,
+    /// Polyak step of the target critics, every update.
+    pub tau: f32,
+    /// Adam learning rate of the actor, the critics and the temperature.
+    pub lr: f64,
+    /// Initial entropy temperature α.
+    pub initial_alpha: f32,
+    /// Target entropy (default −|A|).
+    pub target_entropy: Option<f32>,
+    /// Hidden layer widths of the actor and of each critic.
+    pub hidden: Vec<usize>,
+}
+
+impl Default for SacConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.99,
+            tau: 0.005,
+            lr: 3.16e-4,
+            initial_alpha: 1.0,
+            target_entropy: None,
+            hidden: vec![256, 256],
+        }
+    }
+}
+
+/// What one update measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct SacStats {
+    /// Mean squared Bellman error of the two critics (summed).
+    pub critic_loss: f32,
+    /// Actor loss, `E[α log π − min Q]`.
+    pub actor_loss: f32,
+    /// Temperature loss.
+    pub alpha_loss: f32,
+    /// α before the update.
+    pub alpha: f32,
+    /// Policy entropy estimate, `−E[log π]`.
+    pub entropy: f32,
+    /// Mean of `Q₁` on the batch.
+    pub q_mean: f32,
+    /// Transitions with weight.
+    pub transitions: f32,
+}
+
+/// The entropy temperature, learned as `log α`.
+#[derive(Module, Debug)]
+struct Temperature {
+    log_alpha: Param<Tensor<1>>,
+}
+
+/// A SAC learner: networks on an autodiff device, target critics on its inner device.
+pub struct Sac {
+    config: SacConfig,
+    act_dim: usize,
+    target_entropy: f32,
+    device: Device,
+    actor: GaussianActor,
+    critic: TwinCritic,
+    target: TwinCritic,
+    temperature: Temperature,
+    actor_opt: ModuleOptimizer,
+    critic_opt: ModuleOptimizer,
+    alpha_opt: ModuleOptimizer,
+    rng: SplitMix64,
+    updates: u64,
+}
+
+impl std::fmt::Debug for Sac {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sac")
+            .field("config", &self.config)
+            .field("device", &self.device)
+            .field("updates", &self.updates)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Sac {
+    /// A learner for `obs_dim` observation features and `act_dim` action dimensions, its
+    /// networks initialised from `seed` on `device` (made an autodiff device).
+    pub fn new(
+        config: SacConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        device: &Device,
+        seed: u64,
+    ) -> Self {
+        let device = device.clone().autodiff();
+        let mut actor_cfg = GaussianActorConfig::new(obs_dim, act_dim);
+        actor_cfg.hidden = config.hidden.clone();
+        let mut critic_cfg = TwinCriticConfig::new(obs_dim, act_dim);
+        critic_cfg.hidden = config.hidden.clone();
+        let actor = actor_cfg.init_seeded(&device, sacnav_shared::mix64(seed ^ 0xAC70));
+        let critic = critic_cfg.init_seeded(&device, sacnav_shared::mix64(seed ^ 0xC417));
+        let target = critic.valid();
+        let temperature = Temperature {
+            log_alpha: Param::from_tensor(Tensor::from_data(
+                TensorData::new(vec![config.initial_alpha.max(1e-8).ln()], [1]),
+                &device,
+            )),
+        };
+        let adam = || AdamConfig::new().init();
+        Self {
+            target_entropy: config.target_entropy.unwrap_or(-(act_dim as f32)),
+            config,
+            act_dim,
+            device,
+            actor,
+            critic,
+            target,
+            temperature,
+            actor_opt: adam(),
+            critic_opt: adam(),
+            alpha_opt: adam(),
+            rng: SplitMix64::new(seed ^ 0x5AC0_0000_0000_0001),
+            updates: 0,
+        }
+    }
+
+    /// The device the networks train on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The current entropy temperature α.
+    pub fn alpha(&self) -> f32 {
+        self.temperature.log_alpha.val().exp().into_scalar::<f32>()
+    }
+
+    /// The actor without autodiff, for acting.
+    pub fn policy(&self) -> GaussianActor {
+        self.actor.valid()
+    }
+
+    /// Standard normal noise `[n, act]` from the learner's own generator (Box–Muller).
+    pub fn noise(&mut self, n: usize, device: &Device) -> Tensor<2> {
+        let mut v = Vec::with_capacity(n * self.act_dim);
+        while v.len() < n * self.act_dim {
+            let u1 = (self.rng.unit_f32()).max(1e-7);
+            let u2 = self.rng.unit_f32();
+            let r = (-2.0 * u1.ln()).sqrt();
+            let th = 2.0 * std::f32::consts::PI * u2;
+            v.push(r * th.cos());
+            v.push(r * th.sin());
+        }
+        v.truncate(n * self.act_dim);
+        Tensor::from_data(TensorData::new(v, [n, self.act_dim]), device)
+    }
+
+    /// One SAC update on `batch` (made on [`Sac::device`]): critics, then actor, then α, then
+    /// the targets.
+    pub fn update(&mut self, batch: &Transitions) -> SacStats {
+        let n = batch.len;
+        let inner = self.device.clone().inner();
+        let ws = batch.weight_sum.max(1.0);
+        let log_alpha = self.temperature.log_alpha.val();
+        let alpha = log_alpha.clone().exp().into_scalar::<f32>();
+
+        // Bellman target, without gradients: y = r + γ (1 − done) (min Q̄(o′, a′) − α log π(a′|o′)).
+        let policy = self.actor.valid();
+        let next_noise = self.noise(n, &inner);
+        let (next_act, next_logp) = policy.sample(batch.next_obs.clone().inner(), next_noise);
+        let (t1, t2) = self
+            .target
+            .forward(batch.next_obs.clone().inner(), next_act);
+        let soft = t1.min_pair(t2) - next_logp.mul_scalar(alpha);
+        let y = batch.reward.clone().inner()
+            + batch.not_done.clone().inner() * soft.mul_scalar(self.config.gamma);
+        let y = Tensor::from_inner(y);
+
+        // Critics.
+        let (q1, q2) = self.critic.forward(batch.obs.clone(), batch.act.clone());
+        let q_mean = (q1.clone() * batch.weight.clone())
+            .sum()
+            .into_scalar::<f32>()
+            / ws;
+        let critic_loss = ((q1 - y.clone()).square() + (q2 - y).square())
+            .mul(batch.weight.clone())
+            .sum()
+            .mul_scalar(1.0 / ws);
+        let critic_loss_value = critic_loss.clone().into_scalar::<f32>();
+        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
+        self.critic = self
+            .critic_opt
+            .step(self.config.lr, self.critic.clone(), grads);
+
+        // Actor: E[α log π(a|o) − min Q(o, a)], a reparameterised.
+        let noise = self.noise(n, &self.device.clone());
+        let (act, logp) = self.actor.sample(batch.obs.clone(), noise);
+        let (p1, p2) = self.critic.forward(batch.obs.clone(), act);
+        let actor_loss = (logp.clone().mul_scalar(alpha) - p1.min_pair(p2))
+            .mul(batch.weight.clone())
+            .sum()
+            .mul_scalar(1.0 / ws);
+        let actor_loss_value = actor_loss.clone().into_scalar::<f32>();
+        let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
+        self.actor = self
+            .actor_opt
+            .step(self.config.lr, self.actor.clone(), grads);
+
+        // Temperature: −E[log α (log π + H̄)].
+        let logp = logp.detach();
+        let entropy = -(logp.clone() * batch.weight.clone())
+            .sum()
+            .into_scalar::<f32>()
+            / ws;
+        let alpha_loss = (log_alpha.reshape([1, 1]) * logp.add_scalar(self.target_entropy))
+            .mul(batch.weight.clone())
+            .sum()
+            .mul_scalar(-1.0 / ws);
+        let alpha_loss_value = alpha_loss.clone().into_scalar::<f32>();
+        let grads = GradientsParams::from_grads(alpha_loss.backward(), &self.temperature);
+        self.temperature = self
+            .alpha_opt
+            .step(self.config.lr, self.temperature.clone(), grads);
+
+        self.target = polyak_update(self.target.clone(), &self.critic.valid(), self.config.tau);
+        self.updates += 1;
+        SacStats {
+            critic_loss: critic_loss_value,
+            actor_loss: actor_loss_value,
+            alpha_loss: alpha_loss_value,
+            alpha,
+            entropy,
+            q_mean,
+            transitions: batch.weight_sum,
+        }
+    }
+}

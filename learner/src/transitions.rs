@@ -1,0 +1,116 @@
+//! Transitions `(o, a, r, o′, done)` with weights, cut from a batch of crops and uploaded
+//! once per modality.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_replay::CropBatch;
+use sacnav_shared::FrameFlags;
+
+/// Why a crop batch cannot become transitions.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TransitionError {
+    /// The frame layout carries no state vector.
+    #[error("the frame layout has no state vector (set layout.state)")]
+    NoState,
+    /// The action scale does not fit the header's two action components.
+    #[error("action scale {0:?}: give 1 or 2 positive, finite limits")]
+    BadScale(Vec<f32>),
+    /// A crop of one step holds no transition.
+    #[error("crops of {0} step(s) hold no transition: sampler.crop_len must be at least 2")]
+    CropTooShort(usize),
+}
+
+/// `N = B × T` transitions on a device: step `t` of crop `b` is row `b·T + t`.
+///
+/// A row has weight 1 when it is a real step that is not truncated and either is terminal or
+/// has its next step in the same crop, else 0 (padding, the step before a truncation whose
+/// next observation was never stored, the last step of a crop).
+#[derive(Debug, Clone)]
+pub struct Transitions {
+    /// Observations `[N, S]`.
+    pub obs: Tensor<2>,
+    /// Actions scaled into [−1, 1], `[N, A]`.
+    pub act: Tensor<2>,
+    /// Rewards `[N, 1]`.
+    pub reward: Tensor<2>,
+    /// Next observations `[N, S]` (zero where there is none).
+    pub next_obs: Tensor<2>,
+    /// 0 for terminal steps (no bootstrap), else 1, `[N, 1]`.
+    pub not_done: Tensor<2>,
+    /// Weights `[N, 1]`.
+    pub weight: Tensor<2>,
+    /// Sum of the weights.
+    pub weight_sum: f32,
+    /// N.
+    pub len: usize,
+}
+
+impl Transitions {
+    /// Cuts `crops` into transitions on `device`. `act_scale[i]` is the largest magnitude of
+    /// action component `i` (the header holds the action in the environment's units).
+    pub fn from_crops(
+        crops: &CropBatch,
+        act_scale: &[f32],
+        device: &Device,
+    ) -> Result<Self, TransitionError> {
+        if act_scale.is_empty()
+            || act_scale.len() > 2
+            || act_scale.iter().any(|s| !s.is_finite() || *s <= 0.0)
+        {
+            return Err(TransitionError::BadScale(act_scale.to_vec()));
+        }
+        let (b, t) = (crops.batch(), crops.crop_len());
+        if t < 2 {
+            return Err(TransitionError::CropTooShort(t));
+        }
+        let n = b * t;
+        if crops.state.is_empty() || n == 0 {
+            return Err(TransitionError::NoState);
+        }
+        let s = crops.state.len() / n;
+        let a = act_scale.len();
+        let mut act = Vec::with_capacity(n * a);
+        let mut reward = Vec::with_capacity(n);
+        let mut not_done = Vec::with_capacity(n);
+        let mut weight = Vec::with_capacity(n);
+        for i in 0..n {
+            let h = &crops.headers[i];
+            for (k, scale) in act_scale.iter().enumerate() {
+                act.push((h.action[k] / scale).clamp(-1.0, 1.0));
+            }
+            reward.push(h.reward);
+            let real = crops.valid[i] == 1;
+            let terminal = h.flags & FrameFlags::TERMINAL != 0;
+            let truncated = h.flags & FrameFlags::TRUNCATED != 0;
+            let has_next = (i % t) + 1 < t && crops.valid[i + 1] == 1;
+            not_done.push(if terminal { 0.0 } else { 1.0 });
+            weight.push(if real && !truncated && (terminal || has_next) {
+                1.0
+            } else {
+                0.0
+            });
+        }
+        let weight_sum = weight.iter().sum();
+        // One upload of the state buffer; the next observations are the same rows shifted by
+        // one step within each crop.
+        let states =
+            Tensor::<3>::from_data(TensorData::new(crops.state.clone(), [b, t, s]), device);
+        let next = Tensor::cat(
+            vec![
+                states.clone().narrow(1, 1, t - 1),
+                Tensor::zeros([b, 1, s], device),
+            ],
+            1,
+        );
+        let column = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [n, 1]), device);
+        Ok(Self {
+            obs: states.reshape([n, s]),
+            act: Tensor::from_data(TensorData::new(act, [n, a]), device),
+            reward: column(reward),
+            next_obs: next.reshape([n, s]),
+            not_done: column(not_done),
+            weight: column(weight),
+            weight_sum,
+            len: n,
+        })
+    }
+}

@@ -1,0 +1,183 @@
+//! The SAC pieces on burn's CPU backend, and the pendulum reference check.
+
+#![allow(clippy::unwrap_used)]
+
+use burn::module::Module;
+use burn::tensor::{Tensor, TensorData};
+use sacnav_learner::{
+    CropBatch, PendulumTrainerConfig, Sac, SacConfig, Transitions, TwinCriticConfig, polyak_update,
+    select_device, train_pendulum,
+};
+use sacnav_shared::{Config, FrameFlags};
+
+fn state_layout(crop_len: usize) -> Config {
+    Config::from_toml(
+        &format!(
+            "[layout]\nrgb = false\ndepth = false\nmask = false\nlidar = false\nstate = 2\n[sampler]\ncrop_len = {crop_len}\n"
+        ),
+        "test",
+    )
+    .unwrap()
+}
+
+fn values(t: Tensor<2>) -> Vec<f32> {
+    t.into_data().try_into_vec::<f32>().unwrap()
+}
+
+#[test]
+fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
+    let config = state_layout(4);
+    let mut crops = CropBatch::new(&config.layout, 2, 4);
+    // Crop 0: steps 0..3 real, step 2 terminal. Crop 1: two real steps, the second truncated,
+    // then padding.
+    for i in 0..8 {
+        crops.state[2 * i] = i as f32;
+        crops.state[2 * i + 1] = -(i as f32);
+        crops.headers[i].action = [0.25 * i as f32, 0.0];
+        crops.headers[i].reward = 10.0 + i as f32;
+    }
+    crops.valid = vec![1, 1, 1, 1, 1, 1, 0, 0];
+    crops.headers[2].flags = FrameFlags::TERMINAL | FrameFlags::SUCCESS;
+    crops.headers[5].flags = FrameFlags::TRUNCATED;
+    let device = select_device("flex").unwrap();
+    let t = Transitions::from_crops(&crops, &[2.0], &device).unwrap();
+    assert_eq!(t.len, 8);
+    // Step 3 is the crop's last step (no next); 5 is truncated; 6 and 7 are padding.
+    assert_eq!(values(t.weight), [1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    assert_eq!(t.weight_sum, 4.0);
+    assert_eq!(values(t.not_done), [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
+    let next = values(t.next_obs);
+    assert_eq!(&next[0..2], &[1.0, -1.0]);
+    assert_eq!(&next[8..10], &[5.0, -5.0]);
+    assert_eq!(
+        &next[6..8],
+        &[0.0, 0.0],
+        "no next observation past the crop"
+    );
+    let act = values(t.act);
+    assert_eq!(act[1], 0.125);
+    assert_eq!(act[7], 0.875);
+    assert_eq!(values(t.reward)[4], 14.0);
+    // One-step crops hold no transition; a bad scale is refused.
+    let short = CropBatch::new(&state_layout(1).layout, 2, 1);
+    assert!(Transitions::from_crops(&short, &[1.0], &device).is_err());
+    assert!(Transitions::from_crops(&crops, &[0.0], &device).is_err());
+}
+
+#[test]
+fn polyak_moves_each_target_parameter_by_tau() {
+    let device = select_device("flex").unwrap();
+    let cfg = TwinCriticConfig {
+        hidden: vec![8],
+        ..TwinCriticConfig::new(3, 1)
+    };
+    let online = cfg.init_seeded(&device, 1);
+    let target = cfg.init_seeded(&device, 2);
+    let obs = Tensor::<2>::from_data(TensorData::new(vec![0.1f32, -0.2, 0.3], [1, 3]), &device);
+    let act = Tensor::<2>::from_data(TensorData::new(vec![0.5f32], [1, 1]), &device);
+    let q = |c: &sacnav_learner::TwinCritic| {
+        let (a, _) = c.forward(obs.clone(), act.clone());
+        a.into_scalar::<f32>()
+    };
+    let (q_online, q_target) = (q(&online), q(&target));
+    assert_ne!(q_online, q_target);
+    // τ = 1 copies the online network; τ = 0 keeps the target.
+    assert_eq!(q(&polyak_update(target.clone(), &online, 1.0)), q_online);
+    assert_eq!(q(&polyak_update(target.clone(), &online, 0.0)), q_target);
+    let half = polyak_update(target.clone(), &online, 0.5);
+    let twice = polyak_update(half, &online, 0.5);
+    let moved = q(&twice);
+    assert!(
+        (moved - q_online).abs() < (q_target - q_online).abs(),
+        "{q_target} -> {moved}, online {q_online}"
+    );
+    assert_eq!(online.num_params(), twice.num_params());
+}
+
+fn tiny_run(seed: u64) -> Vec<u32> {
+    let device = select_device("flex").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let config = PendulumTrainerConfig {
+        steps: 260,
+        learning_starts: 200,
+        batch: 4,
+        crop_len: 8,
+        seed,
+        sac: SacConfig {
+            hidden: vec![16],
+            ..SacConfig::default()
+        },
+        ..PendulumTrainerConfig::default()
+    };
+    let report = train_pendulum(&config, dir.path(), &device, |_, _, _| {}).unwrap();
+    assert_eq!(report.updates, 61);
+    let s = report.last_update;
+    [
+        s.critic_loss,
+        s.actor_loss,
+        s.alpha_loss,
+        s.alpha,
+        s.entropy,
+        s.q_mean,
+    ]
+    .into_iter()
+    .chain(report.returns)
+    .map(f32::to_bits)
+    .collect()
+}
+
+#[test]
+fn the_same_seed_gives_bit_identical_updates() {
+    let a = tiny_run(11);
+    assert_eq!(a, tiny_run(11));
+    assert_ne!(a, tiny_run(12));
+}
+
+#[test]
+fn sac_learns_the_pendulum_swing_up() {
+    let device = select_device("flex").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    // The full check (`scripts/pendulum.sh`) runs 20,000 steps with 256-wide layers; this one
+    // is shorter and narrower to keep the suite fast.
+    let config = PendulumTrainerConfig {
+        steps: 7_000,
+        sac: SacConfig {
+            hidden: vec![128, 128],
+            ..SacConfig::default()
+        },
+        ..PendulumTrainerConfig::default()
+    };
+    let report = train_pendulum(&config, dir.path(), &device, |_, _, _| {}).unwrap();
+    let first: f32 = report.returns[..5].iter().sum::<f32>() / 5.0;
+    eprintln!(
+        "pendulum: first 5 episodes {first:.1}, last 10 {:.1}, {:.1} updates/s",
+        report.final_mean_return, report.updates_per_s
+    );
+    assert!(first < -900.0, "random start scored {first}");
+    assert!(
+        report.final_mean_return > -600.0,
+        "no clear learning: {:?}",
+        report.curve
+    );
+    let alpha = report.last_update.alpha;
+    assert!(alpha.is_finite() && alpha > 0.0 && alpha < 1.0, "{alpha}");
+}
+
+#[test]
+fn an_unknown_device_is_refused_by_name() {
+    let err = select_device("tpu").unwrap_err().to_string();
+    assert!(err.contains("tpu") && err.contains("flex"), "{err}");
+}
+
+#[test]
+fn a_fresh_sac_acts_within_the_limits() {
+    let device = select_device("flex").unwrap();
+    let mut sac = Sac::new(SacConfig::default(), 3, 2, &device, 1);
+    let inner = sac.device().clone().inner();
+    let obs = Tensor::<2>::from_data(TensorData::new(vec![0.0f32; 30], [10, 3]), &inner);
+    let noise = sac.noise(10, &inner);
+    let (a, logp) = sac.policy().sample(obs, noise);
+    assert!(values(a).iter().all(|v| v.abs() < 1.0));
+    assert!(values(logp).iter().all(|v| v.is_finite()));
+    assert!((sac.alpha() - 1.0).abs() < 1e-6);
+}
