@@ -22,6 +22,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod device;
+mod encoder;
 mod gaussian_actor;
 mod mlp;
 pub mod pendulum;
@@ -32,13 +33,14 @@ mod transitions;
 mod twin_critic;
 
 pub use device::{DeviceError, select_device};
+pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};
 pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 pub use mlp::{Mlp, MlpConfig};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };
 pub use polyak::polyak_update;
-pub use sac::{Sac, SacConfig, SacStats};
+pub use sac::{Sac, SacActor, SacConfig, SacCritic, SacStats};
 pub use sacnav_replay::{CropBatch, CropInfo, CropSampler, SampleError, SamplerStats};
-pub use transitions::{TransitionError, Transitions};
+pub use transitions::{TransitionError, Transitions, next_step_features};
 pub use twin_critic::{TwinCritic, TwinCriticConfig};

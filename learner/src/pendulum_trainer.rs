@@ -12,6 +12,7 @@ use sacnav_replay::{
 use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, body_checksum};
 use serde::Serialize;
 
+use crate::encoder::StateInput;
 use crate::pendulum::{MAX_TORQUE, OBS_DIM, Pendulum};
 use crate::sac::{Sac, SacConfig, SacStats};
 use crate::transitions::{TransitionError, Transitions};
@@ -122,7 +123,7 @@ pub fn train_pendulum(
     let max_unroll = store_cfg.replay.max_unroll;
     let mut sampler = CropSampler::open_dir(dir, Some(&layout), config.seed ^ 0x5A3B)?;
     let mut crops = CropBatch::new(&layout, config.batch, config.crop_len);
-    let mut sac = Sac::new(config.sac.clone(), OBS_DIM, 1, device, config.seed);
+    let mut sac = Sac::for_states(config.sac.clone(), OBS_DIM, 1, device, config.seed);
     let inner = sac.device().clone().inner();
     let mut policy = sac.policy();
     let mut env = Pendulum::new(config.seed);
@@ -143,7 +144,7 @@ pub fn train_pendulum(
         } else {
             let o = Tensor::<2>::from_data(TensorData::new(obs.to_vec(), [1, OBS_DIM]), &inner);
             let noise = sac.noise(1, &inner);
-            let (a, _) = policy.sample(o, noise);
+            let (a, _) = policy.sample(&StateInput { obs: o }, noise);
             a.into_scalar::<f32>()
         };
         let torque = action * MAX_TORQUE;

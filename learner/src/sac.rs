@@ -4,11 +4,12 @@
 use burn::module::{Module, Param};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::SplitMix64;
+use sacnav_shared::{SplitMix64, mix64};
 
+use crate::encoder::{Encoder, EncoderInput, StateEncoder};
 use crate::gaussian_actor::{GaussianActor, GaussianActorConfig};
 use crate::polyak::polyak_update;
-use crate::transitions::Transitions;
+use crate::transitions::{Transitions, next_step_features};
 use crate::twin_critic::{TwinCritic, TwinCriticConfig};
 
 /// SAC hyper-parameters (the paper's: γ = 0.99, τ = 0.005, Adam at 3.16e-4, target entropy
@@ -67,15 +68,46 @@ struct Temperature {
     log_alpha: Param<Tensor<1>>,
 }
 
+/// The actor: an encoder and a squashed Gaussian head over its features.
+#[derive(Module, Debug)]
+pub struct SacActor<E: Encoder> {
+    /// Observations to features.
+    pub enc: E,
+    /// Features to the action distribution.
+    pub head: GaussianActor,
+}
+
+impl<E: Encoder> SacActor<E> {
+    /// Actions `[N, A]` in (−1, 1) and log-probabilities `[N, 1]` for the `N` steps of
+    /// `input`, with standard normal `noise` `[N, A]`.
+    pub fn sample(&self, input: &E::Input, noise: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        self.head.sample(self.enc.forward(input), noise)
+    }
+
+    /// Deterministic actions `[N, A]`.
+    pub fn mode(&self, input: &E::Input) -> Tensor<2> {
+        self.head.mode(self.enc.forward(input))
+    }
+}
+
+/// The critics: an encoder and twin Q heads over its features and the action.
+#[derive(Module, Debug)]
+pub struct SacCritic<E: Encoder> {
+    /// Observations to features.
+    pub enc: E,
+    /// `Q₁`, `Q₂` of features and action.
+    pub heads: TwinCritic,
+}
+
 /// A SAC learner: networks on an autodiff device, target critics on its inner device.
-pub struct Sac {
+pub struct Sac<E: Encoder> {
     config: SacConfig,
     act_dim: usize,
     target_entropy: f32,
     device: Device,
-    actor: GaussianActor,
-    critic: TwinCritic,
-    target: TwinCritic,
+    actor: SacActor<E>,
+    critic: SacCritic<E>,
+    target: SacCritic<E>,
     temperature: Temperature,
     actor_opt: ModuleOptimizer,
     critic_opt: ModuleOptimizer,
@@ -84,7 +116,7 @@ pub struct Sac {
     updates: u64,
 }
 
-impl std::fmt::Debug for Sac {
+impl<E: Encoder> std::fmt::Debug for Sac<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Sac")
             .field("config", &self.config)
@@ -94,23 +126,47 @@ impl std::fmt::Debug for Sac {
     }
 }
 
-impl Sac {
-    /// A learner for `obs_dim` observation features and `act_dim` action dimensions, its
-    /// networks initialised from `seed` on `device` (made an autodiff device).
-    pub fn new(
+impl Sac<StateEncoder> {
+    /// The MLP variant: the heads read `obs_dim`-float state vectors directly.
+    pub fn for_states(
         config: SacConfig,
         obs_dim: usize,
         act_dim: usize,
         device: &Device,
         seed: u64,
     ) -> Self {
+        Self::new(config, act_dim, device, seed, |_, _| {
+            StateEncoder::new(obs_dim)
+        })
+    }
+}
+
+impl<E: Encoder> Sac<E> {
+    /// A learner for `act_dim` action dimensions on `device` (made an autodiff device), its
+    /// actor and critic encoders made by `encoder(device, seed)` and every network initialised
+    /// from `seed`.
+    pub fn new(
+        config: SacConfig,
+        act_dim: usize,
+        device: &Device,
+        seed: u64,
+        encoder: impl Fn(&Device, u64) -> E,
+    ) -> Self {
         let device = device.clone().autodiff();
-        let mut actor_cfg = GaussianActorConfig::new(obs_dim, act_dim);
+        let actor_enc = encoder(&device, mix64(seed ^ 0xE7C0_0001));
+        let critic_enc = encoder(&device, mix64(seed ^ 0xE7C0_0002));
+        let mut actor_cfg = GaussianActorConfig::new(actor_enc.features(), act_dim);
         actor_cfg.hidden = config.hidden.clone();
-        let mut critic_cfg = TwinCriticConfig::new(obs_dim, act_dim);
+        let mut critic_cfg = TwinCriticConfig::new(critic_enc.features(), act_dim);
         critic_cfg.hidden = config.hidden.clone();
-        let actor = actor_cfg.init_seeded(&device, sacnav_shared::mix64(seed ^ 0xAC70));
-        let critic = critic_cfg.init_seeded(&device, sacnav_shared::mix64(seed ^ 0xC417));
+        let actor = SacActor {
+            enc: actor_enc,
+            head: actor_cfg.init_seeded(&device, mix64(seed ^ 0xAC70)),
+        };
+        let critic = SacCritic {
+            enc: critic_enc,
+            heads: critic_cfg.init_seeded(&device, mix64(seed ^ 0xC417)),
+        };
         let target = critic.valid();
         let temperature = Temperature {
             log_alpha: Param::from_tensor(Tensor::from_data(
@@ -152,15 +208,15 @@ impl Sac {
     }
 
     /// The actor without autodiff, for acting.
-    pub fn policy(&self) -> GaussianActor {
+    pub fn policy(&self) -> SacActor<E> {
         self.actor.valid()
     }
 
     /// Standard normal noise `[n, act]` from the learner's own generator (Box–Muller).
     pub fn noise(&mut self, n: usize, device: &Device) -> Tensor<2> {
-        let mut v = Vec::with_capacity(n * self.act_dim);
+        let mut v = Vec::with_capacity(n * self.act_dim + 1);
         while v.len() < n * self.act_dim {
-            let u1 = (self.rng.unit_f32()).max(1e-7);
+            let u1 = self.rng.unit_f32().max(1e-7);
             let u2 = self.rng.unit_f32();
             let r = (-2.0 * u1.ln()).sqrt();
             let th = 2.0 * std::f32::consts::PI * u2;
@@ -173,27 +229,31 @@ impl Sac {
 
     /// One SAC update on `batch` (made on [`Sac::device`]): critics, then actor, then α, then
     /// the targets.
-    pub fn update(&mut self, batch: &Transitions) -> SacStats {
-        let n = batch.len;
+    pub fn update(&mut self, batch: &Transitions<E::Input>) -> SacStats {
+        let n = batch.len();
+        let (b, t) = (batch.batch, batch.crop_len);
         let inner = self.device.clone().inner();
         let ws = batch.weight_sum.max(1.0);
         let log_alpha = self.temperature.log_alpha.val();
         let alpha = log_alpha.clone().exp().into_scalar::<f32>();
 
-        // Bellman target, without gradients: y = r + γ (1 − done) (min Q̄(o′, a′) − α log π(a′|o′)).
+        // Bellman target, without gradients:
+        // y = r + γ (1 − done) (min Q̄(o′, a′) − α log π(a′|o′)), a′ ~ π(·|o′).
+        let input = batch.input.inner();
         let policy = self.actor.valid();
+        let next_features = next_step_features(policy.enc.forward(&input), b, t);
         let next_noise = self.noise(n, &inner);
-        let (next_act, next_logp) = policy.sample(batch.next_obs.clone().inner(), next_noise);
-        let (t1, t2) = self
-            .target
-            .forward(batch.next_obs.clone().inner(), next_act);
+        let (next_act, next_logp) = policy.head.sample(next_features, next_noise);
+        let target_features = next_step_features(self.target.enc.forward(&input), b, t);
+        let (t1, t2) = self.target.heads.forward(target_features, next_act);
         let soft = t1.min_pair(t2) - next_logp.mul_scalar(alpha);
         let y = batch.reward.clone().inner()
             + batch.not_done.clone().inner() * soft.mul_scalar(self.config.gamma);
         let y = Tensor::from_inner(y);
 
         // Critics.
-        let (q1, q2) = self.critic.forward(batch.obs.clone(), batch.act.clone());
+        let features = self.critic.enc.forward(&batch.input);
+        let (q1, q2) = self.critic.heads.forward(features, batch.act.clone());
         let q_mean = (q1.clone() * batch.weight.clone())
             .sum()
             .into_scalar::<f32>()
@@ -208,10 +268,12 @@ impl Sac {
             .critic_opt
             .step(self.config.lr, self.critic.clone(), grads);
 
-        // Actor: E[α log π(a|o) − min Q(o, a)], a reparameterised.
+        // Actor: E[α log π(a|o) − min Q(o, a)], a reparameterised; the updated critics'
+        // features are constants here, only the action carries gradients into them.
         let noise = self.noise(n, &self.device.clone());
-        let (act, logp) = self.actor.sample(batch.obs.clone(), noise);
-        let (p1, p2) = self.critic.forward(batch.obs.clone(), act);
+        let (act, logp) = self.actor.sample(&batch.input, noise);
+        let critic_features = self.critic.enc.forward(&batch.input).detach();
+        let (p1, p2) = self.critic.heads.forward(critic_features, act);
         let actor_loss = (logp.clone().mul_scalar(alpha) - p1.min_pair(p2))
             .mul(batch.weight.clone())
             .sum()

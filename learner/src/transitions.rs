@@ -5,6 +5,8 @@ use burn::tensor::{Device, Tensor, TensorData};
 use sacnav_replay::CropBatch;
 use sacnav_shared::FrameFlags;
 
+use crate::encoder::StateInput;
+
 /// Why a crop batch cannot become transitions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TransitionError {
@@ -19,37 +21,50 @@ pub enum TransitionError {
     CropTooShort(usize),
 }
 
-/// `N = B × T` transitions on a device: step `t` of crop `b` is row `b·T + t`.
+/// `N = B × T` transitions on a device: step `t` of crop `b` is row `b·T + t`; the next
+/// observation of a row is the next row of its crop (the SAC update shifts the features).
 ///
 /// A row has weight 1 when it is a real step that is not truncated and either is terminal or
 /// has its next step in the same crop, else 0 (padding, the step before a truncation whose
 /// next observation was never stored, the last step of a crop).
 #[derive(Debug, Clone)]
-pub struct Transitions {
-    /// Observations `[N, S]`.
-    pub obs: Tensor<2>,
+pub struct Transitions<I> {
+    /// Observations of every step, for the encoders.
+    pub input: I,
     /// Actions scaled into [−1, 1], `[N, A]`.
     pub act: Tensor<2>,
     /// Rewards `[N, 1]`.
     pub reward: Tensor<2>,
-    /// Next observations `[N, S]` (zero where there is none).
-    pub next_obs: Tensor<2>,
     /// 0 for terminal steps (no bootstrap), else 1, `[N, 1]`.
     pub not_done: Tensor<2>,
     /// Weights `[N, 1]`.
     pub weight: Tensor<2>,
     /// Sum of the weights.
     pub weight_sum: f32,
-    /// N.
-    pub len: usize,
+    /// Crops, `B`.
+    pub batch: usize,
+    /// Steps per crop, `T`.
+    pub crop_len: usize,
 }
 
-impl Transitions {
-    /// Cuts `crops` into transitions on `device`. `act_scale[i]` is the largest magnitude of
-    /// action component `i` (the header holds the action in the environment's units).
-    pub fn from_crops(
+impl<I> Transitions<I> {
+    /// Rows, `N = B × T`.
+    pub fn len(&self) -> usize {
+        self.batch * self.crop_len
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Actions, rewards, episode ends and weights of `crops` on `device`, with `input` as the
+    /// observations. `act_scale[i]` is the largest magnitude of action component `i` (the
+    /// header holds the action in the environment's units).
+    pub fn with_input(
         crops: &CropBatch,
         act_scale: &[f32],
+        input: I,
         device: &Device,
     ) -> Result<Self, TransitionError> {
         if act_scale.is_empty()
@@ -63,10 +78,6 @@ impl Transitions {
             return Err(TransitionError::CropTooShort(t));
         }
         let n = b * t;
-        if crops.state.is_empty() || n == 0 {
-            return Err(TransitionError::NoState);
-        }
-        let s = crops.state.len() / n;
         let a = act_scale.len();
         let mut act = Vec::with_capacity(n * a);
         let mut reward = Vec::with_capacity(n);
@@ -90,27 +101,50 @@ impl Transitions {
             });
         }
         let weight_sum = weight.iter().sum();
-        // One upload of the state buffer; the next observations are the same rows shifted by
-        // one step within each crop.
-        let states =
-            Tensor::<3>::from_data(TensorData::new(crops.state.clone(), [b, t, s]), device);
-        let next = Tensor::cat(
-            vec![
-                states.clone().narrow(1, 1, t - 1),
-                Tensor::zeros([b, 1, s], device),
-            ],
-            1,
-        );
         let column = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [n, 1]), device);
         Ok(Self {
-            obs: states.reshape([n, s]),
+            input,
             act: Tensor::from_data(TensorData::new(act, [n, a]), device),
             reward: column(reward),
-            next_obs: next.reshape([n, s]),
             not_done: column(not_done),
             weight: column(weight),
             weight_sum,
-            len: n,
+            batch: b,
+            crop_len: t,
         })
     }
+}
+
+impl Transitions<StateInput> {
+    /// Transitions over the state vectors of `crops` (one upload of the state buffer).
+    pub fn from_crops(
+        crops: &CropBatch,
+        act_scale: &[f32],
+        device: &Device,
+    ) -> Result<Self, TransitionError> {
+        let n = crops.batch() * crops.crop_len();
+        if crops.state.is_empty() || n == 0 {
+            return Err(TransitionError::NoState);
+        }
+        let s = crops.state.len() / n;
+        let obs = Tensor::<2>::from_data(TensorData::new(crops.state.clone(), [n, s]), device);
+        Self::with_input(crops, act_scale, StateInput { obs }, device)
+    }
+}
+
+/// Features of the next step of each row, `[B·T, F]`: row `b·T + t` gets row `b·T + t + 1`,
+/// the last step of a crop gets zeros (its weight is 0 unless it is terminal, and a terminal
+/// step does not bootstrap).
+pub fn next_step_features(features: Tensor<2>, batch: usize, crop_len: usize) -> Tensor<2> {
+    let [n, f] = features.dims();
+    let device = features.device();
+    let steps = features.reshape([batch, crop_len, f]);
+    Tensor::cat(
+        vec![
+            steps.narrow(1, 1, crop_len - 1),
+            Tensor::zeros([batch, 1, f], &device),
+        ],
+        1,
+    )
+    .reshape([n, f])
 }

@@ -5,8 +5,8 @@
 use burn::module::Module;
 use burn::tensor::{Tensor, TensorData};
 use sacnav_learner::{
-    CropBatch, PendulumTrainerConfig, Sac, SacConfig, Transitions, TwinCriticConfig, polyak_update,
-    select_device, train_pendulum,
+    CropBatch, PendulumTrainerConfig, Sac, SacConfig, StateInput, Transitions, TwinCriticConfig,
+    next_step_features, polyak_update, select_device, train_pendulum,
 };
 use sacnav_shared::{Config, FrameFlags};
 
@@ -41,12 +41,12 @@ fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
     crops.headers[5].flags = FrameFlags::TRUNCATED;
     let device = select_device("flex").unwrap();
     let t = Transitions::from_crops(&crops, &[2.0], &device).unwrap();
-    assert_eq!(t.len, 8);
+    assert_eq!(t.len(), 8);
     // Step 3 is the crop's last step (no next); 5 is truncated; 6 and 7 are padding.
     assert_eq!(values(t.weight), [1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     assert_eq!(t.weight_sum, 4.0);
     assert_eq!(values(t.not_done), [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
-    let next = values(t.next_obs);
+    let next = values(next_step_features(t.input.obs.clone(), t.batch, t.crop_len));
     assert_eq!(&next[0..2], &[1.0, -1.0]);
     assert_eq!(&next[8..10], &[5.0, -5.0]);
     assert_eq!(
@@ -172,11 +172,11 @@ fn an_unknown_device_is_refused_by_name() {
 #[test]
 fn a_fresh_sac_acts_within_the_limits() {
     let device = select_device("flex").unwrap();
-    let mut sac = Sac::new(SacConfig::default(), 3, 2, &device, 1);
+    let mut sac = Sac::for_states(SacConfig::default(), 3, 2, &device, 1);
     let inner = sac.device().clone().inner();
     let obs = Tensor::<2>::from_data(TensorData::new(vec![0.0f32; 30], [10, 3]), &inner);
     let noise = sac.noise(10, &inner);
-    let (a, logp) = sac.policy().sample(obs, noise);
+    let (a, logp) = sac.policy().sample(&StateInput { obs }, noise);
     assert!(values(a).iter().all(|v| v.abs() < 1.0));
     assert!(values(logp).iter().all(|v| v.is_finite()));
     assert!((sac.alpha() - 1.0).abs() < 1e-6);
