@@ -21,10 +21,13 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod crop_prefetcher;
 mod device;
 mod encoder;
 mod gaussian_actor;
 mod mlp;
+mod nav_encoder;
+mod nav_input;
 pub mod pendulum;
 mod pendulum_trainer;
 mod polyak;
@@ -32,10 +35,13 @@ mod sac;
 mod transitions;
 mod twin_critic;
 
+pub use crop_prefetcher::CropPrefetcher;
 pub use device::{DeviceError, select_device};
 pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};
 pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 pub use mlp::{Mlp, MlpConfig};
+pub use nav_encoder::{ConvSpec, ImageNet, LidarNet, NavEncoder, NavEncoderConfig};
+pub use nav_input::{NavInput, NavInputConfig, NavInputError};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };

@@ -4,7 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
-use sacnav_learner::{PendulumTrainerConfig, SacConfig, select_device, train_pendulum};
+use sacnav_learner::{
+    CropBatch, CropPrefetcher, CropSampler, NavEncoderConfig, NavInput, NavInputConfig,
+    PendulumTrainerConfig, Sac, SacConfig, Transitions, select_device, train_pendulum,
+};
 
 /// Trains Soft Actor-Critic on crops sampled from a sacnav replay store.
 #[derive(Debug, Parser)]
@@ -47,10 +50,43 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Measure SAC updates of the `small` navigation preset (images pooled to 16×16, LSTM
+    /// 128) on crops sampled, ahead on a thread, from the store of run directory `--dir`.
+    /// Prints JSON: ms per update, updates/s, sampled steps/s and the fraction of wall time
+    /// spent waiting for batches.
+    Bench {
+        /// Run directory whose store is sampled (frames with RGB, depth, mask and LiDAR).
+        #[arg(long)]
+        dir: PathBuf,
+        /// Crops per batch.
+        #[arg(long, default_value_t = 32)]
+        batch: usize,
+        /// Steps per crop.
+        #[arg(long, default_value_t = 20)]
+        crop_len: usize,
+        /// Timed updates (after two untimed ones).
+        #[arg(long, default_value_t = 8)]
+        updates: usize,
+        /// Observations the policy reads (the paper's ablations drop some): rgb, depth, mask
+        /// (Det), lidar; the previous action, bump bit and goal are always read.
+        #[arg(long, default_value = "rgb,depth,mask,lidar", value_delimiter = ',')]
+        modalities: Vec<String>,
+        /// Device: flex (burn's CPU backend).
+        #[arg(long, default_value = "flex")]
+        device: String,
+    },
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Bench {
+            dir,
+            batch,
+            crop_len,
+            updates,
+            modalities,
+            device,
+        } => bench(&dir, batch, crop_len, updates, &modalities, &device),
         Command::Pendulum {
             steps,
             learning_starts,
@@ -119,4 +155,88 @@ fn main() -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// Times SAC updates of the `small` navigation preset on crops from `dir`'s store.
+fn bench(
+    dir: &std::path::Path,
+    batch: usize,
+    crop_len: usize,
+    updates: usize,
+    modalities: &[String],
+    device: &str,
+) -> anyhow::Result<()> {
+    if batch == 0 || crop_len < 2 || updates == 0 {
+        bail!("--batch and --updates must be positive and --crop-len at least 2");
+    }
+    let dev = select_device(device)?;
+    eprintln!("learner: networks on {device} ({dev:?})");
+    let sampler = CropSampler::open(dir, None, 1)
+        .with_context(|| format!("opening the store of {}", dir.display()))?;
+    let layout = sampler.layout().clone();
+    let mut input = NavInputConfig {
+        rgb: false,
+        depth: false,
+        mask: false,
+        lidar: false,
+        ..NavInputConfig::default()
+    };
+    for m in modalities {
+        match m.as_str() {
+            "rgb" => input.rgb = true,
+            "depth" => input.depth = true,
+            "mask" | "det" => input.mask = true,
+            "lidar" => input.lidar = true,
+            "" => {}
+            other => bail!("--modalities: unknown modality '{other}' (rgb, depth, mask, lidar)"),
+        }
+    }
+    let (w, h) = layout.image_size();
+    if w != h {
+        bail!("the small preset needs square images, the layout has {w}x{h}");
+    }
+    let encoder = NavEncoderConfig::small(input.clone(), w);
+    let sac_config = SacConfig {
+        hidden: vec![128],
+        ..SacConfig::default()
+    };
+    let mut sac = Sac::new(sac_config, 2, &dev, 1, |d, _| encoder.init(d));
+    let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
+    let warmup = 2;
+    let mut times = Vec::new();
+    let mut started = std::time::Instant::now();
+    let mut waited_before = std::time::Duration::ZERO;
+    let mut last = None;
+    for i in 0..warmup + updates {
+        if i == warmup {
+            started = std::time::Instant::now();
+            waited_before = prefetch.waited();
+        }
+        let t = std::time::Instant::now();
+        let crops = prefetch.next_batch()?;
+        let obs = NavInput::from_crops(&crops, &layout, &input, sac.device())?;
+        let transitions = Transitions::with_input(&crops, &input.act_scale, obs, sac.device())?;
+        prefetch.recycle(crops);
+        last = Some(sac.update(&transitions));
+        if i >= warmup {
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let total = started.elapsed().as_secs_f64();
+    let waited = (prefetch.waited() - waited_before).as_secs_f64();
+    times.sort_by(f64::total_cmp);
+    let report = serde_json::json!({
+        "preset": "small",
+        "device": device,
+        "batch": batch,
+        "crop_len": crop_len,
+        "updates": updates,
+        "ms_per_update": times[times.len() / 2],
+        "updates_per_s": updates as f64 / total,
+        "sampled_steps_per_s": (updates * batch * crop_len) as f64 / total,
+        "wait_fraction": waited / total,
+        "last_update": last,
+    });
+    println!("{report}");
+    Ok(())
 }

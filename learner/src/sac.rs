@@ -99,13 +99,16 @@ pub struct SacCritic<E: Encoder> {
     pub heads: TwinCritic,
 }
 
-/// A SAC learner: networks on an autodiff device, target critics on its inner device.
+/// A SAC learner: one encoder (with the LSTM) whose features feed the actor head and the twin
+/// critic heads, trained by the critic loss alone (the actor sees its features detached); a
+/// Polyak-averaged copy of encoder and critic heads gives the targets. Networks live on an
+/// autodiff device, the target copy on its inner device.
 pub struct Sac<E: Encoder> {
     config: SacConfig,
     act_dim: usize,
     target_entropy: f32,
     device: Device,
-    actor: SacActor<E>,
+    actor: GaussianActor,
     critic: SacCritic<E>,
     target: SacCritic<E>,
     temperature: Temperature,
@@ -143,8 +146,7 @@ impl Sac<StateEncoder> {
 
 impl<E: Encoder> Sac<E> {
     /// A learner for `act_dim` action dimensions on `device` (made an autodiff device), its
-    /// actor and critic encoders made by `encoder(device, seed)` and every network initialised
-    /// from `seed`.
+    /// encoder made by `encoder(device, seed)` and the heads initialised from `seed`.
     pub fn new(
         config: SacConfig,
         act_dim: usize,
@@ -153,18 +155,14 @@ impl<E: Encoder> Sac<E> {
         encoder: impl Fn(&Device, u64) -> E,
     ) -> Self {
         let device = device.clone().autodiff();
-        let actor_enc = encoder(&device, mix64(seed ^ 0xE7C0_0001));
-        let critic_enc = encoder(&device, mix64(seed ^ 0xE7C0_0002));
-        let mut actor_cfg = GaussianActorConfig::new(actor_enc.features(), act_dim);
+        let enc = encoder(&device, mix64(seed ^ 0xE7C0_0001));
+        let mut actor_cfg = GaussianActorConfig::new(enc.features(), act_dim);
         actor_cfg.hidden = config.hidden.clone();
-        let mut critic_cfg = TwinCriticConfig::new(critic_enc.features(), act_dim);
+        let mut critic_cfg = TwinCriticConfig::new(enc.features(), act_dim);
         critic_cfg.hidden = config.hidden.clone();
-        let actor = SacActor {
-            enc: actor_enc,
-            head: actor_cfg.init_seeded(&device, mix64(seed ^ 0xAC70)),
-        };
+        let actor = actor_cfg.init_seeded(&device, mix64(seed ^ 0xAC70));
         let critic = SacCritic {
-            enc: critic_enc,
+            enc,
             heads: critic_cfg.init_seeded(&device, mix64(seed ^ 0xC417)),
         };
         let target = critic.valid();
@@ -207,9 +205,12 @@ impl<E: Encoder> Sac<E> {
         self.temperature.log_alpha.val().exp().into_scalar::<f32>()
     }
 
-    /// The actor without autodiff, for acting.
+    /// The actor (the encoder and the actor head) without autodiff, for acting.
     pub fn policy(&self) -> SacActor<E> {
-        self.actor.valid()
+        SacActor {
+            enc: self.critic.enc.valid(),
+            head: self.actor.valid(),
+        }
     }
 
     /// Standard normal noise `[n, act]` from the learner's own generator (Box–Muller).
@@ -227,8 +228,9 @@ impl<E: Encoder> Sac<E> {
         Tensor::from_data(TensorData::new(v, [n, self.act_dim]), device)
     }
 
-    /// One SAC update on `batch` (made on [`Sac::device`]): critics, then actor, then α, then
-    /// the targets.
+    /// One SAC update on `batch` (made on [`Sac::device`]): the critic, actor and temperature
+    /// losses from one forward pass of each encoder, one backward pass, one Adam step each,
+    /// then the Polyak step of the targets.
     pub fn update(&mut self, batch: &Transitions<E::Input>) -> SacStats {
         let n = batch.len();
         let (b, t) = (batch.batch, batch.crop_len);
@@ -237,23 +239,30 @@ impl<E: Encoder> Sac<E> {
         let log_alpha = self.temperature.log_alpha.val();
         let alpha = log_alpha.clone().exp().into_scalar::<f32>();
 
+        // Features of every step: the encoder's with gradients (for the critic loss), the
+        // target copy's without; the actor reads the encoder's features detached.
+        let input = batch.input.inner();
+        let critic_features = self.critic.enc.forward(&batch.input);
+        let actor_features = critic_features.clone().detach();
+        let target_features = self.target.enc.forward(&input);
+
         // Bellman target, without gradients:
         // y = r + γ (1 − done) (min Q̄(o′, a′) − α log π(a′|o′)), a′ ~ π(·|o′).
-        let input = batch.input.inner();
-        let policy = self.actor.valid();
-        let next_features = next_step_features(policy.enc.forward(&input), b, t);
+        let next_actor = next_step_features(actor_features.clone().detach().inner(), b, t);
         let next_noise = self.noise(n, &inner);
-        let (next_act, next_logp) = policy.head.sample(next_features, next_noise);
-        let target_features = next_step_features(self.target.enc.forward(&input), b, t);
-        let (t1, t2) = self.target.heads.forward(target_features, next_act);
+        let (next_act, next_logp) = self.actor.valid().sample(next_actor, next_noise);
+        let next_target = next_step_features(target_features, b, t);
+        let (t1, t2) = self.target.heads.forward(next_target, next_act);
         let soft = t1.min_pair(t2) - next_logp.mul_scalar(alpha);
         let y = batch.reward.clone().inner()
             + batch.not_done.clone().inner() * soft.mul_scalar(self.config.gamma);
         let y = Tensor::from_inner(y);
 
-        // Critics.
-        let features = self.critic.enc.forward(&batch.input);
-        let (q1, q2) = self.critic.heads.forward(features, batch.act.clone());
+        // Critics: the squared Bellman errors of both.
+        let (q1, q2) = self
+            .critic
+            .heads
+            .forward(critic_features.clone(), batch.act.clone());
         let q_mean = (q1.clone() * batch.weight.clone())
             .sum()
             .into_scalar::<f32>()
@@ -262,27 +271,17 @@ impl<E: Encoder> Sac<E> {
             .mul(batch.weight.clone())
             .sum()
             .mul_scalar(1.0 / ws);
-        let critic_loss_value = critic_loss.clone().into_scalar::<f32>();
-        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
-        self.critic = self
-            .critic_opt
-            .step(self.config.lr, self.critic.clone(), grads);
 
-        // Actor: E[α log π(a|o) − min Q(o, a)], a reparameterised; the updated critics'
-        // features are constants here, only the action carries gradients into them.
+        // Actor: E[α log π(a|o) − min Q(o, a)], a reparameterised; the critics are constants
+        // here (frozen heads, detached features): only the action carries gradients.
         let noise = self.noise(n, &self.device.clone());
-        let (act, logp) = self.actor.sample(&batch.input, noise);
-        let critic_features = self.critic.enc.forward(&batch.input).detach();
-        let (p1, p2) = self.critic.heads.forward(critic_features, act);
+        let (act, logp) = self.actor.sample(actor_features, noise);
+        let frozen = self.critic.heads.clone().no_grad();
+        let (p1, p2) = frozen.forward(critic_features.detach(), act);
         let actor_loss = (logp.clone().mul_scalar(alpha) - p1.min_pair(p2))
             .mul(batch.weight.clone())
             .sum()
             .mul_scalar(1.0 / ws);
-        let actor_loss_value = actor_loss.clone().into_scalar::<f32>();
-        let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
-        self.actor = self
-            .actor_opt
-            .step(self.config.lr, self.actor.clone(), grads);
 
         // Temperature: −E[log α (log π + H̄)].
         let logp = logp.detach();
@@ -294,11 +293,21 @@ impl<E: Encoder> Sac<E> {
             .mul(batch.weight.clone())
             .sum()
             .mul_scalar(-1.0 / ws);
+
+        // The three losses share no parameters: one backward pass gives each its gradients.
+        let critic_loss_value = critic_loss.clone().into_scalar::<f32>();
+        let actor_loss_value = actor_loss.clone().into_scalar::<f32>();
         let alpha_loss_value = alpha_loss.clone().into_scalar::<f32>();
-        let grads = GradientsParams::from_grads(alpha_loss.backward(), &self.temperature);
+        let mut grads = (critic_loss + actor_loss + alpha_loss).backward();
+        let critic_grads = GradientsParams::from_module(&mut grads, &self.critic);
+        let actor_grads = GradientsParams::from_module(&mut grads, &self.actor);
+        let alpha_grads = GradientsParams::from_module(&mut grads, &self.temperature);
+        let lr = self.config.lr;
+        self.critic = self.critic_opt.step(lr, self.critic.clone(), critic_grads);
+        self.actor = self.actor_opt.step(lr, self.actor.clone(), actor_grads);
         self.temperature = self
             .alpha_opt
-            .step(self.config.lr, self.temperature.clone(), grads);
+            .step(lr, self.temperature.clone(), alpha_grads);
 
         self.target = polyak_update(self.target.clone(), &self.critic.valid(), self.config.tau);
         self.updates += 1;

@@ -181,3 +181,26 @@ fn a_fresh_sac_acts_within_the_limits() {
     assert!(values(logp).iter().all(|v| v.is_finite()));
     assert!((sac.alpha() - 1.0).abs() < 1e-6);
 }
+
+#[test]
+fn frozen_critic_heads_pass_gradients_to_the_action_only() {
+    use burn::optim::GradientsParams;
+    let device = select_device("flex").unwrap().autodiff();
+    let critic = TwinCriticConfig {
+        hidden: vec![8],
+        ..TwinCriticConfig::new(3, 1)
+    }
+    .init_seeded(&device, 4);
+    let obs = Tensor::<2>::from_data(TensorData::new(vec![0.1f32, 0.2, 0.3], [1, 3]), &device);
+    let act = Tensor::<2>::from_data(TensorData::new(vec![0.5f32], [1, 1]), &device).require_grad();
+    let (q, _) = critic.clone().no_grad().forward(obs.clone(), act.clone());
+    let grads = q.sum().backward();
+    assert!(act.grad(&grads).is_some(), "the action gets a gradient");
+    assert!(
+        GradientsParams::from_grads(grads, &critic).is_empty(),
+        "no gradient reaches the critic's parameters"
+    );
+    // Without freezing they do get one.
+    let (q, _) = critic.forward(obs, act);
+    assert!(!GradientsParams::from_grads(q.sum().backward(), &critic).is_empty());
+}

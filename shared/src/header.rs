@@ -36,8 +36,11 @@ impl FrameFlags {
     pub const COLLISION: u16 = 1 << 3;
     /// The goal was reached at this step.
     pub const SUCCESS: u16 = 1 << 4;
+    /// The previous step's motion was blocked: the bump sensor the policy observes at this
+    /// step (never set at step 0).
+    pub const BUMPED: u16 = 1 << 5;
     /// Every defined bit.
-    pub const ALL: u16 = 0x1F;
+    pub const ALL: u16 = 0x3F;
 }
 
 /// The header of a frame: 128 bytes, `#[repr(C)]`, no implicit padding (checked at compile

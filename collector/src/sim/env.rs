@@ -616,6 +616,9 @@ impl Env {
         if info.collision {
             flags |= FrameFlags::COLLISION;
         }
+        if obs.collided {
+            flags |= FrameFlags::BUMPED;
+        }
         if info.success {
             flags |= FrameFlags::SUCCESS | FrameFlags::TERMINAL;
         } else if info.truncated {

@@ -189,6 +189,34 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
     let s_cached = measure("sample-cached", cached_frames)?;
     let s_small = measure("sample-small", small_frames)?;
     let s_large = measure("sample-large", large_frames)?;
+    // SAC updates of the learner's `small` preset (B × T from the sampler config) on crops of
+    // a filled store, sampled ahead on a thread.
+    let learner = {
+        let dir = fill_store(&base.join("learner"), small_frames)?;
+        let mut cmd = Process::new(bin("sacnav-learner"));
+        cmd.args(["bench", "--updates", "6", "--batch"])
+            .arg(batch.to_string())
+            .arg("--crop-len")
+            .arg(crop_len.to_string())
+            .arg("--dir")
+            .arg(&dir);
+        let mut p = Proc::spawn("learner", &mut cmd)?;
+        let (status, out) = p
+            .wait_timeout(Duration::from_secs(300))
+            .context("learner bench hung")?;
+        let _ = Process::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(&dir)
+            .status();
+        ensure!(status.success(), "learner bench failed: {out}");
+        let line = out
+            .lines()
+            .rev()
+            .find(|l| l.starts_with('{'))
+            .unwrap_or("{}");
+        serde_json::from_str::<Value>(line)?
+    };
+    eprintln!("learner: {learner}");
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     let sample = json!({
         "batch": batch,
@@ -242,6 +270,8 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "zero_copy_at_least_3x_socket": f(&ratios, "zero_copy_vs_socket_frames") >= 3.0,
         "render_at_least_1500_steps_one_core": f(&render["render"], "batched_steps_per_s_one_thread") >= 1500.0,
         "collector_at_least_1134_steps_one_core": f(&render["collector"], "steps_per_s") >= 1134.0,
+        "learner_small_update_under_0_3_s": f(&learner, "ms_per_update") < 300.0,
+        "learner_wait_under_5_percent": f(&learner, "wait_fraction") < 0.05,
     });
     let result = json!({
         "frame_bytes": frame_bytes,
@@ -255,6 +285,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "socket_baseline": socket,
         "home_generation": home,
         "sim": sim,
+        "learner": learner,
         "render": render["render"],
         "collector": render["collector"],
         "ratios": ratios,
@@ -346,6 +377,16 @@ fn print_table(r: &Value) {
         f(&r["collector"]["steps_per_s"]),
         r["collector"]["envs"],
         f(&r["collector"]["single_env_steps_per_s"]),
+    );
+    println!(
+        "learner, small preset, B={} T={} on {}: {:.0} ms per SAC update, {:.2} updates/s, {:.0} sampled steps/s, waiting for batches {:.1} % of the time",
+        r["learner"]["batch"],
+        r["learner"]["crop_len"],
+        r["learner"]["device"],
+        f(&r["learner"]["ms_per_update"]),
+        f(&r["learner"]["updates_per_s"]),
+        f(&r["learner"]["sampled_steps_per_s"]),
+        100.0 * f(&r["learner"]["wait_fraction"]),
     );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);

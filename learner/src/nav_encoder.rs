@@ -1,0 +1,170 @@
+//! The navigation encoder: per-modality embeddings summed, then an LSTM along each crop.
+
+use burn::module::Module;
+use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
+use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig};
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor};
+use sacnav_shared::{LIDAR_RAYS, NUM_GOAL_CLASSES};
+
+use crate::encoder::Encoder;
+use crate::mlp::{Mlp, MlpConfig};
+use crate::nav_input::{NavInput, NavInputConfig};
+
+/// One convolution: output channels, kernel, stride (no padding).
+pub type ConvSpec = (usize, usize, usize);
+
+/// Sizes of a [`NavEncoder`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavEncoderConfig {
+    /// Which observations it reads, and their scaling.
+    pub input: NavInputConfig,
+    /// Image side in pixels before pooling (the frame layout's).
+    pub image_side: usize,
+    /// Image convolutions (ReLU after each), then a linear layer to the embedding.
+    pub image_convs: Vec<ConvSpec>,
+    /// LiDAR 1-D convolutions (ReLU after each), then a linear layer to the embedding.
+    pub lidar_convs: Vec<ConvSpec>,
+    /// Width of every embedding, and of the MLPs of the previous action, the bump bit and
+    /// the goal.
+    pub embed: usize,
+    /// LSTM hidden size: the features the heads see.
+    pub lstm: usize,
+}
+
+impl NavEncoderConfig {
+    /// The `small` preset for CPUs and tests: images pooled 4× (64 → 16 pixels) through two
+    /// convolutions, LiDAR through three 1-D convolutions, embeddings of 128, LSTM of 128.
+    pub fn small(input: NavInputConfig, image_side: usize) -> Self {
+        Self {
+            input,
+            image_side,
+            image_convs: vec![(16, 3, 2), (32, 3, 1)],
+            lidar_convs: vec![(8, 5, 3), (16, 3, 2), (16, 3, 2)],
+            embed: 128,
+            lstm: 128,
+        }
+    }
+
+    /// The encoder, initialised on `device`.
+    pub fn init(&self, device: &Device) -> NavEncoder {
+        let e = self.embed;
+        let image = (self.input.channels() > 0).then(|| {
+            let mut side = self.image_side / self.input.image_scale.max(1);
+            let mut channels = self.input.channels();
+            let mut convs = Vec::new();
+            for &(out, k, s) in &self.image_convs {
+                convs.push(
+                    Conv2dConfig::new([channels, out], [k, k])
+                        .with_stride([s, s])
+                        .init(device),
+                );
+                side = (side.saturating_sub(k)) / s + 1;
+                channels = out;
+            }
+            ImageNet {
+                convs,
+                fc: LinearConfig::new(channels * side * side, e).init(device),
+            }
+        });
+        let lidar = self.input.lidar.then(|| {
+            let mut len = LIDAR_RAYS;
+            let mut channels = 3;
+            let mut convs = Vec::new();
+            for &(out, k, s) in &self.lidar_convs {
+                convs.push(
+                    Conv1dConfig::new(channels, out, k)
+                        .with_stride(s)
+                        .init(device),
+                );
+                len = (len.saturating_sub(k)) / s + 1;
+                channels = out;
+            }
+            LidarNet {
+                convs,
+                fc: LinearConfig::new(channels * len, e).init(device),
+            }
+        });
+        let small = |input: usize| MlpConfig::new(input, e).with_hidden(&[e]).init(device);
+        NavEncoder {
+            image,
+            lidar,
+            prev_action: small(2),
+            bump: small(1),
+            goal: small(NUM_GOAL_CLASSES as usize),
+            lstm: LstmConfig::new(e, self.lstm, true).init(device),
+            features: self.lstm,
+        }
+    }
+}
+
+/// Image convolutions and a linear layer.
+#[derive(Module, Debug)]
+pub struct ImageNet {
+    convs: Vec<Conv2d>,
+    fc: Linear,
+}
+
+impl ImageNet {
+    /// `[N, C, H, W]` → `[N, embed]`.
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
+        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
+        let [n, c, h, w] = x.dims();
+        self.fc.forward(x.reshape([n, c * h * w]))
+    }
+}
+
+/// LiDAR 1-D convolutions and a linear layer.
+#[derive(Module, Debug)]
+pub struct LidarNet {
+    convs: Vec<Conv1d>,
+    fc: Linear,
+}
+
+impl LidarNet {
+    /// `[N, 3, 222]` → `[N, embed]`.
+    pub fn forward(&self, x: Tensor<3>) -> Tensor<2> {
+        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
+        let [n, c, l] = x.dims();
+        self.fc.forward(x.reshape([n, c * l]))
+    }
+}
+
+/// Embeddings of each observation, summed, through a single-layer LSTM along each crop
+/// (initial state zero).
+#[derive(Module, Debug)]
+pub struct NavEncoder {
+    image: Option<ImageNet>,
+    lidar: Option<LidarNet>,
+    prev_action: Mlp,
+    bump: Mlp,
+    goal: Mlp,
+    lstm: Lstm,
+    features: usize,
+}
+
+impl Encoder for NavEncoder {
+    type Input = NavInput;
+
+    fn features(&self) -> usize {
+        self.features
+    }
+
+    /// `B × T` steps → `[B·T, lstm]`.
+    fn forward(&self, input: &NavInput) -> Tensor<2> {
+        let mut e = self.prev_action.forward(input.prev_action.clone())
+            + self.bump.forward(input.bumped.clone())
+            + self.goal.forward(input.goal.clone());
+        if let (Some(net), Some(x)) = (&self.image, &input.images) {
+            e = e + net.forward(x.clone());
+        }
+        if let (Some(net), Some(x)) = (&self.lidar, &input.lidar) {
+            e = e + net.forward(x.clone());
+        }
+        let [n, d] = e.dims();
+        let (out, _) = self
+            .lstm
+            .forward(e.reshape([input.batch, input.crop_len, d]), None);
+        out.reshape([n, self.features])
+    }
+}

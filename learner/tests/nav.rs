@@ -1,0 +1,148 @@
+//! The navigation inputs and encoder on burn's CPU backend.
+
+#![allow(clippy::unwrap_used)]
+
+use burn::tensor::Tensor;
+use sacnav_learner::{
+    CropBatch, Encoder, NavEncoderConfig, NavInput, NavInputConfig, NavInputError, Sac, SacConfig,
+    Transitions, select_device,
+};
+use sacnav_shared::{Config, FrameFlags};
+
+fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().try_into_vec::<f32>().unwrap()
+}
+
+/// A default-layout batch (64×64 RGB, depth, mask, LiDAR) with recognisable contents.
+fn crops(b: usize, t: usize) -> (Config, CropBatch) {
+    let config = Config::load(None).unwrap();
+    let mut c = CropBatch::new(&config.layout, b, t);
+    let px = 64 * 64;
+    for i in 0..b * t {
+        for p in 0..px {
+            c.rgb[(i * px + p) * 3] = 255; // red everywhere
+            c.depth[i * px + p] = if p < px / 2 { 20.0 } else { 2.5 };
+            c.mask[i * px + p] = u8::from(p % 64 < 16);
+        }
+        for r in 0..222 * 3 {
+            c.lidar[i * 666 + r] = 4.0;
+        }
+        c.headers[i].goal_class = (i % 9) as u32;
+        c.headers[i].prev_action = [0.25, -0.75];
+        c.headers[i].action = [0.5, 1.5];
+        c.headers[i].reward = -0.1;
+        c.valid[i] = 1;
+    }
+    c.headers[1].flags = FrameFlags::BUMPED;
+    (config, c)
+}
+
+#[test]
+fn crops_become_pooled_stacked_images_and_scaled_vectors() {
+    let (config, c) = crops(2, 3);
+    let device = select_device("flex").unwrap();
+    let input =
+        NavInput::from_crops(&c, &config.layout, &NavInputConfig::default(), &device).unwrap();
+    let images = input.images.clone().unwrap();
+    assert_eq!(images.dims(), [6, 5, 16, 16]);
+    let v = values(images);
+    let at = |n: usize, ch: usize, y: usize, x: usize| v[((n * 5 + ch) * 16 + y) * 16 + x];
+    assert_eq!(at(0, 0, 3, 3), 1.0, "red channel");
+    assert_eq!(at(0, 1, 3, 3), 0.0, "green channel");
+    assert_eq!(at(0, 3, 0, 0), 1.0, "far depth clamps to 1");
+    assert_eq!(at(0, 3, 15, 0), 0.25, "2.5 m of 10");
+    assert_eq!(
+        at(0, 4, 0, 0),
+        1.0,
+        "mask: the left 16 columns pool to 4 tiles"
+    );
+    assert_eq!(at(0, 4, 0, 4), 0.0);
+    assert_eq!(input.lidar.clone().unwrap().dims(), [6, 3, 222]);
+    assert_eq!(values(input.lidar.clone().unwrap())[0], 0.5);
+    assert_eq!(values(input.prev_action.clone())[..2], [0.5, -0.5]);
+    assert_eq!(values(input.bumped.clone())[..3], [0.0, 1.0, 0.0]);
+    let goal = values(input.goal.clone());
+    assert_eq!(goal[9 + 1], 1.0, "row 1 has goal 1");
+    assert_eq!(goal.iter().sum::<f32>(), 6.0);
+}
+
+#[test]
+fn a_missing_modality_and_a_bad_pooling_factor_are_refused() {
+    let config = Config::from_toml("[layout]\nrgb = false\n", "test").unwrap();
+    let c = CropBatch::new(&config.layout, 1, 2);
+    let device = select_device("flex").unwrap();
+    let err =
+        NavInput::from_crops(&c, &config.layout, &NavInputConfig::default(), &device).unwrap_err();
+    assert_eq!(err, NavInputError::Missing("rgb"));
+    let (config, c) = crops(1, 2);
+    let odd = NavInputConfig {
+        image_scale: 3,
+        ..NavInputConfig::default()
+    };
+    assert!(matches!(
+        NavInput::from_crops(&c, &config.layout, &odd, &device),
+        Err(NavInputError::Scale { .. })
+    ));
+}
+
+#[test]
+fn the_encoder_runs_along_each_crop_and_only_forwards_in_time() {
+    let (config, mut c) = crops(2, 6);
+    let device = select_device("flex").unwrap();
+    let cfg = NavEncoderConfig::small(NavInputConfig::default(), 64);
+    let encoder = cfg.init(&device);
+    let features = |c: &CropBatch| {
+        let input = NavInput::from_crops(c, &config.layout, &cfg.input, &device).unwrap();
+        values(encoder.forward(&input))
+    };
+    let before = features(&c);
+    assert_eq!(before.len(), 12 * 128);
+    // Change step 3 of crop 1 (row 9).
+    c.headers[9].goal_class = 8;
+    c.lidar[9 * 666] = -4.0;
+    let after = features(&c);
+    let row = |v: &[f32], r: usize| v[r * 128..(r + 1) * 128].to_vec();
+    for r in 0..9 {
+        assert_eq!(
+            row(&before, r),
+            row(&after, r),
+            "row {r} does not see a later step"
+        );
+    }
+    for r in 9..12 {
+        assert_ne!(row(&before, r), row(&after, r), "row {r} sees step 3");
+    }
+}
+
+#[test]
+fn a_navigation_update_gives_finite_losses_and_changes_the_policy() {
+    let (config, c) = crops(4, 5);
+    let device = select_device("flex").unwrap();
+    let cfg = NavEncoderConfig::small(NavInputConfig::default(), 64);
+    let sac_config = SacConfig {
+        hidden: vec![32],
+        ..SacConfig::default()
+    };
+    let mut sac = Sac::new(sac_config, 2, &device, 5, |d, _| cfg.init(d));
+    let obs = NavInput::from_crops(&c, &config.layout, &cfg.input, sac.device()).unwrap();
+    let batch = Transitions::with_input(&c, &cfg.input.act_scale, obs, sac.device()).unwrap();
+    let inner = sac.device().clone().inner();
+    let probe = NavInput::from_crops(&c, &config.layout, &cfg.input, &inner).unwrap();
+    let before = values(sac.policy().mode(&probe));
+    for _ in 0..3 {
+        let s = sac.update(&batch);
+        for v in [
+            s.critic_loss,
+            s.actor_loss,
+            s.alpha_loss,
+            s.alpha,
+            s.entropy,
+            s.q_mean,
+        ] {
+            assert!(v.is_finite(), "{s:?}");
+        }
+        assert_eq!(s.transitions, 16.0, "4 crops × 4 steps with a next step");
+    }
+    assert_ne!(before, values(sac.policy().mode(&probe)));
+    assert_eq!(sac.updates(), 3);
+}
