@@ -204,6 +204,7 @@ fn bench(
     let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
     let warmup = 2;
     let mut times = Vec::new();
+    let mut input_ms = Vec::new();
     let mut started = std::time::Instant::now();
     let mut waited_before = std::time::Duration::ZERO;
     let mut last = None;
@@ -214,7 +215,11 @@ fn bench(
         }
         let t = std::time::Instant::now();
         let crops = prefetch.next_batch()?;
+        let t_input = std::time::Instant::now();
         let obs = NavInput::from_crops(&crops, &layout, &input, sac.device())?;
+        if i >= warmup {
+            input_ms.push(t_input.elapsed().as_secs_f64() * 1e3);
+        }
         let transitions = Transitions::with_input(&crops, &input.act_scale, obs, sac.device())?;
         prefetch.recycle(crops);
         last = Some(sac.update(&transitions));
@@ -225,6 +230,7 @@ fn bench(
     let total = started.elapsed().as_secs_f64();
     let waited = (prefetch.waited() - waited_before).as_secs_f64();
     times.sort_by(f64::total_cmp);
+    input_ms.sort_by(f64::total_cmp);
     let report = serde_json::json!({
         "preset": "small",
         "device": device,
@@ -232,6 +238,7 @@ fn bench(
         "crop_len": crop_len,
         "updates": updates,
         "ms_per_update": times[times.len() / 2],
+        "ms_inputs_per_update": input_ms[input_ms.len() / 2],
         "updates_per_s": updates as f64 / total,
         "sampled_steps_per_s": (updates * batch * crop_len) as f64 / total,
         "wait_fraction": waited / total,

@@ -1,8 +1,6 @@
 //! The navigation observations of a batch of crops as tensors: images stacked on channels,
 //! LiDAR, previous action, bump bit and goal one-hot, each uploaded once.
 
-use burn::tensor::module::avg_pool2d;
-use burn::tensor::ops::AvgPoolOptions;
 use burn::tensor::{Device, Tensor, TensorData};
 use sacnav_replay::CropBatch;
 use sacnav_shared::{FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
@@ -113,37 +111,18 @@ impl NavInput {
         let (b, t) = (crops.batch(), crops.crop_len());
         let n = b * t;
         let (w, h) = layout.image_size();
-        let mut channels: Vec<Tensor<4>> = Vec::new();
-        if config.rgb {
-            if crops.rgb.is_empty() {
-                return Err(NavInputError::Missing("rgb"));
+        for (wanted, empty, name) in [
+            (config.rgb, crops.rgb.is_empty(), "rgb"),
+            (config.depth, crops.depth.is_empty(), "depth"),
+            (config.mask, crops.mask.is_empty(), "mask"),
+            (config.lidar, crops.lidar.is_empty(), "lidar"),
+        ] {
+            if wanted && empty {
+                return Err(NavInputError::Missing(name));
             }
-            let data = TensorData::new(crops.rgb.clone(), [n, h, w, 3]).convert::<f32>();
-            channels.push(
-                Tensor::<4>::from_data(data, device)
-                    .permute([0, 3, 1, 2])
-                    .mul_scalar(1.0 / 255.0),
-            );
         }
-        if config.depth {
-            if crops.depth.is_empty() {
-                return Err(NavInputError::Missing("depth"));
-            }
-            let data = TensorData::new(crops.depth.clone(), [n, 1, h, w]);
-            channels.push(
-                Tensor::<4>::from_data(data, device)
-                    .clamp(0.0, config.max_depth)
-                    .mul_scalar(1.0 / config.max_depth),
-            );
-        }
-        if config.mask {
-            if crops.mask.is_empty() {
-                return Err(NavInputError::Missing("mask"));
-            }
-            let data = TensorData::new(crops.mask.clone(), [n, 1, h, w]).convert::<f32>();
-            channels.push(Tensor::<4>::from_data(data, device));
-        }
-        let images = if channels.is_empty() {
+        let c = config.channels();
+        let images = if c == 0 {
             None
         } else {
             let s = config.image_scale.max(1);
@@ -152,26 +131,27 @@ impl NavInput {
                     return Err(NavInputError::Scale { side, scale: s });
                 }
             }
-            let x = Tensor::cat(channels, 1);
-            Some(if s > 1 {
-                avg_pool2d(x, AvgPoolOptions::new([s, s]).with_stride([s, s]))
-            } else {
-                x
-            })
+            let (oh, ow) = (h / s, w / s);
+            let pooled = pool_images(crops, config, n, (w, h), s);
+            Some(Tensor::<4>::from_data(
+                TensorData::new(pooled, [n, c, oh, ow]),
+                device,
+            ))
         };
-        let lidar = if config.lidar {
-            if crops.lidar.is_empty() {
-                return Err(NavInputError::Missing("lidar"));
+        let lidar = config.lidar.then(|| {
+            // [N, 222, 3] points → [N, 3, 222] channels, scaled.
+            let inv = 1.0 / config.lidar_range;
+            let mut v = vec![0.0f32; n * 3 * LIDAR_RAYS];
+            for (i, scan) in crops.lidar.chunks_exact(LIDAR_RAYS * 3).enumerate().take(n) {
+                let out = &mut v[i * 3 * LIDAR_RAYS..(i + 1) * 3 * LIDAR_RAYS];
+                for (r, p) in scan.chunks_exact(3).enumerate() {
+                    for k in 0..3 {
+                        out[k * LIDAR_RAYS + r] = p[k] * inv;
+                    }
+                }
             }
-            let data = TensorData::new(crops.lidar.clone(), [n, LIDAR_RAYS, 3]);
-            Some(
-                Tensor::<3>::from_data(data, device)
-                    .swap_dims(1, 2)
-                    .mul_scalar(1.0 / config.lidar_range),
-            )
-        } else {
-            None
-        };
+            Tensor::<3>::from_data(TensorData::new(v, [n, 3, LIDAR_RAYS]), device)
+        });
         let classes = NUM_GOAL_CLASSES as usize;
         let mut prev = Vec::with_capacity(n * 2);
         let mut bumped = Vec::with_capacity(n);
@@ -194,4 +174,74 @@ impl NavInput {
             crop_len: t,
         })
     }
+}
+
+/// The enabled images of `n` crop steps, each averaged over `s × s` blocks, as `[N, C, H/s,
+/// W/s]` f32 channels: RGB / 255, depth clamped to `max_depth` / `max_depth`, mask. One pass
+/// over the bytes, split across the cores.
+fn pool_images(
+    crops: &CropBatch,
+    config: &NavInputConfig,
+    n: usize,
+    (w, h): (usize, usize),
+    s: usize,
+) -> Vec<f32> {
+    let c = config.channels();
+    let (oh, ow) = (h / s, w / s);
+    let per_image = c * oh * ow;
+    let mut out = vec![0.0f32; n * per_image];
+    let px = w * h;
+    let inv = 1.0 / (s * s) as f32;
+    let pool_one = |i: usize, dst: &mut [f32]| {
+        let mut plane = 0;
+        let pool = |dst: &mut [f32], read: &dyn Fn(usize) -> f32| {
+            for oy in 0..oh {
+                for ox in 0..ow {
+                    let mut sum = 0.0;
+                    for dy in 0..s {
+                        let row = (oy * s + dy) * w + ox * s;
+                        for dx in 0..s {
+                            sum += read(row + dx);
+                        }
+                    }
+                    dst[oy * ow + ox] = sum * inv;
+                }
+            }
+        };
+        if config.rgb {
+            let rgb = &crops.rgb[i * px * 3..(i + 1) * px * 3];
+            for k in 0..3 {
+                let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+                pool(d, &|p| f32::from(rgb[p * 3 + k]) * (1.0 / 255.0));
+                plane += 1;
+            }
+        }
+        if config.depth {
+            let depth = &crops.depth[i * px..(i + 1) * px];
+            let (max, inv_max) = (config.max_depth, 1.0 / config.max_depth);
+            let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+            pool(d, &|p| depth[p].clamp(0.0, max) * inv_max);
+            plane += 1;
+        }
+        if config.mask {
+            let mask = &crops.mask[i * px..(i + 1) * px];
+            let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+            pool(d, &|p| f32::from(mask[p]));
+        }
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(n.max(1));
+    let per_thread = n.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (chunk_index, chunk) in out.chunks_mut(per_thread * per_image).enumerate() {
+            let pool_one = &pool_one;
+            scope.spawn(move || {
+                for (k, dst) in chunk.chunks_mut(per_image).enumerate() {
+                    pool_one(chunk_index * per_thread + k, dst);
+                }
+            });
+        }
+    });
+    out
 }
