@@ -21,6 +21,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod checkpoint;
 mod crop_prefetcher;
 mod device;
 mod encoder;
@@ -35,6 +36,9 @@ mod sac;
 mod transitions;
 mod twin_critic;
 
+pub use checkpoint::{
+    CheckpointError, complete_checkpoints, latest_checkpoint, remove_incomplete, write_checkpoint,
+};
 pub use crop_prefetcher::CropPrefetcher;
 pub use device::{DeviceError, select_device};
 pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};

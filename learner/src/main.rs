@@ -9,6 +9,10 @@ use sacnav_learner::{
     PendulumTrainerConfig, Sac, SacConfig, Transitions, select_device, train_pendulum,
 };
 
+mod sacnav_learner_run;
+
+use sacnav_learner_run::RunArgs;
+
 /// Trains Soft Actor-Critic on crops sampled from a sacnav replay store.
 #[derive(Debug, Parser)]
 #[command(version)]
@@ -19,6 +23,14 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Train on the replay of run directory `--dir` while collectors fill it: waits for the
+    /// store and for `learner.min_stored_steps`, keeps sampled/inserted steps under
+    /// `learner.max_sample_ratio`, writes metrics as JSON lines to `DIR/learner/metrics.jsonl`
+    /// and a progress line to the terminal, and checkpoints every
+    /// `learner.checkpoint_every` updates into `DIR/learner/checkpoints` (written whole, then
+    /// renamed; SIGINT/SIGTERM checkpoint and stop). `--resume` continues from the newest
+    /// complete checkpoint.
+    Run(RunArgs),
     /// The reference check of the SAC implementation: the pendulum swing-up (Gym's
     /// Pendulum-v1 dynamics, reward and 200-step episodes), its frames written into a replay
     /// store in `--dir` and trained on crops from the sampler. Prints the learning curve (mean
@@ -79,6 +91,7 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Run(args) => sacnav_learner_run::run(args),
         Command::Bench {
             dir,
             batch,

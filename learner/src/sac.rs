@@ -4,7 +4,11 @@
 use burn::module::{Module, Param};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
+use std::path::{Path, PathBuf};
+
 use sacnav_shared::{SplitMix64, mix64};
+
+use crate::checkpoint::CheckpointError;
 
 use crate::encoder::{Encoder, EncoderInput, StateEncoder};
 use crate::gaussian_actor::{GaussianActor, GaussianActorConfig};
@@ -320,5 +324,101 @@ impl<E: Encoder> Sac<E> {
             q_mean,
             transitions: batch.weight_sum,
         }
+    }
+
+    /// Writes every network, the target copy, the temperature, the three optimizers' states
+    /// and the counters into `dir` (burn records, `.bpk`, and `sac.json`).
+    pub fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        let record = |path: PathBuf, r: Result<(), burn::store::RecordError>| {
+            r.map_err(|e| CheckpointError::Record {
+                path,
+                message: e.to_string(),
+            })
+        };
+        let p = |name: &str| dir.join(name);
+        record(
+            p("critic.bpk"),
+            self.critic.clone().save_file(p("critic.bpk")),
+        )?;
+        record(p("actor.bpk"), self.actor.clone().save_file(p("actor.bpk")))?;
+        record(
+            p("target.bpk"),
+            self.target.clone().save_file(p("target.bpk")),
+        )?;
+        record(
+            p("temperature.bpk"),
+            self.temperature.clone().save_file(p("temperature.bpk")),
+        )?;
+        record(
+            p("critic_opt.bpk"),
+            self.critic_opt.save(p("critic_opt.bpk")),
+        )?;
+        record(p("actor_opt.bpk"), self.actor_opt.save(p("actor_opt.bpk")))?;
+        record(p("alpha_opt.bpk"), self.alpha_opt.save(p("alpha_opt.bpk")))?;
+        let state = serde_json::json!({
+            "updates": self.updates,
+            "rng": self.rng.state(),
+        });
+        std::fs::write(p("sac.json"), state.to_string()).map_err(|source| CheckpointError::Io {
+            path: p("sac.json"),
+            source,
+        })
+    }
+
+    /// Loads what [`Sac::save`] wrote in `dir` into this learner (built with the same
+    /// configuration and encoder shape).
+    pub fn load(mut self, dir: &Path) -> Result<Self, CheckpointError> {
+        let p = |name: &str| dir.join(name);
+        let record = |name: &str| {
+            let path = p(name);
+            move |e: burn::store::RecordError| CheckpointError::Record {
+                path,
+                message: e.to_string(),
+            }
+        };
+        self.critic = self
+            .critic
+            .try_load_file(p("critic.bpk"))
+            .map_err(record("critic.bpk"))?;
+        self.actor = self
+            .actor
+            .try_load_file(p("actor.bpk"))
+            .map_err(record("actor.bpk"))?;
+        self.target = self
+            .target
+            .try_load_file(p("target.bpk"))
+            .map_err(record("target.bpk"))?;
+        self.temperature = self
+            .temperature
+            .try_load_file(p("temperature.bpk"))
+            .map_err(record("temperature.bpk"))?;
+        self.critic_opt = self
+            .critic_opt
+            .load(p("critic_opt.bpk"))
+            .map_err(record("critic_opt.bpk"))?;
+        self.actor_opt = self
+            .actor_opt
+            .load(p("actor_opt.bpk"))
+            .map_err(record("actor_opt.bpk"))?;
+        self.alpha_opt = self
+            .alpha_opt
+            .load(p("alpha_opt.bpk"))
+            .map_err(record("alpha_opt.bpk"))?;
+        let path = p("sac.json");
+        let bad = |message: String| CheckpointError::State {
+            path: path.clone(),
+            message,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|source| CheckpointError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let (Some(updates), Some(rng)) = (v["updates"].as_u64(), v["rng"].as_u64()) else {
+            return Err(bad("needs \"updates\" and \"rng\"".into()));
+        };
+        self.updates = updates;
+        self.rng = SplitMix64::new(rng);
+        Ok(self)
     }
 }

@@ -204,3 +204,62 @@ fn frozen_critic_heads_pass_gradients_to_the_action_only() {
     let (q, _) = critic.forward(obs, act);
     assert!(!GradientsParams::from_grads(q.sum().backward(), &critic).is_empty());
 }
+
+#[test]
+fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
+    let config = state_layout(6);
+    let mut crops = CropBatch::new(&config.layout, 3, 6);
+    for i in 0..18 {
+        crops.state[2 * i] = (i as f32 * 0.37).sin();
+        crops.state[2 * i + 1] = (i as f32 * 0.11).cos();
+        crops.headers[i].action = [(i as f32 * 0.5).sin(), 0.0];
+        crops.headers[i].reward = -(i as f32 % 5.0);
+        crops.valid[i] = 1;
+    }
+    let device = select_device("flex").unwrap();
+    let cfg = SacConfig {
+        hidden: vec![16],
+        ..SacConfig::default()
+    };
+    let batch = |sac: &Sac<sacnav_learner::StateEncoder>| {
+        Transitions::from_crops(&crops, &[1.0], sac.device()).unwrap()
+    };
+    let bits = |s: sacnav_learner::SacStats| {
+        [
+            s.critic_loss,
+            s.actor_loss,
+            s.alpha_loss,
+            s.alpha,
+            s.entropy,
+            s.q_mean,
+        ]
+        .map(f32::to_bits)
+    };
+    let mut straight = Sac::for_states(cfg.clone(), 2, 1, &device, 9);
+    let mut expected = Vec::new();
+    for _ in 0..6 {
+        let b = batch(&straight);
+        expected.push(bits(straight.update(&b)));
+    }
+    let mut first = Sac::for_states(cfg.clone(), 2, 1, &device, 9);
+    for _ in 0..3 {
+        let b = batch(&first);
+        first.update(&b);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    first.save(dir.path()).unwrap();
+    drop(first);
+    // A learner built with another seed takes everything from the checkpoint.
+    let mut resumed = Sac::for_states(cfg, 2, 1, &device, 1234)
+        .load(dir.path())
+        .unwrap();
+    assert_eq!(resumed.updates(), 3);
+    for e in &expected[3..] {
+        let b = batch(&resumed);
+        assert_eq!(&bits(resumed.update(&b)), e);
+    }
+    // A damaged checkpoint is an error, not a panic.
+    std::fs::write(dir.path().join("critic.bpk"), b"garbage").unwrap();
+    let again = Sac::for_states(SacConfig::default(), 2, 1, &device, 1);
+    assert!(again.load(dir.path()).is_err());
+}

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::home_config::{HomeConfig, RawHomeConfig};
 use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
+use crate::learner_config::{LearnerConfig, RawLearnerConfig};
 use crate::sim_config::{RawSimConfig, SimConfig};
 
 /// Longest unroll a record can hold (slots per index record).
@@ -45,6 +46,8 @@ pub struct RawConfig {
     pub home: RawHomeConfig,
     /// `[sim]`.
     pub sim: RawSimConfig,
+    /// `[learner]`.
+    pub learner: RawLearnerConfig,
 }
 
 /// Where the replay keeps its shard files.
@@ -229,6 +232,8 @@ pub struct Config {
     pub home: HomeConfig,
     /// Robot and simulation settings.
     pub sim: SimConfig,
+    /// Learner settings.
+    pub learner: LearnerConfig,
     /// The raw values the checked ones came from.
     pub raw: RawConfig,
 }
@@ -370,6 +375,7 @@ impl Config {
             },
             home: HomeConfig::from_raw(&raw.home)?,
             sim: SimConfig::from_raw(&raw.sim)?,
+            learner: LearnerConfig::from_raw(&raw.learner)?,
             sampler: SamplerConfig {
                 crop_len: s.crop_len,
                 batch: s.batch,

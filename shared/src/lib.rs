@@ -29,6 +29,7 @@ mod config;
 mod header;
 mod home_config;
 mod layout;
+mod learner_config;
 mod rng;
 mod run;
 mod sim_config;
@@ -43,6 +44,7 @@ pub use config::{
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
+pub use learner_config::{LearnerConfig, RawLearnerConfig};
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};

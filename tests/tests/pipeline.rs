@@ -590,3 +590,135 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
         }
     }
 }
+
+/// A run for the learner: 16×16 images seen unpooled, small batches, frequent checkpoints.
+const LEARNER_CONFIG: &str = r#"
+[layout]
+width = 16
+height = 16
+[replay]
+capacity_mib = 64
+shard_count = 1
+status_interval_ms = 50
+[sampler]
+batch = 4
+crop_len = 8
+[learner]
+image_scale = 1
+min_stored_steps = 100
+checkpoint_every = 2
+keep_checkpoints = 2
+metrics_every = 1
+"#;
+
+/// Complete checkpoints (with their marker) under `root`, by update count.
+fn complete_checkpoints(root: &Path) -> Vec<(u64, std::path::PathBuf)> {
+    let mut found: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(root)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.join("COMPLETE").is_file())
+                .filter_map(|p| {
+                    let name = p.file_name()?.to_str()?.to_string();
+                    Some((name.strip_prefix("ckpt-")?.parse().ok()?, p))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    found.sort();
+    found
+}
+
+#[test]
+fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config_path = dir.path().join("learner.toml");
+    std::fs::write(&config_path, LEARNER_CONFIG).expect("config");
+    let run_dir = dir.path().join("run");
+    std::fs::create_dir_all(&run_dir).expect("run dir");
+    let with_config = |cmd: &mut Command| {
+        cmd.arg("--dir")
+            .arg(&run_dir)
+            .arg("--config")
+            .arg(&config_path);
+    };
+    let mut replay = {
+        let mut cmd = Command::new(bin("sacnav-replay"));
+        cmd.arg("run");
+        with_config(&mut cmd);
+        Proc::spawn("replay", &mut cmd).expect("replay")
+    };
+    wait_for_status(&run_dir, Duration::from_secs(20), |_| true).expect("replay status");
+    let mut collector = {
+        let mut cmd = Command::new(bin("sacnav-collector"));
+        cmd.args(["--source", "synthetic", "--rate", "400"]);
+        with_config(&mut cmd);
+        Proc::spawn("collector", &mut cmd).expect("collector")
+    };
+    let learner = |extra: &[&str]| {
+        let mut cmd = Command::new(bin("sacnav-learner"));
+        cmd.arg("run").args(extra);
+        with_config(&mut cmd);
+        Proc::spawn("learner", &mut cmd).expect("learner")
+    };
+    let checkpoints = run_dir.join("learner").join("checkpoints");
+
+    // Let it write a few checkpoints, then SIGKILL it at an arbitrary moment.
+    let mut first = learner(&[]);
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while complete_checkpoints(&checkpoints).last().map_or(0, |c| c.0) < 6 {
+        assert!(Instant::now() < deadline, "no checkpoints appeared");
+        assert!(first.is_running(), "the learner exited early");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut rng = SplitMix64::new(std::process::id().into());
+    std::thread::sleep(Duration::from_millis(rng.below(400)));
+    first.signal(libc::SIGKILL);
+    let _ = first.wait_timeout(Duration::from_secs(10));
+    let kept = complete_checkpoints(&checkpoints);
+    assert!(!kept.is_empty() && kept.len() <= 2, "{kept:?}");
+    let (newest, newest_path) = kept.last().cloned().expect("a checkpoint");
+
+    // Half-written checkpoints (no marker, or a temporary name) must never be loaded.
+    let fake = checkpoints.join("ckpt-999999999999");
+    std::fs::create_dir_all(&fake).expect("fake");
+    std::fs::write(fake.join("critic.bpk"), b"half written").expect("fake file");
+    let tmp = checkpoints.join(".tmp-ckpt-999999999998");
+    std::fs::create_dir_all(&tmp).expect("tmp");
+    std::fs::write(tmp.join("COMPLETE"), b"x").expect("tmp marker");
+
+    let target = newest + 4;
+    let mut second = learner(&["--resume", "--updates", &target.to_string()]);
+    let (status, out) = second
+        .wait_timeout(Duration::from_secs(120))
+        .expect("resumed learner finishes");
+    assert!(status.success(), "{out}");
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    assert_eq!(summary["updates"].as_u64(), Some(target), "{summary}");
+    assert_eq!(
+        summary["resumed_from"].as_str(),
+        newest_path.to_str(),
+        "resumed from the newest complete checkpoint"
+    );
+    // Every metrics line is whole JSON, and training went on past the checkpoint.
+    let metrics = std::fs::read_to_string(run_dir.join("learner/metrics.jsonl")).expect("metrics");
+    let lines: Vec<serde_json::Value> = metrics
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a whole JSON line"))
+        .collect();
+    assert!(lines.iter().any(|l| l["updates"].as_u64() == Some(target)));
+    assert!(
+        lines
+            .iter()
+            .all(|l| l["critic_loss"].as_f64().is_some_and(f64::is_finite))
+    );
+    assert!(
+        !fake.exists() && !tmp.exists(),
+        "half-written checkpoints are removed"
+    );
+    collector.stop(Duration::from_secs(10));
+    replay.stop(Duration::from_secs(20));
+    let _ = Command::new(bin("sacnav-replay"))
+        .args(["clean", "--dir"])
+        .arg(&run_dir)
+        .status();
+}
