@@ -2,7 +2,7 @@
 # Starts a sacnav run: one replay and N collectors, supervised.
 #
 #   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic] [--dir DIR]
-#                     [--config FILE] [--rate HZ] [--envs E]
+#                     [--config FILE] [--rate HZ] [--envs E] [--learner] [--policy P]
 #
 # Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any collector that dies (and logs
 # it), prints a status line every second, and on exit stops the collectors, then the replay
@@ -25,6 +25,11 @@ Options:
   --envs E         with --source sim: environments each collector steps together, their
                    views rendered in one pass (default 1); collector i publishes as ids
                    i*E .. i*E+E-1
+  --learner        also run the SAC learner on the replay (restarted with --resume if it
+                   dies; SIGTERM makes it checkpoint); with --source sim the collectors act
+                   with its published weights
+  --policy P       policy of sim collectors: random, roomba or learned (default: learned
+                   with --learner, else random)
   -h, --help       this text
 
 Environment: SACNAV_BIN, a directory with prebuilt sacnav binaries (default: build
@@ -32,7 +37,7 @@ target/release with cargo).
 TXT
 }
 
-collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1
+collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1 learner=0 policy=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --collectors) collectors=${2:?--collectors needs a value}; shift 2 ;;
@@ -42,6 +47,8 @@ while [[ $# -gt 0 ]]; do
     --config) config=${2:?--config needs a value}; shift 2 ;;
     --rate) rate=${2:?--rate needs a value}; shift 2 ;;
     --envs) envs=${2:?--envs needs a value}; shift 2 ;;
+    --learner) learner=1; shift ;;
+    --policy) policy=${2:?--policy needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -49,6 +56,11 @@ done
 [[ $collectors =~ ^[0-9]+$ && $collectors -ge 1 ]] || { echo "launch.sh: --collectors must be a positive integer, got '$collectors'" >&2; exit 2; }
 [[ $envs =~ ^[0-9]+$ && $envs -ge 1 ]] || { echo "launch.sh: --envs must be a positive integer, got '$envs'" >&2; exit 2; }
 [[ $envs -eq 1 || $source == sim ]] || { echo "launch.sh: --envs $envs needs --source sim" >&2; exit 2; }
+[[ -z $policy ]] && { if (( learner )); then policy=learned; else policy=random; fi; }
+[[ $policy =~ ^(random|roomba|learned)$ ]] || { echo "launch.sh: --policy must be random, roomba or learned, got '$policy'" >&2; exit 2; }
+[[ $policy != learned || $learner -eq 1 ]] || { echo "launch.sh: --policy learned needs --learner" >&2; exit 2; }
+policy_args=()
+[[ $source == sim ]] && policy_args=(--policy "$policy")
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "launch.sh: --seconds must be a whole number of seconds, got '$seconds'" >&2; exit 2; }
 [[ -z $config || -f $config ]] || { echo "launch.sh: config file '$config' does not exist" >&2; exit 2; }
 
@@ -74,10 +86,30 @@ trap 'stop=1' INT TERM
 start_collector() {
   local i=$1
   # setsid: a terminal's Ctrl-C reaches only this script, which stops everything in order.
-  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${cfg[@]}" \
+  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${policy_args[@]}" "${cfg[@]}" \
     >>"$dir/logs/collector-$i.log" 2>&1 &
   cpid[$i]=$!
   echo "${cpid[$i]}" >"$dir/pids/collector-$i.pid"
+}
+
+lpid=""
+start_learner() {
+  setsid "$bin/sacnav-learner" run --resume --dir "$dir" "${cfg[@]}" \
+    >>"$dir/logs/learner.out" 2>>"$dir/logs/learner.log" &
+  lpid=$!
+  echo "$lpid" >"$dir/pids/learner.pid"
+}
+
+# The learner's newest metrics line, shortened for the status line.
+learner_status() {
+  local m
+  m=$(tail -n 1 "$dir/learner/metrics.jsonl" 2>/dev/null) || { echo "learner: waiting"; return; }
+  [[ -n $m ]] || { echo "learner: waiting"; return; }
+  local u ups wait
+  u=$(grep -o '"updates":[0-9]*' <<<"$m" | cut -d: -f2)
+  ups=$(grep -o '"updates_per_s":[0-9.e+-]*' <<<"$m" | cut -d: -f2)
+  wait=$(grep -o '"wait_fraction":[0-9.e+-]*' <<<"$m" | cut -d: -f2)
+  printf 'learner: %s updates, %.2f/s, waiting %.0f %%' "${u:-0}" "${ups:-0}" "$(awk "BEGIN{print 100*${wait:-0}}")"
 }
 
 alive() { kill -0 "$1" 2>/dev/null; }
@@ -108,6 +140,7 @@ if ! alive "$rpid" || [[ ! -f $dir/replay-status.json ]]; then
   exit 1
 fi
 log "replay running (pid $rpid) in $dir"
+(( learner )) && { start_learner; log "learner running (pid $lpid)"; }
 for ((i = 0; i < collectors; i++)); do start_collector "$i"; done
 log "$collectors collectors started (source $source, $envs environment(s) each)"
 
@@ -130,13 +163,22 @@ while (( stop == 0 )); do
       start_collector "$i"
     fi
   done
+  if (( learner )) && ! alive "$lpid"; then
+    wait "$lpid" && code=0 || code=$?
+    restarts=$((restarts + 1))
+    log "the learner (pid $lpid) died (exit code $code); restarting it from its newest checkpoint"
+    start_learner
+  fi
   line=$(cat "$dir/replay-status.txt" 2>/dev/null || echo "no status yet")
-  printf '[%4ds] %s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$restarts"
+  extra=""
+  (( learner )) && extra=" | $(learner_status)"
+  printf '[%4ds] %s%s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$extra" "$restarts"
   if (( seconds > 0 && SECONDS - start >= seconds )); then break; fi
 done
 
 log "stopping"
 for ((i = 0; i < collectors; i++)); do stop_pid "${cpid[$i]}" 10; rm -f "$dir/pids/collector-$i.pid"; done
+if (( learner )); then stop_pid "$lpid" 60; rm -f "$dir/pids/learner.pid"; fi
 stop_pid "$rpid" 30
 rm -f "$dir/pids/replay.pid"
 "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1

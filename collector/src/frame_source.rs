@@ -2,8 +2,11 @@
 
 use sacnav_shared::FrameHeader;
 
+use sacnav_learner::{NavNetSpec, NavPolicy};
+
 use crate::render::RenderError;
 use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
+use crate::weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};
 
 /// Why a source cannot produce its next frame.
 #[derive(Debug, thiserror::Error)]
@@ -14,6 +17,9 @@ pub enum SourceError {
     /// The camera failed.
     #[error(transparent)]
     Render(#[from] RenderError),
+    /// The learned policy could not read the observation.
+    #[error(transparent)]
+    Policy(#[from] sacnav_learner::NavPolicyError),
 }
 use crate::synthetic::SyntheticSource;
 
@@ -44,6 +50,9 @@ pub enum PolicyKind {
     Random,
     /// Straight until a collision, then turn until free.
     Roomba,
+    /// The learner's newest published actor (uniformly random twists until the first
+    /// weights arrive); see [`SimSource::with_learned_policy`].
+    Learned,
 }
 
 /// Frames from the simulator: episodes in generated training homes, driven by a scripted
@@ -51,6 +60,7 @@ pub enum PolicyKind {
 pub struct SimSource {
     env: Env,
     policy: Box<dyn Policy + Send>,
+    learned: Option<Learned>,
     collector_id: u32,
     episode_id: u64,
     started: bool,
@@ -76,12 +86,15 @@ impl SimSource {
     ) -> Self {
         let seed = episode_seed(collector_id, first_episode);
         let policy: Box<dyn Policy + Send> = match policy {
-            PolicyKind::Random => Box::new(RandomPolicy::new(seed, &config.sim)),
+            PolicyKind::Random | PolicyKind::Learned => {
+                Box::new(RandomPolicy::new(seed, &config.sim))
+            }
             PolicyKind::Roomba => Box::new(RoombaPolicy::new(seed, &config.sim)),
         };
         Self {
             env: Env::new(config, EpisodeMode::Collect),
             policy,
+            learned: None,
             collector_id,
             episode_id: first_episode,
             started: false,
@@ -105,6 +118,39 @@ impl SimSource {
         self
     }
 
+    /// Acts with the learner's published weights: joins run `run`'s weights service and, at
+    /// every episode start, loads the newest blob received; until the first one arrives the
+    /// random policy drives.
+    pub fn with_learned_policy(
+        mut self,
+        run: &sacnav_shared::RunIpc,
+        config: &sacnav_shared::Config,
+    ) -> Result<Self, WeightsSubscribeError> {
+        let spec = NavNetSpec::from_config(config);
+        let weights = WeightsSubscriber::connect(
+            run,
+            &format!("collector-{}-weights", self.collector_id),
+            spec.hash(config),
+        )?;
+        self.learned = Some(Learned {
+            weights,
+            policy: None,
+            spec,
+            config: config.clone(),
+            header: bytemuck::Zeroable::zeroed(),
+            body: vec![0; config.layout.body_bytes() / 8],
+        });
+        Ok(self)
+    }
+
+    /// Version of the learned weights acting now (0: none yet, or not a learned policy).
+    pub fn policy_version(&self) -> u64 {
+        self.learned
+            .as_ref()
+            .and_then(|l| l.policy.as_ref())
+            .map_or(0, NavPolicy::version)
+    }
+
     /// The environment.
     pub fn env(&self) -> &Env {
         &self.env
@@ -126,6 +172,58 @@ impl SimSource {
     }
 }
 
+/// The learned policy of a simulated collector: the weights it listens for, the network once
+/// weights arrived, and a scratch frame of the current observation for it to read.
+struct Learned {
+    weights: WeightsSubscriber,
+    policy: Option<NavPolicy>,
+    spec: NavNetSpec,
+    config: sacnav_shared::Config,
+    header: FrameHeader,
+    body: Vec<u64>,
+}
+
+impl Learned {
+    /// At an episode start: takes the newest weights, if new ones came, and clears the LSTM.
+    fn episode_start(&mut self, collector_id: u32, episode_id: u64) {
+        if let Some((version, bytes)) = self.weights.newest() {
+            let policy = self.policy.get_or_insert_with(|| {
+                let device = burn::tensor::Device::flex();
+                NavPolicy::new(
+                    &self.spec,
+                    &self.config,
+                    &device,
+                    episode_seed(collector_id, episode_id),
+                )
+            });
+            if let Err(e) = policy.load(&bytes, version) {
+                eprintln!(
+                    "collector {collector_id}: refusing policy weights version {version}: {e}"
+                );
+            }
+        }
+        if let Some(p) = self.policy.as_mut() {
+            if p.version() == 0 {
+                self.policy = None;
+            } else {
+                p.reset();
+            }
+        }
+    }
+
+    /// The learned action for the current observation, or `None` before any weights arrived.
+    fn act(&mut self, env: &mut Env) -> Result<Option<[f32; 2]>, SourceError> {
+        let Some(policy) = self.policy.as_mut() else {
+            return Ok(None);
+        };
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut self.body);
+        if !env.observation_frame(&mut self.header, body)? {
+            return Ok(None);
+        }
+        Ok(Some(policy.act(&self.header, body)?))
+    }
+}
+
 /// The reset seed of episode `episode_id` of collector `collector_id`.
 pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
     let mut rng = sacnav_shared::SplitMix64::new(episode_id ^ (u64::from(collector_id) << 48));
@@ -144,9 +242,19 @@ impl FrameSource for SimSource {
             self.started = true;
             self.env
                 .reset(episode_seed(self.collector_id, self.episode_id))?;
+            if let Some(l) = self.learned.as_mut() {
+                l.episode_start(self.collector_id, self.episode_id);
+            }
         }
+        let learned = match self.learned.as_mut() {
+            Some(l) => l.act(&mut self.env)?,
+            None => None,
+        };
         if let Some(obs) = self.env.observation() {
-            let action = self.policy.act(obs);
+            let action = match learned {
+                Some(a) => a,
+                None => self.policy.act(obs),
+            };
             self.env.step(action);
         }
         Ok(())

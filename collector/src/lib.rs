@@ -30,9 +30,11 @@ pub mod render;
 pub mod sim;
 mod sim_batch;
 mod synthetic;
+mod weights_subscriber;
 
 pub use frame_publisher::FrameSample;
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
 pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
 pub use sim_batch::SimBatch;
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
+pub use weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};

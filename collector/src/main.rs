@@ -30,6 +30,9 @@ enum PolicyArg {
     Random,
     /// Straight until a collision, then turn a random way until free.
     Roomba,
+    /// The learner's newest published actor, loaded at episode starts (random twists until
+    /// the first weights arrive).
+    Learned,
 }
 
 impl From<PolicyArg> for PolicyKind {
@@ -37,6 +40,7 @@ impl From<PolicyArg> for PolicyKind {
         match p {
             PolicyArg::Random => PolicyKind::Random,
             PolicyArg::Roomba => PolicyKind::Roomba,
+            PolicyArg::Learned => PolicyKind::Learned,
         }
     }
 }
@@ -446,6 +450,9 @@ fn rollout(
     let mut policy: Box<dyn Policy> = match policy {
         PolicyArg::Random => Box::new(RandomPolicy::new(seed, &config.sim)),
         PolicyArg::Roomba => Box::new(RoombaPolicy::new(seed, &config.sim)),
+        PolicyArg::Learned => bail!(
+            "rollout runs the scripted policies (random, roomba); the learned one acts in a run: sacnav-collector --source sim --policy learned --dir DIR"
+        ),
     };
     let mut trajectory = Vec::new();
     for _ in 0..steps {
@@ -533,14 +540,21 @@ fn collect(args: Args) -> anyhow::Result<()> {
                 config.collector.episode_len_max,
             ),
         )),
-        Source::Sim => Stepper::Sim(SimBatch::new(
-            &config,
-            args.id,
-            args.envs,
-            first_episode,
-            args.policy.into(),
-            !args.no_camera,
-        )?),
+        Source::Sim => {
+            let batch = SimBatch::new(
+                &config,
+                args.id,
+                args.envs,
+                first_episode,
+                args.policy.into(),
+                !args.no_camera,
+            )?;
+            Stepper::Sim(if args.policy == PolicyArg::Learned {
+                batch.with_learned_policy(&run, &config)?
+            } else {
+                batch
+            })
+        }
     };
 
     let start = Instant::now();
@@ -587,6 +601,10 @@ fn collect(args: Args) -> anyhow::Result<()> {
         "reconnects": publishers.iter().map(|p| p.stats().reconnects).sum::<u64>(),
         "seconds": secs,
         "frames_per_s": frames as f64 / secs.max(1e-9),
+        "policy_versions": match &stepper {
+            Stepper::Sim(batch) => batch.policy_versions(),
+            Stepper::Synthetic(_) => Vec::new(),
+        },
         "frame_bytes": config.layout.frame_bytes(),
     });
     println!("{summary}");

@@ -69,6 +69,26 @@ impl SimBatch {
         })
     }
 
+    /// Makes every lane act with the learner's published weights
+    /// ([`SimSource::with_learned_policy`]).
+    pub fn with_learned_policy(
+        mut self,
+        run: &sacnav_shared::RunIpc,
+        config: &Config,
+    ) -> Result<Self, crate::WeightsSubscribeError> {
+        self.lanes = self
+            .lanes
+            .into_iter()
+            .map(|lane| lane.with_learned_policy(run, config))
+            .collect::<Result<_, _>>()?;
+        Ok(self)
+    }
+
+    /// The version of the learned weights each lane acts with (0: none).
+    pub fn policy_versions(&self) -> Vec<u64> {
+        self.lanes.iter().map(SimSource::policy_version).collect()
+    }
+
     /// Number of lanes.
     pub fn len(&self) -> usize {
         self.lanes.len()

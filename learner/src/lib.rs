@@ -29,12 +29,14 @@ mod gaussian_actor;
 mod mlp;
 mod nav_encoder;
 mod nav_input;
+mod nav_policy;
 pub mod pendulum;
 mod pendulum_trainer;
 mod polyak;
 mod sac;
 mod transitions;
 mod twin_critic;
+mod weights_publisher;
 
 pub use checkpoint::{
     CheckpointError, complete_checkpoints, latest_checkpoint, remove_incomplete, write_checkpoint,
@@ -46,6 +48,7 @@ pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 pub use mlp::{Mlp, MlpConfig};
 pub use nav_encoder::{ConvSpec, ImageNet, LidarNet, NavEncoder, NavEncoderConfig};
 pub use nav_input::{NavInput, NavInputConfig, NavInputError};
+pub use nav_policy::{NavNetSpec, NavPolicy, NavPolicyError, policy_to_bytes};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };
@@ -54,3 +57,4 @@ pub use sac::{Sac, SacActor, SacConfig, SacCritic, SacStats};
 pub use sacnav_replay::{CropBatch, CropInfo, CropSampler, SampleError, SamplerStats};
 pub use transitions::{TransitionError, Transitions, next_step_features};
 pub use twin_critic::{TwinCritic, TwinCriticConfig};
+pub use weights_publisher::{WeightsPublishError, WeightsPublisher};

@@ -2,7 +2,7 @@
 
 use burn::module::Module;
 use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
-use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig};
+use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 use sacnav_shared::{LIDAR_RAYS, NUM_GOAL_CLASSES};
@@ -143,15 +143,9 @@ pub struct NavEncoder {
     features: usize,
 }
 
-impl Encoder for NavEncoder {
-    type Input = NavInput;
-
-    fn features(&self) -> usize {
-        self.features
-    }
-
-    /// `B × T` steps → `[B·T, lstm]`.
-    fn forward(&self, input: &NavInput) -> Tensor<2> {
+impl NavEncoder {
+    /// The embedding sum of every step, `[B·T, embed]`.
+    fn embed(&self, input: &NavInput) -> Tensor<2> {
         let mut e = self.prev_action.forward(input.prev_action.clone())
             + self.bump.forward(input.bumped.clone())
             + self.goal.forward(input.goal.clone());
@@ -161,10 +155,34 @@ impl Encoder for NavEncoder {
         if let (Some(net), Some(x)) = (&self.lidar, &input.lidar) {
             e = e + net.forward(x.clone());
         }
+        e
+    }
+
+    /// Runs `input` (`B` sequences of `T` steps) on from LSTM `state` (`None`: zero), giving
+    /// features `[B·T, lstm]` and the state after the last step: for acting one step at a time.
+    pub fn forward_with_state(
+        &self,
+        input: &NavInput,
+        state: Option<LstmState<2>>,
+    ) -> (Tensor<2>, LstmState<2>) {
+        let e = self.embed(input);
         let [n, d] = e.dims();
-        let (out, _) = self
+        let (out, state) = self
             .lstm
-            .forward(e.reshape([input.batch, input.crop_len, d]), None);
-        out.reshape([n, self.features])
+            .forward(e.reshape([input.batch, input.crop_len, d]), state);
+        (out.reshape([n, self.features]), state)
+    }
+}
+
+impl Encoder for NavEncoder {
+    type Input = NavInput;
+
+    fn features(&self) -> usize {
+        self.features
+    }
+
+    /// `B × T` steps → `[B·T, lstm]`, each crop from a zero state.
+    fn forward(&self, input: &NavInput) -> Tensor<2> {
+        self.forward_with_state(input, None).0
     }
 }

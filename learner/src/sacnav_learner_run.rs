@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use sacnav_learner::{
-    CropBatch, CropPrefetcher, CropSampler, NavEncoder, NavEncoderConfig, NavInput, NavInputConfig,
-    Sac, SacConfig, SacStats, Transitions, latest_checkpoint, remove_incomplete, select_device,
-    write_checkpoint,
+    CropBatch, CropPrefetcher, CropSampler, NavEncoder, NavInput, NavNetSpec, Sac, SacConfig,
+    SacStats, Transitions, WeightsPublisher, latest_checkpoint, policy_to_bytes, remove_incomplete,
+    select_device, write_checkpoint,
 };
-use sacnav_shared::Config;
+use sacnav_shared::{Config, RunIpc};
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
@@ -95,21 +95,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     if (lc.rgb || lc.depth || lc.mask) && w != h {
         bail!("the small preset needs square images, the layout has {w}x{h}");
     }
-    let input = NavInputConfig {
-        rgb: lc.rgb,
-        depth: lc.depth,
-        mask: lc.mask,
-        lidar: lc.lidar,
-        image_scale: lc.image_scale,
-        lidar_range: config.sim.lidar_range,
-        act_scale: [config.sim.max_linear, config.sim.max_angular],
-        ..NavInputConfig::default()
-    };
-    let encoder = NavEncoderConfig::small(input.clone(), w);
+    let spec = NavNetSpec::from_config(&config);
+    let input = spec.encoder.input.clone();
+    let encoder = spec.encoder.clone();
     let sac_config = SacConfig {
-        hidden: vec![128],
+        hidden: spec.hidden.clone(),
         ..SacConfig::default()
     };
+    let run_ipc = RunIpc::for_dir(&args.dir)?;
+    let mut weights = WeightsPublisher::connect(&run_ipc, spec.hash(&config))?;
     let mut sac: Sac<NavEncoder> =
         Sac::new(sac_config, 2, &device, lc.seed, |d, _| encoder.init(d));
     let dir = learner_dir(&args.dir);
@@ -226,6 +220,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 last.entropy
             );
             window = (now, updates, inserted, waited);
+        }
+        if updates.is_multiple_of(lc.publish_every) {
+            let blob = policy_to_bytes(&sac.policy())?;
+            weights.publish(updates, &blob)?;
         }
         if updates - last_checkpoint >= lc.checkpoint_every {
             checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)?;

@@ -58,7 +58,12 @@ struct Stream {
     discovered: Instant,
     frames: u64,
     invalid: u64,
+    /// Sum of the rewards of the stream's episode so far.
+    episode_return: f64,
 }
+
+/// Episodes the recent return and success rate are taken over.
+const RECENT_EPISODES: usize = 100;
 
 /// Counters of the ingest loop, written to the status file.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -81,6 +86,12 @@ pub struct IngestCounters {
     pub first_frame_unix_ns: u64,
     /// Wall-clock time of the latest stored frame, ns since the Unix epoch.
     pub last_frame_unix_ns: u64,
+    /// Episodes seen to their end (terminal or truncated) from their first step.
+    pub episodes: u64,
+    /// Mean return of the last 100 such episodes (0 before any).
+    pub recent_mean_return: f64,
+    /// Fraction of them that ended in success.
+    pub recent_success_rate: f64,
 }
 
 /// A snapshot of the replay for the status file.
@@ -147,6 +158,8 @@ pub struct Ingest {
     listener: Listener<ipc::Service>,
     _wake: WakeService,
     streams: BTreeMap<u32, Stream>,
+    /// (return, success) of the latest finished episodes.
+    recent: std::collections::VecDeque<(f64, bool)>,
     counters: IngestCounters,
     started: Instant,
     last_status: (Instant, u64),
@@ -190,6 +203,7 @@ impl Ingest {
             listener,
             _wake: wake,
             streams: BTreeMap::new(),
+            recent: std::collections::VecDeque::new(),
             counters: IngestCounters::default(),
             started: now,
             last_status: (now, 0),
@@ -309,6 +323,7 @@ impl Ingest {
             let expect = stream.expect;
             let open = stream.open.take();
             stream.expect = Expect::Any;
+            stream.episode_return = f64::NAN;
             if let Some(open) = open {
                 self.commit(open, UnrollFlags::CUT_STREAM);
             }
@@ -350,6 +365,24 @@ impl Ingest {
         let ends = header.has(FrameFlags::TERMINAL) || header.has(FrameFlags::TRUNCATED);
         let stream = self.streams.get_mut(&id).expect("stream checked above");
         stream.frames += 1;
+        if starts {
+            stream.episode_return = 0.0;
+        }
+        stream.episode_return += f64::from(header.reward);
+        if ends && !stream.episode_return.is_nan() {
+            let ret = stream.episode_return;
+            self.recent
+                .push_back((ret, header.has(FrameFlags::SUCCESS)));
+            if self.recent.len() > RECENT_EPISODES {
+                self.recent.pop_front();
+            }
+            let n = self.recent.len() as f64;
+            self.counters.episodes += 1;
+            self.counters.recent_mean_return = self.recent.iter().map(|e| e.0).sum::<f64>() / n;
+            self.counters.recent_success_rate =
+                self.recent.iter().filter(|e| e.1).count() as f64 / n;
+        }
+        let stream = self.streams.get_mut(&id).expect("stream checked above");
         if ends {
             stream.expect = Expect::Start;
             self.commit(open, UnrollFlags::EPISODE_END);
@@ -453,6 +486,8 @@ impl Ingest {
             discovered: Instant::now(),
             frames: 0,
             invalid: 0,
+            // Not known until an episode's first step is seen.
+            episode_return: f64::NAN,
         })
     }
 

@@ -156,7 +156,7 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
             let _ = write_atomic(&json_path, &json);
         }
         let line = format!(
-            "{:.0} frames/s ({:.2} GB/s) | frames {} | unrolls {} live {} | fill {:.1}% | evicted {} | invalid {} | collectors {}\n",
+            "{:.0} frames/s ({:.2} GB/s) | frames {} | unrolls {} live {} | fill {:.1}% | evicted {} | invalid {} | collectors {} | episodes {} return {:.2} success {:.0}%\n",
             status.frames_per_s,
             status.gbps,
             status.counters.frames,
@@ -165,7 +165,10 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
             status.fill * 100.0,
             status.evicted_unrolls,
             status.counters.invalid,
-            status.counters.collectors
+            status.counters.collectors,
+            status.counters.episodes,
+            status.counters.recent_mean_return,
+            status.counters.recent_success_rate * 100.0
         );
         let _ = write_atomic(&txt_path, line.as_bytes());
     })?;

@@ -28,6 +28,8 @@ pub struct RawLearnerConfig {
     pub keep_checkpoints: u32,
     /// Updates between metrics lines (default 10).
     pub metrics_every: u64,
+    /// Updates between publications of the actor's weights to the collectors (default 50).
+    pub publish_every: u64,
     /// Seed of the networks, the noise and the sampler (default 0).
     pub seed: u64,
 }
@@ -44,6 +46,7 @@ impl Default for RawLearnerConfig {
             checkpoint_every: 500,
             keep_checkpoints: 2,
             metrics_every: 10,
+            publish_every: 50,
             seed: 0,
         }
     }
@@ -76,6 +79,8 @@ pub struct LearnerConfig {
     pub keep_checkpoints: usize,
     /// Updates between metrics lines.
     pub metrics_every: u64,
+    /// Updates between weight publications.
+    pub publish_every: u64,
     /// Seed.
     pub seed: u64,
 }
@@ -135,6 +140,7 @@ impl LearnerConfig {
         for (field, v) in [
             ("learner.checkpoint_every", r.checkpoint_every),
             ("learner.metrics_every", r.metrics_every),
+            ("learner.publish_every", r.publish_every),
             ("learner.keep_checkpoints", u64::from(r.keep_checkpoints)),
         ] {
             if v == 0 {
@@ -154,6 +160,7 @@ impl LearnerConfig {
             checkpoint_every: r.checkpoint_every,
             keep_checkpoints: r.keep_checkpoints as usize,
             metrics_every: r.metrics_every,
+            publish_every: r.publish_every,
             seed: r.seed,
         })
     }

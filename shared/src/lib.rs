@@ -35,6 +35,7 @@ mod run;
 mod sim_config;
 mod validate;
 mod views;
+mod weights_header;
 
 pub use checksum::body_checksum;
 pub use config::{
@@ -46,7 +47,8 @@ pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, RawLearnerConfig};
 pub use rng::{SplitMix64, mix64};
-pub use run::{FrameService, RunIpc, RunIpcError, WakeService};
+pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use validate::{FrameError, validate_frame};
 pub use views::{BodyMut, BodyRef};
+pub use weights_header::WeightsHeader;

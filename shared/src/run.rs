@@ -8,11 +8,14 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::config::Config;
 use crate::header::FrameHeader;
+use crate::weights_header::WeightsHeader;
 
 /// Where iceoryx2 keeps its shared-memory segments.
 const SHM_DIR: &str = "/dev/shm";
 /// Prefix of every frame service name; the collector id follows.
 const FRAMES_PREFIX: &str = "sacnav/frames/";
+/// Service name of the learner's policy weights.
+const WEIGHTS_SERVICE: &str = "sacnav/weights";
 /// Name of the event service collectors notify after each frame.
 const WAKE_SERVICE: &str = "sacnav/wake";
 
@@ -46,6 +49,8 @@ fn ipc_err(what: impl Into<String>) -> impl FnOnce(String) -> RunIpcError {
 pub type FrameService = publish_subscribe::PortFactory<ipc::Service, [u8], FrameHeader>;
 /// The wake-up event service type.
 pub type WakeService = event::PortFactory<ipc::Service>;
+/// The policy-weights service type.
+pub type WeightsService = publish_subscribe::PortFactory<ipc::Service, [u8], WeightsHeader>;
 
 /// The iceoryx2 setup of one run, keyed by its run directory.
 ///
@@ -146,6 +151,28 @@ impl RunIpc {
             .max_nodes(12)
             .open_or_create()
             .map_err(|e| ipc_err(format!("open frame service {name}"))(format!("{e:?}")))
+    }
+
+    /// Opens (or creates) the run's policy-weights service: one publisher (the learner), a
+    /// history of one blob so a collector that attaches later gets the newest, and safe
+    /// overflow on (an older blob is worth nothing once a newer one exists).
+    pub fn weights_service(node: &Node<ipc::Service>) -> Result<WeightsService, RunIpcError> {
+        let service_name = ServiceName::new(WEIGHTS_SERVICE).map_err(|e| RunIpcError::Ipc {
+            what: format!("service name {WEIGHTS_SERVICE}"),
+            message: format!("{e:?}"),
+        })?;
+        node.service_builder(&service_name)
+            .publish_subscribe::<[u8]>()
+            .user_header::<WeightsHeader>()
+            .enable_safe_overflow(true)
+            .history_size(1)
+            .subscriber_max_buffer_size(1)
+            .subscriber_max_borrowed_samples(1)
+            .max_publishers(2)
+            .max_subscribers(256)
+            .max_nodes(260)
+            .open_or_create()
+            .map_err(|e| ipc_err("open the weights service")(format!("{e:?}")))
     }
 
     /// Opens (or creates) the run's wake-up event service.

@@ -556,6 +556,15 @@ fn simulated_collectors_fill_the_replay_with_valid_episodes() {
     })
     .expect("all frames stored");
     assert_eq!(s["invalid"], 0, "{s}");
+    // 3000 steps of 100-step episodes (fewer when one succeeds): the replay reports the
+    // recent episodes' return and success rate.
+    assert!(s["episodes"].as_u64() >= Some(24), "{s}");
+    let ret = s["recent_mean_return"].as_f64().expect("mean return");
+    let sr = s["recent_success_rate"].as_f64().expect("success rate");
+    assert!(
+        ret.is_finite() && ret != 0.0 && (0.0..=1.0).contains(&sr),
+        "{s}"
+    );
     replay.stop(Duration::from_secs(10)).expect("replay stops");
     let (ok, report) = run.verify();
     assert!(ok && report["frames"].as_u64() >= Some(2900), "{report}");
@@ -716,6 +725,81 @@ fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
         "half-written checkpoints are removed"
     );
     collector.stop(Duration::from_secs(10));
+    replay.stop(Duration::from_secs(20));
+    let _ = Command::new(bin("sacnav-replay"))
+        .args(["clean", "--dir"])
+        .arg(&run_dir)
+        .status();
+}
+
+#[test]
+fn collectors_act_with_the_weights_the_learner_publishes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config_path = dir.path().join("learner.toml");
+    std::fs::write(&config_path, format!("{LEARNER_CONFIG}publish_every = 2\n")).expect("config");
+    let run_dir = dir.path().join("run");
+    std::fs::create_dir_all(&run_dir).expect("run dir");
+    let with_config = |cmd: &mut Command| {
+        cmd.arg("--dir")
+            .arg(&run_dir)
+            .arg("--config")
+            .arg(&config_path);
+    };
+    let mut replay = {
+        let mut cmd = Command::new(bin("sacnav-replay"));
+        cmd.arg("run");
+        with_config(&mut cmd);
+        Proc::spawn("replay", &mut cmd).expect("replay")
+    };
+    wait_for_status(&run_dir, Duration::from_secs(20), |_| true).expect("replay status");
+    let mut learner = {
+        let mut cmd = Command::new(bin("sacnav-learner"));
+        cmd.arg("run");
+        with_config(&mut cmd);
+        Proc::spawn("learner", &mut cmd).expect("learner")
+    };
+    // Two environments acting with the learned policy: random until the first weights come,
+    // then the newest weights at every episode start.
+    let mut collector = {
+        let mut cmd = Command::new(bin("sacnav-collector"));
+        cmd.args([
+            "--source",
+            "sim",
+            "--policy",
+            "learned",
+            "--no-camera",
+            "--envs",
+            "2",
+        ])
+        .args(["--frames", "1500"]);
+        with_config(&mut cmd);
+        Proc::spawn("collector", &mut cmd).expect("collector")
+    };
+    let (status, out) = collector
+        .wait_timeout(Duration::from_secs(240))
+        .expect("collector finishes");
+    assert!(status.success(), "{out}");
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    let versions: Vec<u64> = summary["policy_versions"]
+        .as_array()
+        .expect("versions")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect();
+    assert_eq!(versions.len(), 2, "{summary}");
+    assert!(
+        versions.iter().all(|&v| v > 0 && v % 2 == 0),
+        "every environment took published weights: {summary}"
+    );
+    let (status, out) = learner
+        .stop(Duration::from_secs(60))
+        .expect("learner stops");
+    assert!(status.success(), "{out}");
+    let learned: serde_json::Value = serde_json::from_str(out.trim()).expect("learner summary");
+    assert!(
+        learned["updates"].as_u64() >= versions.iter().max().copied(),
+        "{learned}"
+    );
     replay.stop(Duration::from_secs(20));
     let _ = Command::new(bin("sacnav-replay"))
         .args(["clean", "--dir"])

@@ -582,6 +582,43 @@ impl Env {
         Ok(self.finish_frame(collector_id, episode_id, header, body))
     }
 
+    /// Writes the current observation (the one the next action will be chosen on) as a frame
+    /// would carry it: images (camera on), LiDAR, and in the header the goal, the previous
+    /// action and the bump flag. For a policy that reads frames. False if no episode runs.
+    pub fn observation_frame(
+        &mut self,
+        header: &mut FrameHeader,
+        body: &mut [u8],
+    ) -> Result<bool, RenderError> {
+        let Some(obs) = self.episode.as_ref().map(|e| e.obs.clone()) else {
+            return Ok(false);
+        };
+        body.fill(0);
+        self.sync_camera();
+        if let Some(cam) = self.camera.as_ref() {
+            let view = View {
+                pose: obs.pose,
+                goal_class: obs.goal_class,
+                slot: cam.slot,
+            };
+            lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [&mut *body])?;
+        }
+        let layout = &self.config.layout;
+        if let Some(lidar) = layout.body_mut(body).lidar_mut() {
+            lidar.copy_from_slice(&obs.lidar);
+        }
+        let mut h = FrameHeader::new(layout);
+        h.goal_class = obs.goal_class;
+        h.prev_action = obs.prev_action;
+        h.geodesic = obs.distance;
+        h.pose = [obs.pose.x, obs.pose.y, obs.pose.yaw];
+        if obs.collided {
+            h.flags |= FrameFlags::BUMPED;
+        }
+        *header = h;
+        Ok(true)
+    }
+
     /// Writes everything of the last step's frame but the images, which `body` already holds
     /// (rendered from [`Env::frame_view`] into a zeroed body, e.g. as one view of a batch):
     /// the LiDAR scan, the header and the checksum. False if no step was taken yet.

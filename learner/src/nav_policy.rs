@@ -1,0 +1,189 @@
+//! The learned navigation policy as collectors run it: one step at a time on burn's CPU
+//! backend, the LSTM state carried through the episode, weights loaded from published blobs.
+
+use burn::module::Module;
+use burn::nn::LstmState;
+use burn::store::ModuleRecord;
+use burn::tensor::{Bytes, Device, Tensor, TensorData};
+use sacnav_replay::CropBatch;
+use sacnav_shared::{Config, FrameHeader, SplitMix64};
+
+use crate::gaussian_actor::GaussianActorConfig;
+use crate::nav_encoder::{NavEncoder, NavEncoderConfig};
+use crate::nav_input::{NavInput, NavInputConfig, NavInputError};
+use crate::sac::SacActor;
+
+/// Why a policy blob or an observation was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum NavPolicyError {
+    /// The blob is not a record of this network.
+    #[error("policy weights: {0}")]
+    Record(String),
+    /// The observation cannot be read.
+    #[error(transparent)]
+    Input(#[from] NavInputError),
+}
+
+/// What the network of a run looks like, from its config: the encoder, the action size and the
+/// head widths. The learner and the collectors build the same one.
+#[derive(Debug, Clone)]
+pub struct NavNetSpec {
+    /// The encoder.
+    pub encoder: NavEncoderConfig,
+    /// Hidden widths of the heads.
+    pub hidden: Vec<usize>,
+}
+
+impl NavNetSpec {
+    /// The network of `config`'s `[learner]` table (the `small` preset).
+    pub fn from_config(config: &Config) -> Self {
+        let lc = &config.learner;
+        let input = NavInputConfig {
+            rgb: lc.rgb,
+            depth: lc.depth,
+            mask: lc.mask,
+            lidar: lc.lidar,
+            image_scale: lc.image_scale,
+            lidar_range: config.sim.lidar_range,
+            act_scale: [config.sim.max_linear, config.sim.max_angular],
+            ..NavInputConfig::default()
+        };
+        let (w, _) = config.layout.image_size();
+        Self {
+            encoder: NavEncoderConfig::small(input, w),
+            hidden: vec![128],
+        }
+    }
+
+    /// A hash of everything that shapes the network and its inputs: a blob is used only by
+    /// networks of the same hash.
+    pub fn hash(&self, config: &Config) -> u64 {
+        let e = &self.encoder;
+        let text = format!(
+            "small layout={:016x} in={:?} convs={:?} lidar={:?} embed={} lstm={} hidden={:?}",
+            config.layout.hash(),
+            e.input,
+            e.image_convs,
+            e.lidar_convs,
+            e.embed,
+            e.lstm,
+            self.hidden
+        );
+        xxhash_rust::xxh3::xxh3_64(text.as_bytes())
+    }
+
+    /// A freshly initialised actor (encoder and head) on `device`.
+    pub fn actor(&self, device: &Device) -> SacActor<NavEncoder> {
+        let enc = self.encoder.init(device);
+        let head = GaussianActorConfig {
+            hidden: self.hidden.clone(),
+            ..GaussianActorConfig::new(self.encoder.lstm, 2)
+        }
+        .init(device);
+        SacActor { enc, head }
+    }
+}
+
+/// The bytes of an actor's weights (a burn record), for publishing.
+pub fn policy_to_bytes(actor: &SacActor<NavEncoder>) -> Result<Vec<u8>, NavPolicyError> {
+    actor
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map(|b| b.to_vec())
+        .map_err(|e| NavPolicyError::Record(e.to_string()))
+}
+
+/// A stochastic policy stepping through episodes.
+#[derive(Debug)]
+pub struct NavPolicy {
+    actor: SacActor<NavEncoder>,
+    input: NavInputConfig,
+    layout: sacnav_shared::FrameLayout,
+    device: Device,
+    state: Option<LstmState<2>>,
+    crop: CropBatch,
+    rng: SplitMix64,
+    version: u64,
+}
+
+impl NavPolicy {
+    /// A policy of `spec` for frames of `config`'s layout, on `device`, its sampling noise
+    /// seeded by `seed`; its weights stay at their initial values until [`NavPolicy::load`].
+    pub fn new(spec: &NavNetSpec, config: &Config, device: &Device, seed: u64) -> Self {
+        Self {
+            actor: spec.actor(device),
+            input: spec.encoder.input.clone(),
+            layout: config.layout.clone(),
+            device: device.clone(),
+            state: None,
+            crop: CropBatch::new(&config.layout, 1, 1),
+            rng: SplitMix64::new(seed),
+            version: 0,
+        }
+    }
+
+    /// Loads published weights (`version` is kept for reporting).
+    pub fn load(&mut self, record: &[u8], version: u64) -> Result<(), NavPolicyError> {
+        let bytes = Bytes::from_bytes_vec(record.to_vec());
+        let record =
+            ModuleRecord::from_bytes(bytes).map_err(|e| NavPolicyError::Record(e.to_string()))?;
+        self.actor = self
+            .actor
+            .clone()
+            .try_load_record(record)
+            .map_err(|e| NavPolicyError::Record(e.to_string()))?;
+        self.version = version;
+        Ok(())
+    }
+
+    /// The version of the loaded weights (0: none yet).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Forgets the LSTM state: call at every episode start.
+    pub fn reset(&mut self) {
+        self.state = None;
+    }
+
+    /// The action (linear m/s, angular rad/s) for the observation written as a frame:
+    /// `header` (previous action, bump flag, goal) and `body` (images, LiDAR).
+    pub fn act(&mut self, header: &FrameHeader, body: &[u8]) -> Result<[f32; 2], NavPolicyError> {
+        self.crop.headers[0] = *header;
+        self.crop.valid[0] = 1;
+        let view = self.layout.body(body);
+        if let Some(rgb) = view.rgb() {
+            self.crop.rgb.copy_from_slice(rgb);
+        }
+        if let Some(depth) = view.depth() {
+            self.crop.depth.copy_from_slice(depth);
+        }
+        if let Some(mask) = view.mask() {
+            self.crop.mask.copy_from_slice(mask);
+        }
+        if let Some(lidar) = view.lidar() {
+            self.crop.lidar.copy_from_slice(bytemuck::cast_slice(lidar));
+        }
+        let input = NavInput::from_crops(&self.crop, &self.layout, &self.input, &self.device)?;
+        let (features, state) = self.actor.enc.forward_with_state(&input, self.state.take());
+        self.state = Some(state);
+        let u1 = self.rng.unit_f32().max(1e-7);
+        let u2 = self.rng.unit_f32();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let th = 2.0 * std::f32::consts::PI * u2;
+        let noise = Tensor::<2>::from_data(
+            TensorData::new(vec![r * th.cos(), r * th.sin()], [1, 2]),
+            &self.device,
+        );
+        let (a, _) = self.actor.head.sample(features, noise);
+        let a = a
+            .into_data()
+            .try_into_vec::<f32>()
+            .map_err(|e| NavPolicyError::Record(format!("{e:?}")))?;
+        Ok([
+            a.first().copied().unwrap_or(0.0) * self.input.act_scale[0],
+            a.get(1).copied().unwrap_or(0.0) * self.input.act_scale[1],
+        ])
+    }
+}
