@@ -359,7 +359,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 bail!("checkpoint directory {} does not exist", dir.display())
             }
             Some(dir) => bail!(
-                "cannot load {}: learned policies need sacnav-learner checkpoints, which this build cannot train or read yet",
+                "cannot evaluate {}: `sacnav-learner run` writes checkpoints (DIR/learner/checkpoints/ckpt-N), but evaluating them is not built yet",
                 dir.display()
             ),
         },

@@ -263,3 +263,58 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
     let again = Sac::for_states(SacConfig::default(), 2, 1, &device, 1);
     assert!(again.load(dir.path()).is_err());
 }
+
+#[test]
+fn the_prefetcher_delivers_sampled_batches_and_reports_an_empty_store() {
+    use sacnav_learner::{CropPrefetcher, CropSampler};
+    use sacnav_replay::{OpenUnroll, SampleError, ShardStore};
+    use sacnav_shared::{FrameHeader, body_checksum};
+    let config = Config::from_toml(
+        "[layout]\nrgb = false\ndepth = false\nmask = false\nlidar = false\nstate = 2\n\
+         [replay]\nstorage = \"dir\"\ncapacity_mib = 4\nshard_count = 1\n",
+        "test",
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (mut store, _) = ShardStore::open_dir(dir.path(), &config).unwrap();
+    let layout = config.layout.clone();
+    // An empty store: the error comes through, then the prefetcher stays closed.
+    let sampler = CropSampler::open_dir(dir.path(), Some(&layout), 1).unwrap();
+    let mut empty = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, 2, 4));
+    assert!(matches!(empty.next_batch(), Err(SampleError::Empty)));
+    assert!(empty.next_batch().is_err());
+    drop(empty);
+    let mut body = vec![0u8; layout.body_bytes()];
+    for episode in 0..4u64 {
+        let mut unroll = OpenUnroll::new(0, episode, 0);
+        for step in 0..10u32 {
+            let mut h = FrameHeader::new(&layout);
+            h.episode_id = episode;
+            h.step = step;
+            layout.body_mut(&mut body).state_mut().unwrap()[0] =
+                (episode * 100 + u64::from(step)) as f32;
+            h.body_checksum = body_checksum(&body);
+            store.push_frame(&mut unroll, &h, &body).unwrap();
+        }
+        store.commit(unroll, 0);
+    }
+    let sampler = CropSampler::open_dir(dir.path(), Some(&layout), 1).unwrap();
+    let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, 3, 4));
+    for _ in 0..6 {
+        let batch = prefetch.next_batch().unwrap();
+        for (i, h) in batch.headers.iter().enumerate() {
+            assert_eq!(batch.valid[i], 1, "every crop fits in an episode of 10");
+            assert_eq!(
+                batch.state[2 * i],
+                (h.episode_id * 100 + u64::from(h.step)) as f32
+            );
+        }
+        prefetch.recycle(batch);
+    }
+    let t = std::time::Instant::now();
+    drop(prefetch);
+    assert!(
+        t.elapsed() < std::time::Duration::from_secs(2),
+        "the sampler thread stops"
+    );
+}

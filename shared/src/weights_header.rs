@@ -53,3 +53,23 @@ impl WeightsHeader {
             && self.checksum == xxhash_rust::xxh3::xxh3_64(record)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_blob_matches_only_its_bytes_and_network() {
+        let blob = b"weights of some network".to_vec();
+        let h = WeightsHeader::new(7, &blob, 42);
+        assert!(h.matches(&blob, 42));
+        assert!(!h.matches(&blob, 43), "another network");
+        let mut torn = blob.clone();
+        torn[3] ^= 1;
+        assert!(!h.matches(&torn, 42), "changed bytes");
+        assert!(!h.matches(&blob[..10], 42), "cut short");
+        let mut bad = h;
+        bad.magic = 0;
+        assert!(!bad.matches(&blob, 42));
+    }
+}
