@@ -637,37 +637,69 @@ fn complete_checkpoints(root: &Path) -> Vec<(u64, std::path::PathBuf)> {
     found
 }
 
+/// A temp dir with a learner config and a run directory, its replay started; every process
+/// gets `--dir RUN --config FILE`. The shards are removed on drop.
+struct LearnerRun {
+    _dir: tempfile::TempDir,
+    run_dir: std::path::PathBuf,
+    config_path: std::path::PathBuf,
+    replay: Option<Proc>,
+}
+
+impl LearnerRun {
+    fn start(config: &str) -> Self {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let config_path = dir.path().join("learner.toml");
+        std::fs::write(&config_path, config).expect("config");
+        let run_dir = dir.path().join("run");
+        std::fs::create_dir_all(&run_dir).expect("run dir");
+        let mut run = Self {
+            _dir: dir,
+            run_dir,
+            config_path,
+            replay: None,
+        };
+        run.replay = Some(run.spawn("sacnav-replay", &["run"]));
+        wait_for_status(&run.run_dir, Duration::from_secs(20), |_| true).expect("replay status");
+        run
+    }
+
+    /// Starts binary `name` with `args`, then the run's directory and config.
+    fn spawn(&self, name: &str, args: &[&str]) -> Proc {
+        let mut cmd = Command::new(bin(name));
+        cmd.args(args)
+            .arg("--dir")
+            .arg(&self.run_dir)
+            .arg("--config")
+            .arg(&self.config_path);
+        Proc::spawn(name, &mut cmd).expect("spawn")
+    }
+}
+
+impl Drop for LearnerRun {
+    fn drop(&mut self) {
+        if let Some(mut r) = self.replay.take() {
+            r.stop(Duration::from_secs(20));
+        }
+        let _ = Command::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(&self.run_dir)
+            .status();
+    }
+}
+
 #[test]
 fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config_path = dir.path().join("learner.toml");
-    std::fs::write(&config_path, LEARNER_CONFIG).expect("config");
-    let run_dir = dir.path().join("run");
-    std::fs::create_dir_all(&run_dir).expect("run dir");
-    let with_config = |cmd: &mut Command| {
-        cmd.arg("--dir")
-            .arg(&run_dir)
-            .arg("--config")
-            .arg(&config_path);
-    };
-    let mut replay = {
-        let mut cmd = Command::new(bin("sacnav-replay"));
-        cmd.arg("run");
-        with_config(&mut cmd);
-        Proc::spawn("replay", &mut cmd).expect("replay")
-    };
-    wait_for_status(&run_dir, Duration::from_secs(20), |_| true).expect("replay status");
-    let mut collector = {
-        let mut cmd = Command::new(bin("sacnav-collector"));
-        cmd.args(["--source", "synthetic", "--rate", "400"]);
-        with_config(&mut cmd);
-        Proc::spawn("collector", &mut cmd).expect("collector")
-    };
+    let run = LearnerRun::start(LEARNER_CONFIG);
+    let run_dir = run.run_dir.clone();
+    let mut collector = run.spawn(
+        "sacnav-collector",
+        &["--source", "synthetic", "--rate", "400"],
+    );
     let learner = |extra: &[&str]| {
-        let mut cmd = Command::new(bin("sacnav-learner"));
-        cmd.arg("run").args(extra);
-        with_config(&mut cmd);
-        Proc::spawn("learner", &mut cmd).expect("learner")
+        let mut args = vec!["run"];
+        args.extend_from_slice(extra);
+        run.spawn("sacnav-learner", &args)
     };
     let checkpoints = run_dir.join("learner").join("checkpoints");
 
@@ -725,44 +757,17 @@ fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
         "half-written checkpoints are removed"
     );
     collector.stop(Duration::from_secs(10));
-    replay.stop(Duration::from_secs(20));
-    let _ = Command::new(bin("sacnav-replay"))
-        .args(["clean", "--dir"])
-        .arg(&run_dir)
-        .status();
 }
 
 #[test]
 fn collectors_act_with_the_weights_the_learner_publishes() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config_path = dir.path().join("learner.toml");
-    std::fs::write(&config_path, format!("{LEARNER_CONFIG}publish_every = 2\n")).expect("config");
-    let run_dir = dir.path().join("run");
-    std::fs::create_dir_all(&run_dir).expect("run dir");
-    let with_config = |cmd: &mut Command| {
-        cmd.arg("--dir")
-            .arg(&run_dir)
-            .arg("--config")
-            .arg(&config_path);
-    };
-    let mut replay = {
-        let mut cmd = Command::new(bin("sacnav-replay"));
-        cmd.arg("run");
-        with_config(&mut cmd);
-        Proc::spawn("replay", &mut cmd).expect("replay")
-    };
-    wait_for_status(&run_dir, Duration::from_secs(20), |_| true).expect("replay status");
-    let mut learner = {
-        let mut cmd = Command::new(bin("sacnav-learner"));
-        cmd.arg("run");
-        with_config(&mut cmd);
-        Proc::spawn("learner", &mut cmd).expect("learner")
-    };
+    let run = LearnerRun::start(&format!("{LEARNER_CONFIG}publish_every = 2\n"));
+    let mut learner = run.spawn("sacnav-learner", &["run"]);
     // Two environments acting with the learned policy: random until the first weights come,
     // then the newest weights at every episode start.
-    let mut collector = {
-        let mut cmd = Command::new(bin("sacnav-collector"));
-        cmd.args([
+    let mut collector = run.spawn(
+        "sacnav-collector",
+        &[
             "--source",
             "sim",
             "--policy",
@@ -770,11 +775,10 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
             "--no-camera",
             "--envs",
             "2",
-        ])
-        .args(["--frames", "1500"]);
-        with_config(&mut cmd);
-        Proc::spawn("collector", &mut cmd).expect("collector")
-    };
+            "--frames",
+            "1500",
+        ],
+    );
     let (status, out) = collector
         .wait_timeout(Duration::from_secs(240))
         .expect("collector finishes");
@@ -800,9 +804,4 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
         learned["updates"].as_u64() >= versions.iter().max().copied(),
         "{learned}"
     );
-    replay.stop(Duration::from_secs(20));
-    let _ = Command::new(bin("sacnav-replay"))
-        .args(["clean", "--dir"])
-        .arg(&run_dir)
-        .status();
 }
