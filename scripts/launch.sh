@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Starts a sacnav run: one replay and N collectors, supervised.
+# Starts a sacnav run: one replay, N collectors and optionally the learner, supervised.
 #
-#   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic] [--dir DIR]
+#   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic|sim] [--dir DIR]
 #                     [--config FILE] [--rate HZ] [--envs E] [--learner] [--policy P]
 #
-# Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any collector that dies (and logs
-# it), prints a status line every second, and on exit stops the collectors, then the replay
-# (which commits what it holds), and removes the run's shared-memory leftovers. The run
-# directory keeps the shards (or a `shards` symlink to /dev/shm), logs/, the pid of every
-# process while it runs (pids/), and the replay's status files.
+# Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any process that dies (and logs
+# it), prints a status line every second, and on exit stops the collectors, the learner (which
+# checkpoints), then the replay (which commits what it holds), and removes the run's
+# shared-memory leftovers. The run directory keeps the shards (or a `shards` symlink to
+# /dev/shm), logs/, learner/ (metrics and checkpoints), the pid of every process while it runs
+# (pids/), and the replay's status files.
 set -euo pipefail
 
 usage() {
@@ -18,7 +19,7 @@ usage() {
 Options:
   --collectors N   collector processes (default 3)
   --seconds S      run time in seconds, 0 = until interrupted (default 0)
-  --source NAME    frame source of the collectors (default synthetic)
+  --source NAME    frame source of the collectors: synthetic or sim (default synthetic)
   --dir DIR        run directory (default runs/latest)
   --config FILE    TOML config for every process (default: built-in defaults)
   --rate HZ        steps per second per collector, 0 = as fast as possible (default 0)
