@@ -358,10 +358,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             Some(dir) if !dir.is_dir() => {
                 bail!("checkpoint directory {} does not exist", dir.display())
             }
-            Some(dir) => bail!(
-                "cannot evaluate {}: `sacnav-learner run` writes checkpoints (DIR/learner/checkpoints/ckpt-N), but evaluating them is not built yet",
-                dir.display()
-            ),
+            Some(_) => EvalPolicyName::Learned,
         },
         other => bail!("unknown policy {other:?}; known: random, roomba, tgt, oracle, learned"),
     };
@@ -388,7 +385,27 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let start = Instant::now();
-    let results = run_eval(&config, policy, &specs, threads)?;
+    let results = match (policy, &a.checkpoint) {
+        (EvalPolicyName::Learned, Some(dir)) => {
+            let Some(ckpt) = sacnav_learner::resolve_checkpoint(dir) else {
+                bail!(
+                    "no complete checkpoint in {} (nor in its learner/checkpoints)",
+                    dir.display()
+                );
+            };
+            let spec = sacnav_learner::NavNetSpec::from_config(&config);
+            let record =
+                sacnav_learner::policy_bytes_from_checkpoint(&spec, &ckpt).with_context(|| {
+                    format!(
+                        "loading {} (evaluate with the config the learner trained with)",
+                        ckpt.display()
+                    )
+                })?;
+            eprintln!("eval: the learned policy of {}", ckpt.display());
+            sacnav_collector::eval::run_eval_learned(&config, &record, &specs, threads)?
+        }
+        _ => run_eval(&config, policy, &specs, threads)?,
+    };
     let secs = start.elapsed().as_secs_f64();
     let report = EvalReport::new(policy.name(), &a.split, &a.mode, &results);
     let table = report.markdown();

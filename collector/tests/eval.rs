@@ -166,3 +166,59 @@ fn bad_arguments_are_refused_clearly() {
         "{index}"
     );
 }
+
+#[test]
+fn a_learner_checkpoint_is_evaluated_deterministically() {
+    use sacnav_learner::{NavNetSpec, Sac, SacConfig, select_device, write_checkpoint};
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[sim]\neval_steps = 15\n";
+    let config_path = dir.path().join("eval.toml");
+    std::fs::write(&config_path, text).unwrap();
+    let config = Config::from_toml(text, "test").unwrap();
+    // A checkpoint as `sacnav-learner run` writes it, of an untrained network.
+    let spec = NavNetSpec::from_config(&config);
+    let device = select_device("flex").unwrap();
+    let sac_config = SacConfig {
+        hidden: spec.hidden.clone(),
+        ..SacConfig::default()
+    };
+    let encoder = spec.encoder.clone();
+    let sac = Sac::new(sac_config, 2, &device, 3, |d, _| encoder.init(d));
+    let root = dir.path().join("run").join("learner").join("checkpoints");
+    write_checkpoint(&root, 0, 1, |d| sac.save(d)).unwrap();
+    let eval = |threads: &str, json: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_sacnav-collector"))
+            .args(["eval", "--policy", "learned", "--episodes-per-floor", "1"])
+            .arg("--checkpoint")
+            .arg(dir.path().join("run"))
+            .arg("--config")
+            .arg(&config_path)
+            .args(["--threads", threads, "--json"])
+            .arg(json)
+            .output()
+            .unwrap()
+    };
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    for (threads, json) in [("1", &a), ("2", &b)] {
+        let out = eval(threads, json);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&a).unwrap()).unwrap();
+    assert_eq!(report["policy"], "learned");
+    assert_eq!(report["episodes"], 12);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // A directory without a complete checkpoint is refused by name.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sacnav-collector"))
+        .args(["eval", "--policy", "learned", "--checkpoint"])
+        .arg(&empty)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no complete checkpoint"));
+}

@@ -48,7 +48,10 @@ pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
 pub use mlp::{Mlp, MlpConfig};
 pub use nav_encoder::{ConvSpec, ImageNet, LidarNet, NavEncoder, NavEncoderConfig};
 pub use nav_input::{NavInput, NavInputConfig, NavInputError};
-pub use nav_policy::{NavNetSpec, NavPolicy, NavPolicyError, policy_to_bytes};
+pub use nav_policy::{
+    NavNetSpec, NavPolicy, NavPolicyError, policy_bytes_from_checkpoint, policy_to_bytes,
+    resolve_checkpoint,
+};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };

@@ -105,6 +105,7 @@ pub struct NavPolicy {
     crop: CropBatch,
     rng: SplitMix64,
     version: u64,
+    deterministic: bool,
 }
 
 impl NavPolicy {
@@ -120,7 +121,14 @@ impl NavPolicy {
             crop: CropBatch::new(&config.layout, 1, 1),
             rng: SplitMix64::new(seed),
             version: 0,
+            deterministic: false,
         }
+    }
+
+    /// Acts with the mean action (`tanh` of the Gaussian's mean) instead of sampling, as for
+    /// evaluation.
+    pub fn set_deterministic(&mut self, deterministic: bool) {
+        self.deterministic = deterministic;
     }
 
     /// Loads published weights (`version` is kept for reporting).
@@ -176,7 +184,11 @@ impl NavPolicy {
             TensorData::new(vec![r * th.cos(), r * th.sin()], [1, 2]),
             &self.device,
         );
-        let (a, _) = self.actor.head.sample(features, noise);
+        let a = if self.deterministic {
+            self.actor.head.mode(features)
+        } else {
+            self.actor.head.sample(features, noise).0
+        };
         let a = a
             .into_data()
             .try_into_vec::<f32>()
@@ -186,4 +198,53 @@ impl NavPolicy {
             a.get(1).copied().unwrap_or(0.0) * self.input.act_scale[1],
         ])
     }
+}
+
+/// The checkpoint a user means by `dir`: `dir` itself when it is a complete checkpoint,
+/// else the newest complete one in `dir` or in `dir/learner/checkpoints` (a run directory).
+pub fn resolve_checkpoint(dir: &std::path::Path) -> Option<std::path::PathBuf> {
+    if dir.join("COMPLETE").is_file() {
+        return Some(dir.to_path_buf());
+    }
+    crate::checkpoint::latest_checkpoint(dir)
+        .ok()
+        .flatten()
+        .or_else(|| {
+            crate::checkpoint::latest_checkpoint(&dir.join("learner").join("checkpoints"))
+                .ok()
+                .flatten()
+        })
+}
+
+/// The actor's weights (encoder and head, as [`policy_to_bytes`] gives them) from a learner
+/// checkpoint of a network of `spec`.
+pub fn policy_bytes_from_checkpoint(
+    spec: &NavNetSpec,
+    ckpt: &std::path::Path,
+) -> Result<Vec<u8>, NavPolicyError> {
+    use crate::sac::SacCritic;
+    use crate::twin_critic::TwinCriticConfig;
+    let device = Device::flex();
+    let load = |what: &str, e: burn::store::RecordError| {
+        NavPolicyError::Record(format!("{}: {e}", ckpt.join(what).display()))
+    };
+    let critic = SacCritic {
+        enc: spec.encoder.init(&device),
+        heads: TwinCriticConfig {
+            hidden: spec.hidden.clone(),
+            ..TwinCriticConfig::new(spec.encoder.lstm, 2)
+        }
+        .init(&device),
+    }
+    .try_load_file(ckpt.join("critic.bpk"))
+    .map_err(|e| load("critic.bpk", e))?;
+    let actor = spec.actor(&device);
+    let head = actor
+        .head
+        .try_load_file(ckpt.join("actor.bpk"))
+        .map_err(|e| load("actor.bpk", e))?;
+    policy_to_bytes(&SacActor {
+        enc: critic.enc,
+        head,
+    })
 }

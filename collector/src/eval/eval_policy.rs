@@ -12,9 +12,9 @@ use crate::sim::{Env, Policy, RandomPolicy, RoombaPolicy, wrap_angle};
 /// floor plan; every baseline can tell when the goal is in view).
 pub trait EvalPolicy {
     /// Called at the start of every episode.
-    fn begin(&mut self, env: &Env);
+    fn begin(&mut self, env: &mut Env);
     /// The twist for the current step.
-    fn act(&mut self, env: &Env) -> [f32; 2];
+    fn act(&mut self, env: &mut Env) -> [f32; 2];
 }
 
 /// Turns towards `target`, driving when roughly facing it.
@@ -51,9 +51,9 @@ impl<P: Policy> BeelineWhenSeen<P> {
 }
 
 impl<P: Policy> EvalPolicy for BeelineWhenSeen<P> {
-    fn begin(&mut self, _env: &Env) {}
+    fn begin(&mut self, _env: &mut Env) {}
 
-    fn act(&mut self, env: &Env) -> [f32; 2] {
+    fn act(&mut self, env: &mut Env) -> [f32; 2] {
         // Straight at the goal once seen; a collision on the way hands control back to the
         // exploration for a step (so it can turn away instead of pushing forever).
         let blocked = env.observation().is_some_and(|o| o.collided);
@@ -109,9 +109,9 @@ impl OraclePolicy {
 }
 
 impl EvalPolicy for OraclePolicy {
-    fn begin(&mut self, _env: &Env) {}
+    fn begin(&mut self, _env: &mut Env) {}
 
-    fn act(&mut self, env: &Env) -> [f32; 2] {
+    fn act(&mut self, env: &mut Env) -> [f32; 2] {
         let Some(obs) = env.observation() else {
             return [0.0; 2];
         };
@@ -175,7 +175,7 @@ fn nearest_navigable(grid: &NavGrid, p: [f32; 2]) -> Option<usize> {
 }
 
 impl EvalPolicy for TgtPolicy {
-    fn begin(&mut self, env: &Env) {
+    fn begin(&mut self, env: &mut Env) {
         self.waypoints.clear();
         self.next = 0;
         self.spin = 0;
@@ -230,7 +230,7 @@ impl EvalPolicy for TgtPolicy {
         }
     }
 
-    fn act(&mut self, env: &Env) -> [f32; 2] {
+    fn act(&mut self, env: &mut Env) -> [f32; 2] {
         let Some(obs) = env.observation() else {
             return [0.0; 2];
         };
@@ -291,4 +291,60 @@ pub fn roomba_baseline(seed: u64, config: &SimConfig) -> BeelineWhenSeen<RoombaP
 /// A generator for per-episode seeds of the stochastic baselines.
 pub fn policy_seed(episode_seed: u64) -> u64 {
     SplitMix64::new(episode_seed ^ 0x0B5E_55ED).next_u64()
+}
+
+/// The learned policy: the actor of a learner checkpoint, acting on the rendered frame of each
+/// observation with its mean action, its LSTM state carried through the episode.
+#[derive(Debug)]
+pub struct LearnedPolicy {
+    policy: sacnav_learner::NavPolicy,
+    header: sacnav_shared::FrameHeader,
+    body: Vec<u64>,
+    failed: bool,
+}
+
+impl LearnedPolicy {
+    /// The network of `config`'s `[learner]` table with the weights `record`.
+    pub fn new(
+        record: &[u8],
+        config: &sacnav_shared::Config,
+        seed: u64,
+    ) -> Result<Self, sacnav_learner::NavPolicyError> {
+        let spec = sacnav_learner::NavNetSpec::from_config(config);
+        let device = burn::tensor::Device::flex();
+        let mut policy = sacnav_learner::NavPolicy::new(&spec, config, &device, seed);
+        policy.load(record, 1)?;
+        policy.set_deterministic(true);
+        Ok(Self {
+            policy,
+            header: bytemuck::Zeroable::zeroed(),
+            body: vec![0; config.layout.body_bytes() / 8],
+            failed: false,
+        })
+    }
+}
+
+impl EvalPolicy for LearnedPolicy {
+    fn begin(&mut self, _env: &mut Env) {
+        self.policy.reset();
+    }
+
+    fn act(&mut self, env: &mut Env) -> [f32; 2] {
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut self.body);
+        let action = match env.observation_frame(&mut self.header, body) {
+            Ok(true) => self
+                .policy
+                .act(&self.header, body)
+                .map_err(|e| e.to_string()),
+            Ok(false) => return [0.0; 2],
+            Err(e) => Err(e.to_string()),
+        };
+        action.unwrap_or_else(|e| {
+            if !self.failed {
+                eprintln!("eval: the learned policy cannot act ({e}); it stands still");
+                self.failed = true;
+            }
+            [0.0; 2]
+        })
+    }
 }

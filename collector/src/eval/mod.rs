@@ -9,6 +9,6 @@ mod runner;
 
 pub use episode_png::write_episode_png;
 pub use episode_set::{EpisodeSpec, episode_set};
-pub use eval_policy::{BeelineWhenSeen, EvalPolicy, OraclePolicy, TgtPolicy};
+pub use eval_policy::{BeelineWhenSeen, EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy};
 pub use metrics::{EpisodeResult, EvalReport, Group, soft_spl, spl};
-pub use runner::{EvalPolicyName, run_episode, run_eval};
+pub use runner::{EvalError, EvalPolicyName, run_episode, run_eval, run_eval_learned};

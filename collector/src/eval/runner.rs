@@ -7,7 +7,8 @@ use sacnav_shared::Config;
 
 use super::episode_set::EpisodeSpec;
 use super::eval_policy::{
-    EvalPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline, roomba_baseline,
+    EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline,
+    roomba_baseline,
 };
 use super::metrics::EpisodeResult;
 use crate::sim::{Env, EpisodeMode, ResetError};
@@ -23,6 +24,25 @@ pub enum EvalPolicyName {
     Tgt,
     /// The geodesic oracle.
     Oracle,
+    /// A learner checkpoint's actor (its weights given to [`run_eval_learned`]).
+    Learned,
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// An episode could not start.
+    #[error(transparent)]
+    Reset(#[from] ResetError),
+    /// The learned policy could not be built.
+    #[error(transparent)]
+    Policy(#[from] sacnav_learner::NavPolicyError),
+    /// The learned policy's camera could not start.
+    #[error(transparent)]
+    Camera(#[from] crate::render::RenderError),
+    /// `Learned` without weights, or weights for a scripted policy.
+    #[error("the learned policy needs weights, and only it takes them")]
+    Weights,
 }
 
 impl EvalPolicyName {
@@ -33,17 +53,25 @@ impl EvalPolicyName {
             EvalPolicyName::Roomba => "roomba",
             EvalPolicyName::Tgt => "tgt",
             EvalPolicyName::Oracle => "oracle",
+            EvalPolicyName::Learned => "learned",
         }
     }
 
-    fn make(self, seed: u64, config: &Config) -> Box<dyn EvalPolicy> {
+    fn make(
+        self,
+        seed: u64,
+        config: &Config,
+        weights: Option<&[u8]>,
+    ) -> Result<Box<dyn EvalPolicy>, EvalError> {
         let sim = &config.sim;
-        match self {
-            EvalPolicyName::Random => Box::new(random_baseline(seed, sim)),
-            EvalPolicyName::Roomba => Box::new(roomba_baseline(seed, sim)),
-            EvalPolicyName::Tgt => Box::new(TgtPolicy::new(sim)),
-            EvalPolicyName::Oracle => Box::new(OraclePolicy::new(sim)),
-        }
+        Ok(match (self, weights) {
+            (EvalPolicyName::Random, None) => Box::new(random_baseline(seed, sim)),
+            (EvalPolicyName::Roomba, None) => Box::new(roomba_baseline(seed, sim)),
+            (EvalPolicyName::Tgt, None) => Box::new(TgtPolicy::new(sim)),
+            (EvalPolicyName::Oracle, None) => Box::new(OraclePolicy::new(sim)),
+            (EvalPolicyName::Learned, Some(w)) => Box::new(LearnedPolicy::new(w, config, seed)?),
+            _ => return Err(EvalError::Weights),
+        })
     }
 }
 
@@ -53,9 +81,10 @@ pub fn run_episode(
     spec: &EpisodeSpec,
     policy: EvalPolicyName,
     config: &Config,
-) -> Result<EpisodeResult, ResetError> {
+    weights: Option<&[u8]>,
+) -> Result<EpisodeResult, EvalError> {
     let start = env.reset_home(spec.home, Some(spec.floor), spec.seed)?;
-    let mut agent = policy.make(policy_seed(spec.seed), config);
+    let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
     agent.begin(env);
     let mut path = vec![[start.pose.x, start.pose.y]];
     let mut collided = Vec::new();
@@ -82,14 +111,43 @@ pub fn run_episode(
     })
 }
 
-/// Runs every episode of `specs` with `policy` on `threads` threads (each with its own
-/// environment); results come back in episode order, identical whatever the thread count.
+/// Runs every episode of `specs` with the scripted `policy` on `threads` threads (each with
+/// its own environment); results come back in episode order, identical whatever the thread
+/// count.
 pub fn run_eval(
     config: &Config,
     policy: EvalPolicyName,
     specs: &[EpisodeSpec],
     threads: usize,
-) -> Result<Vec<EpisodeResult>, ResetError> {
+) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_policy(config, policy, None, specs, threads)
+}
+
+/// Runs every episode of `specs` with the learned policy of weights `record` (as
+/// `sacnav_learner::policy_bytes_from_checkpoint` gives them), the camera on in every
+/// environment; like [`run_eval`] otherwise.
+pub fn run_eval_learned(
+    config: &Config,
+    record: &[u8],
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_policy(
+        config,
+        EvalPolicyName::Learned,
+        Some(record),
+        specs,
+        threads,
+    )
+}
+
+fn run_policy(
+    config: &Config,
+    policy: EvalPolicyName,
+    weights: Option<&[u8]>,
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::with_capacity(specs.len()));
     let failure = Mutex::new(None);
@@ -97,10 +155,16 @@ pub fn run_eval(
         for _ in 0..threads.max(1) {
             scope.spawn(|| {
                 let mut env = Env::new(config, EpisodeMode::Eval);
+                if weights.is_some()
+                    && let Err(e) = env.enable_camera()
+                {
+                    *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.into());
+                    return;
+                }
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(spec) = specs.get(i) else { break };
-                    match run_episode(&mut env, spec, policy, config) {
+                    match run_episode(&mut env, spec, policy, config, weights) {
                         Ok(r) => results.lock().unwrap_or_else(|p| p.into_inner()).push(r),
                         Err(e) => {
                             *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
