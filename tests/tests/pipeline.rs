@@ -716,7 +716,8 @@ fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
     first.signal(libc::SIGKILL);
     let _ = first.wait_timeout(Duration::from_secs(10));
     let kept = complete_checkpoints(&checkpoints);
-    assert!(!kept.is_empty() && kept.len() <= 2, "{kept:?}");
+    // keep_checkpoints = 2, plus one when the kill fell between a rename and the pruning.
+    assert!(!kept.is_empty() && kept.len() <= 3, "{kept:?}");
     let (newest, newest_path) = kept.last().cloned().expect("a checkpoint");
 
     // Half-written checkpoints (no marker, or a temporary name) must never be loaded.
@@ -756,6 +757,12 @@ fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
         !fake.exists() && !tmp.exists(),
         "half-written checkpoints are removed"
     );
+    let after = complete_checkpoints(&checkpoints);
+    assert!(
+        after.len() <= 2,
+        "old checkpoints are pruned again: {after:?}"
+    );
+    assert_eq!(after.last().map(|c| c.0), Some(target), "{after:?}");
     collector.stop(Duration::from_secs(10));
 }
 
@@ -763,6 +770,22 @@ fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
 fn collectors_act_with_the_weights_the_learner_publishes() {
     let run = LearnerRun::start(&format!("{LEARNER_CONFIG}publish_every = 2\n"));
     let mut learner = run.spawn("sacnav-learner", &["run"]);
+    // Synthetic frames get the learner going; wait for its first updates (and weights).
+    let mut warmup = run.spawn(
+        "sacnav-collector",
+        &["--source", "synthetic", "--id", "10", "--frames", "400"],
+    );
+    let (status, out) = warmup
+        .wait_timeout(Duration::from_secs(60))
+        .expect("warm-up collector finishes");
+    assert!(status.success(), "{out}");
+    let metrics = run.run_dir.join("learner").join("metrics.jsonl");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while std::fs::read_to_string(&metrics).map_or(0, |m| m.lines().count()) < 2 {
+        assert!(Instant::now() < deadline, "the learner never trained");
+        assert!(learner.is_running(), "the learner exited");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     // Two environments acting with the learned policy: random until the first weights come,
     // then the newest weights at every episode start.
     let mut collector = run.spawn(
