@@ -3,6 +3,7 @@
 use burn::module::Module;
 use burn::tensor::activation::{softplus, tanh};
 use burn::tensor::{Device, Tensor};
+use sacnav_shared::SplitMix64;
 
 use crate::mlp::{Mlp, MlpConfig};
 
@@ -10,6 +11,22 @@ use crate::mlp::{Mlp, MlpConfig};
 const LOG_STD_MIN: f32 = -5.0;
 /// Largest log standard deviation.
 const LOG_STD_MAX: f32 = 2.0;
+
+/// `n` standard normal values from `rng` (Box–Muller, two per pair of uniforms): the noise of
+/// reparameterised samples, drawn from the caller's own generator so runs are reproducible.
+pub fn standard_normals(rng: &mut SplitMix64, n: usize) -> Vec<f32> {
+    let mut v = Vec::with_capacity(n + 1);
+    while v.len() < n {
+        let u1 = rng.unit_f32().max(1e-7);
+        let u2 = rng.unit_f32();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let th = 2.0 * std::f32::consts::PI * u2;
+        v.push(r * th.cos());
+        v.push(r * th.sin());
+    }
+    v.truncate(n);
+    v
+}
 
 /// Sizes of a [`GaussianActor`].
 #[derive(Debug, Clone, PartialEq, Eq)]

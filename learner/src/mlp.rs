@@ -33,13 +33,19 @@ impl MlpConfig {
         self
     }
 
-    /// The layers, initialised on `device`.
-    pub fn init(&self, device: &Device) -> Mlp {
+    /// Input, hidden and output widths in order.
+    fn sizes(&self) -> Vec<usize> {
         let mut sizes = vec![self.input];
         sizes.extend(&self.hidden);
         sizes.push(self.output);
+        sizes
+    }
+
+    /// The layers, initialised on `device`.
+    pub fn init(&self, device: &Device) -> Mlp {
         Mlp {
-            layers: sizes
+            layers: self
+                .sizes()
                 .windows(2)
                 .map(|w| LinearConfig::new(w[0], w[1]).init(device))
                 .collect(),
@@ -51,10 +57,8 @@ impl MlpConfig {
     /// generator.
     pub fn init_seeded(&self, device: &Device, seed: u64) -> Mlp {
         let mut rng = SplitMix64::new(seed);
-        let mut sizes = vec![self.input];
-        sizes.extend(&self.hidden);
-        sizes.push(self.output);
-        let layers = sizes
+        let layers = self
+            .sizes()
             .windows(2)
             .map(|w| {
                 let (fan_in, fan_out) = (w[0], w[1]);

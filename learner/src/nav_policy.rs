@@ -8,7 +8,7 @@ use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use sacnav_replay::CropBatch;
 use sacnav_shared::{Config, FrameHeader, SplitMix64};
 
-use crate::gaussian_actor::GaussianActorConfig;
+use crate::gaussian_actor::{GaussianActorConfig, standard_normals};
 use crate::nav_encoder::{NavEncoder, NavEncoderConfig};
 use crate::nav_input::{NavInput, NavInputConfig, NavInputError};
 use crate::sac::SacActor;
@@ -176,17 +176,11 @@ impl NavPolicy {
         let input = NavInput::from_crops(&self.crop, &self.layout, &self.input, &self.device)?;
         let (features, state) = self.actor.enc.forward_with_state(&input, self.state.take());
         self.state = Some(state);
-        let u1 = self.rng.unit_f32().max(1e-7);
-        let u2 = self.rng.unit_f32();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let th = 2.0 * std::f32::consts::PI * u2;
-        let noise = Tensor::<2>::from_data(
-            TensorData::new(vec![r * th.cos(), r * th.sin()], [1, 2]),
-            &self.device,
-        );
         let a = if self.deterministic {
             self.actor.head.mode(features)
         } else {
+            let noise = standard_normals(&mut self.rng, 2);
+            let noise = Tensor::<2>::from_data(TensorData::new(noise, [1, 2]), &self.device);
             self.actor.head.sample(features, noise).0
         };
         let a = a

@@ -11,7 +11,7 @@ use sacnav_shared::{SplitMix64, mix64};
 use crate::checkpoint::CheckpointError;
 
 use crate::encoder::{Encoder, EncoderInput, StateEncoder};
-use crate::gaussian_actor::{GaussianActor, GaussianActorConfig};
+use crate::gaussian_actor::{GaussianActor, GaussianActorConfig, standard_normals};
 use crate::polyak::polyak_update;
 use crate::transitions::{Transitions, next_step_features};
 use crate::twin_critic::{TwinCritic, TwinCriticConfig};
@@ -217,18 +217,9 @@ impl<E: Encoder> Sac<E> {
         }
     }
 
-    /// Standard normal noise `[n, act]` from the learner's own generator (Box–Muller).
+    /// Standard normal noise `[n, act]` from the learner's own generator.
     pub fn noise(&mut self, n: usize, device: &Device) -> Tensor<2> {
-        let mut v = Vec::with_capacity(n * self.act_dim + 1);
-        while v.len() < n * self.act_dim {
-            let u1 = self.rng.unit_f32().max(1e-7);
-            let u2 = self.rng.unit_f32();
-            let r = (-2.0 * u1.ln()).sqrt();
-            let th = 2.0 * std::f32::consts::PI * u2;
-            v.push(r * th.cos());
-            v.push(r * th.sin());
-        }
-        v.truncate(n * self.act_dim);
+        let v = standard_normals(&mut self.rng, n * self.act_dim);
         Tensor::from_data(TensorData::new(v, [n, self.act_dim]), device)
     }
 
