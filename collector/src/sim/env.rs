@@ -236,25 +236,45 @@ impl Env {
 
     /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
     fn mask_success(&mut self, pose: Pose2, goal: u32) -> Result<bool, RenderError> {
-        self.sync_camera();
-        let layout = self.config.layout.clone();
-        let Some(cam) = self.camera.as_mut() else {
+        let Some(mut scratch) = self.camera.as_mut().map(|c| std::mem::take(&mut c.scratch)) else {
             return Ok(false);
         };
-        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut cam.scratch);
+        let rendered = self.render_view(pose, goal, bytemuck::cast_slice_mut(&mut scratch));
+        let layout = &self.config.layout;
+        let seen = rendered.map(|()| {
+            let body: &[u8] = bytemuck::cast_slice(&scratch);
+            let (w, h) = layout.image_size();
+            let lo = ((1.0 - SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).floor() as usize;
+            let hi = ((1.0 + SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).ceil() as usize;
+            layout.body(body).mask().is_some_and(|mask| {
+                (0..h).any(|y| mask[y * w + lo..y * w + hi.min(w)].contains(&1))
+            })
+        });
+        if let Some(c) = self.camera.as_mut() {
+            c.scratch = scratch;
+        }
+        seen
+    }
+
+    /// Renders the camera's view from `pose`, with the mask of `goal_class`, straight into
+    /// `body` (one readback per image), the camera holding the current floor; nothing when the
+    /// camera is off.
+    fn render_view(
+        &mut self,
+        pose: Pose2,
+        goal_class: u32,
+        body: &mut [u8],
+    ) -> Result<(), RenderError> {
+        self.sync_camera();
+        let Some(cam) = self.camera.as_ref() else {
+            return Ok(());
+        };
         let view = View {
             pose,
-            goal_class: goal,
+            goal_class,
             slot: cam.slot,
         };
-        lock(&cam.renderer).render_batch(&[view], &layout, &mut [body])?;
-        let (w, h) = layout.image_size();
-        let Some(mask) = layout.body(body).mask() else {
-            return Ok(false);
-        };
-        let lo = ((1.0 - SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).floor() as usize;
-        let hi = ((1.0 + SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).ceil() as usize;
-        Ok((0..h).any(|y| mask[y * w + lo..y * w + hi.min(w)].contains(&1)))
+        lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [body])
     }
 
     /// The frame layout observations are written in.
@@ -566,19 +586,16 @@ impl Env {
         header: &mut FrameHeader,
         body: &mut [u8],
     ) -> Result<bool, RenderError> {
-        if self
+        let Some((pose, goal)) = self
             .episode
             .as_ref()
             .and_then(|e| e.last.as_ref())
-            .is_none()
-        {
+            .map(|(obs, _)| (obs.pose, obs.goal_class))
+        else {
             return Ok(false);
-        }
+        };
         body.fill(0);
-        if let (Some(view), Some(cam)) = (self.frame_view(), self.camera.as_ref()) {
-            // Straight into the frame: one readback per image.
-            lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [&mut *body])?;
-        }
+        self.render_view(pose, goal, body)?;
         Ok(self.finish_frame(collector_id, episode_id, header, body))
     }
 
@@ -590,32 +607,19 @@ impl Env {
         header: &mut FrameHeader,
         body: &mut [u8],
     ) -> Result<bool, RenderError> {
-        let Some(obs) = self.episode.as_ref().map(|e| e.obs.clone()) else {
+        let Some((pose, goal)) = self
+            .episode
+            .as_ref()
+            .map(|e| (e.obs.pose, e.obs.goal_class))
+        else {
             return Ok(false);
         };
         body.fill(0);
-        self.sync_camera();
-        if let Some(cam) = self.camera.as_ref() {
-            let view = View {
-                pose: obs.pose,
-                goal_class: obs.goal_class,
-                slot: cam.slot,
-            };
-            lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [&mut *body])?;
-        }
-        let layout = &self.config.layout;
-        if let Some(lidar) = layout.body_mut(body).lidar_mut() {
-            lidar.copy_from_slice(&obs.lidar);
-        }
-        let mut h = FrameHeader::new(layout);
-        h.goal_class = obs.goal_class;
-        h.prev_action = obs.prev_action;
-        h.geodesic = obs.distance;
-        h.pose = [obs.pose.x, obs.pose.y, obs.pose.yaw];
-        if obs.collided {
-            h.flags |= FrameFlags::BUMPED;
-        }
-        *header = h;
+        self.render_view(pose, goal, body)?;
+        let Some(e) = self.episode.as_ref() else {
+            return Ok(false);
+        };
+        *header = observation_header(&self.config.layout, &e.obs, body);
         Ok(true)
     }
 
@@ -632,36 +636,23 @@ impl Env {
         let Some((obs, info)) = self.episode.as_ref().and_then(|e| e.last.as_ref()) else {
             return false;
         };
-        let layout = &self.config.layout;
-        if let Some(lidar) = layout.body_mut(body).lidar_mut() {
-            lidar.copy_from_slice(&obs.lidar);
-        }
-        let mut h = FrameHeader::new(layout);
+        let mut h = observation_header(&self.config.layout, obs, body);
         h.collector_id = collector_id;
         h.episode_id = episode_id;
         h.step = info.step;
-        h.goal_class = obs.goal_class;
         h.action = info.action;
-        h.prev_action = obs.prev_action;
         h.reward = info.reward;
-        h.geodesic = obs.distance;
-        h.pose = [obs.pose.x, obs.pose.y, obs.pose.yaw];
-        let mut flags = 0;
         if info.step == 0 {
-            flags |= FrameFlags::EPISODE_START;
+            h.flags |= FrameFlags::EPISODE_START;
         }
         if info.collision {
-            flags |= FrameFlags::COLLISION;
-        }
-        if obs.collided {
-            flags |= FrameFlags::BUMPED;
+            h.flags |= FrameFlags::COLLISION;
         }
         if info.success {
-            flags |= FrameFlags::SUCCESS | FrameFlags::TERMINAL;
+            h.flags |= FrameFlags::SUCCESS | FrameFlags::TERMINAL;
         } else if info.truncated {
-            flags |= FrameFlags::TRUNCATED;
+            h.flags |= FrameFlags::TRUNCATED;
         }
-        h.flags = flags;
         h.body_checksum = body_checksum(body);
         *header = h;
         true
@@ -674,6 +665,23 @@ fn lock(renderer: &Mutex<Renderer>) -> MutexGuard<'_, Renderer> {
     renderer
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Writes what `obs` holds besides the images into a frame: its LiDAR scan into `body`, and
+/// the returned header's goal, previous action, distance, pose and bump flag.
+fn observation_header(layout: &FrameLayout, obs: &Observation, body: &mut [u8]) -> FrameHeader {
+    if let Some(lidar) = layout.body_mut(body).lidar_mut() {
+        lidar.copy_from_slice(&obs.lidar);
+    }
+    let mut h = FrameHeader::new(layout);
+    h.goal_class = obs.goal_class;
+    h.prev_action = obs.prev_action;
+    h.geodesic = obs.distance;
+    h.pose = [obs.pose.x, obs.pose.y, obs.pose.yaw];
+    if obs.collided {
+        h.flags |= FrameFlags::BUMPED;
+    }
+    h
 }
 
 /// Geodesic distance at `p`: the field at its cell, or, next to walls where cells are not
