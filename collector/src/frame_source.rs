@@ -8,6 +8,17 @@ use crate::render::RenderError;
 use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
 use crate::weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};
 
+/// Why a simulated collector cannot act with the learner's weights.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnedPolicyError {
+    /// The weights service cannot be joined.
+    #[error(transparent)]
+    Weights(#[from] WeightsSubscribeError),
+    /// The policy's thread cannot be started.
+    #[error("starting the policy thread: {0}")]
+    Thread(String),
+}
+
 /// Why a source cannot produce its next frame.
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
@@ -125,7 +136,7 @@ impl SimSource {
         mut self,
         run: &sacnav_shared::RunIpc,
         config: &sacnav_shared::Config,
-    ) -> Result<Self, WeightsSubscribeError> {
+    ) -> Result<Self, LearnedPolicyError> {
         let spec = NavNetSpec::from_config(config);
         let weights = WeightsSubscriber::connect(
             run,
@@ -139,6 +150,11 @@ impl SimSource {
             config: config.clone(),
             header: bytemuck::Zeroable::zeroed(),
             body: vec![0; config.layout.body_bytes() / 8],
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(|_| "policy".into())
+                .build()
+                .map_err(|e| LearnedPolicyError::Thread(e.to_string()))?,
         });
         Ok(self)
     }
@@ -181,6 +197,10 @@ struct Learned {
     config: sacnav_shared::Config,
     header: FrameHeader,
     body: Vec<u64>,
+    /// One thread for the network: a collector has one core, and burn's CPU backend would
+    /// otherwise spread every small operation over all of them, contending with the other
+    /// collectors and the learner.
+    pool: rayon::ThreadPool,
 }
 
 impl Learned {
@@ -220,7 +240,8 @@ impl Learned {
         if !env.observation_frame(&mut self.header, body)? {
             return Ok(None);
         }
-        Ok(Some(policy.act(&self.header, body)?))
+        let header = &self.header;
+        Ok(Some(self.pool.install(|| policy.act(header, body))?))
     }
 }
 

@@ -34,7 +34,9 @@ mod weights_subscriber;
 
 pub use frame_publisher::FrameSample;
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
-pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+pub use frame_source::{
+    FrameSource, LearnedPolicyError, PolicyKind, SimSource, SourceError, episode_seed,
+};
 pub use sim_batch::SimBatch;
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
 pub use weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};

@@ -5,9 +5,10 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
 use sacnav_learner::{
-    CropBatch, CropPrefetcher, CropSampler, NavEncoderConfig, NavInput, NavInputConfig,
-    PendulumTrainerConfig, Sac, SacConfig, Transitions, select_device, train_pendulum,
+    CropBatch, CropPrefetcher, CropSampler, NavNetSpec, PendulumTrainerConfig, SacConfig,
+    choose_device, train_pendulum,
 };
+use sacnav_shared::{Config, NetPreset};
 
 mod sacnav_learner_run;
 
@@ -52,7 +53,7 @@ enum Command {
         /// Store directory (default: a fresh temporary one, removed afterwards).
         #[arg(long)]
         dir: Option<PathBuf>,
-        /// Device: flex (burn's CPU backend).
+        /// Device: flex (burn's CPU backend; small MLPs run fastest there), wgpu or auto.
         #[arg(long, default_value = "flex")]
         device: String,
         /// Write the report as JSON here.
@@ -62,30 +63,42 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Measure SAC updates of the `small` navigation preset (images pooled to 16×16, LSTM
-    /// 128) on crops sampled, ahead on a thread, from the store of run directory `--dir`.
-    /// Prints JSON: ms per update, updates/s, sampled steps/s and the fraction of wall time
-    /// spent waiting for batches.
+    /// Measure SAC updates of a navigation preset on crops sampled, ahead on a thread, from
+    /// the store of run directory `--dir`. The network is the one `[learner]` of the config
+    /// describes (the run directory's `config.toml`, or `--config`), with the flags below
+    /// overriding it. Prints JSON: ms per update, updates/s, sampled steps/s and the fraction
+    /// of wall time spent waiting for batches.
     Bench {
-        /// Run directory whose store is sampled (frames with RGB, depth, mask and LiDAR).
+        /// Run directory whose store is sampled.
         #[arg(long)]
         dir: PathBuf,
-        /// Crops per batch.
-        #[arg(long, default_value_t = 32)]
-        batch: usize,
-        /// Steps per crop.
-        #[arg(long, default_value_t = 20)]
-        crop_len: usize,
+        /// Config file (TOML); default: the run directory's `config.toml` if there is one,
+        /// else the defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Network preset: small or paper (default: `learner.preset`).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Observations the policy reads (the paper's ablations drop some): rgb, depth, mask
+        /// (Det), lidar; the previous action, bump bit and goal are always read (default:
+        /// `learner.modalities`).
+        #[arg(long, value_delimiter = ',')]
+        modalities: Option<Vec<String>>,
+        /// Warm-up steps before each crop's trained steps (default: `learner.burn_in`).
+        #[arg(long)]
+        burn_in: Option<u32>,
+        /// Crops per batch (default: `sampler.batch`).
+        #[arg(long)]
+        batch: Option<u32>,
+        /// Trained steps per crop (default: `sampler.crop_len`).
+        #[arg(long)]
+        crop_len: Option<u32>,
         /// Timed updates (after two untimed ones).
         #[arg(long, default_value_t = 8)]
         updates: usize,
-        /// Observations the policy reads (the paper's ablations drop some): rgb, depth, mask
-        /// (Det), lidar; the previous action, bump bit and goal are always read.
-        #[arg(long, default_value = "rgb,depth,mask,lidar", value_delimiter = ',')]
-        modalities: Vec<String>,
-        /// Device: flex (burn's CPU backend).
-        #[arg(long, default_value = "flex")]
-        device: String,
+        /// Device (default: `learner.device`).
+        #[arg(long)]
+        device: Option<String>,
     },
 }
 
@@ -94,12 +107,37 @@ fn main() -> anyhow::Result<()> {
         Command::Run(args) => sacnav_learner_run::run(args),
         Command::Bench {
             dir,
+            config,
+            preset,
+            modalities,
+            burn_in,
             batch,
             crop_len,
             updates,
-            modalities,
             device,
-        } => bench(&dir, batch, crop_len, updates, &modalities, &device),
+        } => {
+            let path = config.or_else(|| Some(dir.join("config.toml")).filter(|p| p.is_file()));
+            let mut raw = Config::load(path.as_deref())?.raw;
+            if let Some(p) = preset {
+                raw.learner.preset = p;
+            }
+            if let Some(m) = modalities {
+                raw.learner.modalities = m.into_iter().filter(|m| !m.is_empty()).collect();
+            }
+            if let Some(b) = burn_in {
+                raw.learner.burn_in = b;
+            }
+            if let Some(d) = device {
+                raw.learner.device = d;
+            }
+            if let Some(b) = batch {
+                raw.sampler.batch = b;
+            }
+            if let Some(c) = crop_len {
+                raw.sampler.crop_len = c;
+            }
+            bench(&dir, &Config::from_raw(raw)?, updates)
+        }
         Command::Pendulum {
             steps,
             learning_starts,
@@ -116,8 +154,9 @@ fn main() -> anyhow::Result<()> {
             if hidden.is_empty() || hidden.contains(&0) {
                 bail!("--hidden needs positive widths, got {hidden:?}");
             }
-            let dev = select_device(&device)?;
-            eprintln!("learner: networks on {device} ({dev:?})");
+            let chosen = choose_device(&device)?;
+            eprintln!("learner: networks on {chosen}");
+            let dev = chosen.device;
             let tmp;
             let dir = match dir {
                 Some(d) => {
@@ -170,50 +209,31 @@ fn main() -> anyhow::Result<()> {
     }
 }
 
-/// Times SAC updates of the `small` navigation preset on crops from `dir`'s store.
-fn bench(
-    dir: &std::path::Path,
-    batch: usize,
-    crop_len: usize,
-    updates: usize,
-    modalities: &[String],
-    device: &str,
-) -> anyhow::Result<()> {
-    if batch == 0 || crop_len < 2 || updates == 0 {
-        bail!("--batch and --updates must be positive and --crop-len at least 2");
+/// Times SAC updates of `config`'s navigation network on crops from `dir`'s store.
+fn bench(dir: &std::path::Path, config: &Config, updates: usize) -> anyhow::Result<()> {
+    if updates == 0 {
+        bail!("--updates must be positive");
     }
-    let dev = select_device(device)?;
-    eprintln!("learner: networks on {device} ({dev:?})");
-    let sampler = CropSampler::open(dir, None, 1)
+    let lc = &config.learner;
+    let chosen = choose_device(&lc.device)?;
+    eprintln!("learner: networks on {chosen}");
+    let dev = chosen.device.clone();
+    let sampler = CropSampler::open(dir, Some(&config.layout), 1)
         .with_context(|| format!("opening the store of {}", dir.display()))?;
     let layout = sampler.layout().clone();
-    let mut input = NavInputConfig {
-        rgb: false,
-        depth: false,
-        mask: false,
-        lidar: false,
-        ..NavInputConfig::default()
-    };
-    for m in modalities {
-        match m.as_str() {
-            "rgb" => input.rgb = true,
-            "depth" => input.depth = true,
-            "mask" | "det" => input.mask = true,
-            "lidar" => input.lidar = true,
-            "" => {}
-            other => bail!("--modalities: unknown modality '{other}' (rgb, depth, mask, lidar)"),
-        }
-    }
     let (w, h) = layout.image_size();
-    if w != h {
+    if lc.preset == NetPreset::Small && w != h {
         bail!("the small preset needs square images, the layout has {w}x{h}");
     }
-    let encoder = NavEncoderConfig::small(input.clone(), w);
-    let sac_config = SacConfig {
-        hidden: vec![128],
-        ..SacConfig::default()
-    };
-    let mut sac = Sac::new(sac_config, 2, &dev, 1, |d, _| encoder.init(d));
+    let spec = NavNetSpec::from_config(config);
+    let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
+    let mut sac = spec.sac(&dev, lc.seed);
+    eprintln!(
+        "learner: preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
+        lc.preset.name(),
+        sac.num_params(),
+        spec.burn_in
+    );
     let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
     let warmup = 2;
     let mut times = Vec::new();
@@ -229,11 +249,10 @@ fn bench(
         let t = std::time::Instant::now();
         let crops = prefetch.next_batch()?;
         let t_input = std::time::Instant::now();
-        let obs = NavInput::from_crops(&crops, &layout, &input, sac.device())?;
+        let transitions = spec.transitions(&crops, &layout, sac.device())?;
         if i >= warmup {
             input_ms.push(t_input.elapsed().as_secs_f64() * 1e3);
         }
-        let transitions = Transitions::with_input(&crops, &input.act_scale, obs, sac.device())?;
         prefetch.recycle(crops);
         last = Some(sac.update(&transitions));
         if i >= warmup {
@@ -245,10 +264,13 @@ fn bench(
     times.sort_by(f64::total_cmp);
     input_ms.sort_by(f64::total_cmp);
     let report = serde_json::json!({
-        "preset": "small",
-        "device": device,
+        "preset": lc.preset.name(),
+        "device": chosen.backend,
+        "adapter": chosen.detail,
+        "parameters": sac.num_params(),
         "batch": batch,
         "crop_len": crop_len,
+        "burn_in": spec.burn_in,
         "updates": updates,
         "ms_per_update": times[times.len() / 2],
         "ms_inputs_per_update": input_ms[input_ms.len() / 2],

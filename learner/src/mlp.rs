@@ -1,10 +1,11 @@
 //! A multi-layer perceptron: linear layers with ReLU between them.
 
-use burn::module::{Module, Param};
+use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::relu;
-use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::SplitMix64;
+use burn::tensor::{Device, Tensor};
+
+use crate::seeded_init::reseed;
 
 /// Sizes of an [`Mlp`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -56,31 +57,7 @@ impl MlpConfig {
     /// and biases), so the same seed gives the same network whatever else uses the device's
     /// generator.
     pub fn init_seeded(&self, device: &Device, seed: u64) -> Mlp {
-        let mut rng = SplitMix64::new(seed);
-        let layers = self
-            .sizes()
-            .windows(2)
-            .map(|w| {
-                let (fan_in, fan_out) = (w[0], w[1]);
-                let k = 1.0 / (fan_in.max(1) as f32).sqrt();
-                let mut uniform = |n: usize| -> Vec<f32> {
-                    (0..n).map(|_| (rng.unit_f32() * 2.0 - 1.0) * k).collect()
-                };
-                let weight = uniform(fan_in * fan_out);
-                let bias = uniform(fan_out);
-                let mut layer = LinearConfig::new(fan_in, fan_out).init(device);
-                layer.weight = Param::from_tensor(Tensor::from_data(
-                    TensorData::new(weight, [fan_in, fan_out]),
-                    device,
-                ));
-                layer.bias = Some(Param::from_tensor(Tensor::from_data(
-                    TensorData::new(bias, [fan_out]),
-                    device,
-                )));
-                layer
-            })
-            .collect();
-        Mlp { layers }
+        reseed(self.init(device), seed)
     }
 }
 

@@ -10,6 +10,8 @@ use sacnav_shared::{LIDAR_RAYS, NUM_GOAL_CLASSES};
 use crate::encoder::Encoder;
 use crate::mlp::{Mlp, MlpConfig};
 use crate::nav_input::{NavInput, NavInputConfig};
+use crate::resnet::{ResNet, ResNetConfig};
+use crate::seeded_init::reseed;
 
 /// One convolution: output channels, kernel, stride (no padding).
 pub type ConvSpec = (usize, usize, usize);
@@ -21,8 +23,8 @@ pub struct NavEncoderConfig {
     pub input: NavInputConfig,
     /// Image side in pixels before pooling (the frame layout's).
     pub image_side: usize,
-    /// Image convolutions (ReLU after each), then a linear layer to the embedding.
-    pub image_convs: Vec<ConvSpec>,
+    /// The image trunk.
+    pub image: ImageTrunk,
     /// LiDAR 1-D convolutions (ReLU after each), then a linear layer to the embedding.
     pub lidar_convs: Vec<ConvSpec>,
     /// Width of every embedding, and of the MLPs of the previous action, the bump bit and
@@ -39,32 +41,60 @@ impl NavEncoderConfig {
         Self {
             input,
             image_side,
-            image_convs: vec![(16, 3, 2), (32, 3, 1)],
+            image: ImageTrunk::Convs(vec![(16, 3, 2), (32, 3, 1)]),
             lidar_convs: vec![(8, 5, 3), (16, 3, 2), (16, 3, 2)],
             embed: 128,
             lstm: 128,
         }
     }
 
-    /// The encoder, initialised on `device`.
+    /// The `paper` preset for GPUs: images (not pooled unless `input` says so) through a
+    /// ResNet-50 with channel counts divided by 4, LiDAR through three 1-D convolutions and a
+    /// linear layer, embeddings of 128, LSTM of 512.
+    pub fn paper(input: NavInputConfig, image_side: usize) -> Self {
+        Self {
+            input,
+            image_side,
+            image: ImageTrunk::ResNet50 { divisor: 4 },
+            lidar_convs: vec![(32, 5, 2), (64, 3, 2), (64, 3, 2)],
+            embed: 128,
+            lstm: 512,
+        }
+    }
+
+    /// The encoder, initialised on `device` from `seed` alone ([`reseed`]): the same seed
+    /// gives the same weights whatever else draws from burn's generator.
+    pub fn init_seeded(&self, device: &Device, seed: u64) -> NavEncoder {
+        reseed(self.init(device), seed)
+    }
+
+    /// The encoder, initialised on `device` by burn's generator.
     pub fn init(&self, device: &Device) -> NavEncoder {
         let e = self.embed;
         let image = (self.input.channels() > 0).then(|| {
-            let mut side = self.image_side / self.input.image_scale.max(1);
-            let mut channels = self.input.channels();
-            let mut convs = Vec::new();
-            for &(out, k, s) in &self.image_convs {
-                convs.push(
-                    Conv2dConfig::new([channels, out], [k, k])
-                        .with_stride([s, s])
-                        .init(device),
-                );
-                side = (side.saturating_sub(k)) / s + 1;
-                channels = out;
-            }
-            ImageNet {
-                convs,
-                fc: LinearConfig::new(channels * side * side, e).init(device),
+            let channels = self.input.channels();
+            match &self.image {
+                ImageTrunk::Convs(specs) => {
+                    let mut side = self.image_side / self.input.image_scale.max(1);
+                    let mut channels = channels;
+                    let mut convs = Vec::new();
+                    for &(out, k, s) in specs {
+                        convs.push(
+                            Conv2dConfig::new([channels, out], [k, k])
+                                .with_stride([s, s])
+                                .init(device),
+                        );
+                        side = (side.saturating_sub(k)) / s + 1;
+                        channels = out;
+                    }
+                    ImageNet::Convs(ConvNet {
+                        convs,
+                        fc: LinearConfig::new(channels * side * side, e).init(device),
+                    })
+                }
+                ImageTrunk::ResNet50 { divisor } => {
+                    ImageNet::ResNet(ResNetConfig::resnet50(channels, *divisor, e).init(device))
+                }
             }
         });
         let lidar = self.input.lidar.then(|| {
@@ -98,14 +128,47 @@ impl NavEncoderConfig {
     }
 }
 
+/// The image trunk of a [`NavEncoderConfig`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ImageTrunk {
+    /// Convolutions without padding (ReLU after each), then a linear layer to the embedding.
+    Convs(Vec<ConvSpec>),
+    /// ResNet-50 with its channel counts divided by `divisor` ([`ResNetConfig::resnet50`]).
+    ResNet50 {
+        /// Channel divisor (the paper's is 4).
+        divisor: usize,
+    },
+}
+
+/// The image embedder.
+// burn's modules cannot be boxed; one embedder exists per encoder, so the size gap is moot.
+#[allow(clippy::large_enum_variant)]
+#[derive(Module, Debug)]
+pub enum ImageNet {
+    /// A few convolutions.
+    Convs(ConvNet),
+    /// A residual network.
+    ResNet(ResNet),
+}
+
+impl ImageNet {
+    /// `[N, C, H, W]` → `[N, embed]`.
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
+        match self {
+            Self::Convs(net) => net.forward(x),
+            Self::ResNet(net) => net.forward(x),
+        }
+    }
+}
+
 /// Image convolutions and a linear layer.
 #[derive(Module, Debug)]
-pub struct ImageNet {
+pub struct ConvNet {
     convs: Vec<Conv2d>,
     fc: Linear,
 }
 
-impl ImageNet {
+impl ConvNet {
     /// `[N, C, H, W]` → `[N, embed]`.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
         let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
@@ -181,8 +244,21 @@ impl Encoder for NavEncoder {
         self.features
     }
 
-    /// `B × T` steps → `[B·T, lstm]`, each crop from a zero state.
+    /// `B × T` steps → `[B·T, lstm]`, each crop from a zero state. With a burn-in of `n`
+    /// steps, the first `n` of each crop run detached: their features and the state after
+    /// them carry no gradient, so the LSTM learns only from the steps after them.
     fn forward(&self, input: &NavInput) -> Tensor<2> {
-        self.forward_with_state(input, None).0
+        let n = input.burn_in;
+        if n == 0 {
+            return self.forward_with_state(input, None).0;
+        }
+        let e = self.embed(input);
+        let [rows, d] = e.dims();
+        let (b, t) = (input.batch, input.crop_len);
+        let e = e.reshape([b, t, d]);
+        let (warm, state) = self.lstm.forward(e.clone().narrow(1, 0, n).detach(), None);
+        let state = LstmState::new(state.cell.detach(), state.hidden.detach());
+        let (rest, _) = self.lstm.forward(e.narrow(1, n, t - n), Some(state));
+        Tensor::cat(vec![warm.detach(), rest], 1).reshape([rows, self.features])
     }
 }

@@ -84,6 +84,9 @@ pub struct NavInput {
     pub batch: usize,
     /// Steps per crop, `T`.
     pub crop_len: usize,
+    /// The first steps of each crop that only warm up the LSTM state (see
+    /// [`NavInput::with_burn_in`]).
+    pub burn_in: usize,
 }
 
 impl EncoderInput for NavInput {
@@ -96,6 +99,7 @@ impl EncoderInput for NavInput {
             goal: self.goal.clone().inner(),
             batch: self.batch,
             crop_len: self.crop_len,
+            burn_in: self.burn_in,
         }
     }
 }
@@ -172,7 +176,15 @@ impl NavInput {
             goal: Tensor::from_data(TensorData::new(goal, [n, classes]), device),
             batch: b,
             crop_len: t,
+            burn_in: 0,
         })
+    }
+
+    /// The same, the first `steps` of each crop (fewer than `T`) only warming up the encoder's
+    /// recurrent state: no gradient reaches or leaves them.
+    pub fn with_burn_in(mut self, steps: usize) -> Self {
+        self.burn_in = steps.min(self.crop_len.saturating_sub(1));
+        self
     }
 }
 

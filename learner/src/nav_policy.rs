@@ -8,9 +8,10 @@ use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use sacnav_replay::CropBatch;
 use sacnav_shared::{Config, FrameHeader, SplitMix64};
 
-use crate::gaussian_actor::{GaussianActorConfig, standard_normals};
-use crate::nav_encoder::{NavEncoder, NavEncoderConfig};
+use crate::gaussian_actor::standard_normals;
+use crate::nav_encoder::NavEncoder;
 use crate::nav_input::{NavInput, NavInputConfig, NavInputError};
+use crate::nav_net_spec::NavNetSpec;
 use crate::sac::SacActor;
 
 /// Why a policy blob or an observation was refused.
@@ -22,66 +23,6 @@ pub enum NavPolicyError {
     /// The observation cannot be read.
     #[error(transparent)]
     Input(#[from] NavInputError),
-}
-
-/// What the network of a run looks like, from its config: the encoder, the action size and the
-/// head widths. The learner and the collectors build the same one.
-#[derive(Debug, Clone)]
-pub struct NavNetSpec {
-    /// The encoder.
-    pub encoder: NavEncoderConfig,
-    /// Hidden widths of the heads.
-    pub hidden: Vec<usize>,
-}
-
-impl NavNetSpec {
-    /// The network of `config`'s `[learner]` table (the `small` preset).
-    pub fn from_config(config: &Config) -> Self {
-        let lc = &config.learner;
-        let input = NavInputConfig {
-            rgb: lc.rgb,
-            depth: lc.depth,
-            mask: lc.mask,
-            lidar: lc.lidar,
-            image_scale: lc.image_scale,
-            lidar_range: config.sim.lidar_range,
-            act_scale: [config.sim.max_linear, config.sim.max_angular],
-            ..NavInputConfig::default()
-        };
-        let (w, _) = config.layout.image_size();
-        Self {
-            encoder: NavEncoderConfig::small(input, w),
-            hidden: vec![128],
-        }
-    }
-
-    /// A hash of everything that shapes the network and its inputs: a blob is used only by
-    /// networks of the same hash.
-    pub fn hash(&self, config: &Config) -> u64 {
-        let e = &self.encoder;
-        let text = format!(
-            "small layout={:016x} in={:?} convs={:?} lidar={:?} embed={} lstm={} hidden={:?}",
-            config.layout.hash(),
-            e.input,
-            e.image_convs,
-            e.lidar_convs,
-            e.embed,
-            e.lstm,
-            self.hidden
-        );
-        xxhash_rust::xxh3::xxh3_64(text.as_bytes())
-    }
-
-    /// A freshly initialised actor (encoder and head) on `device`.
-    pub fn actor(&self, device: &Device) -> SacActor<NavEncoder> {
-        let enc = self.encoder.init(device);
-        let head = GaussianActorConfig {
-            hidden: self.hidden.clone(),
-            ..GaussianActorConfig::new(self.encoder.lstm, 2)
-        }
-        .init(device);
-        SacActor { enc, head }
-    }
 }
 
 /// The bytes of an actor's weights (a burn record), for publishing.

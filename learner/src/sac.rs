@@ -204,6 +204,12 @@ impl<E: Encoder> Sac<E> {
         self.updates
     }
 
+    /// Trained parameters: the encoder, the critic heads and the actor head (the target copy
+    /// not counted).
+    pub fn num_params(&self) -> usize {
+        self.critic.num_params() + self.actor.num_params()
+    }
+
     /// The current entropy temperature α.
     pub fn alpha(&self) -> f32 {
         self.temperature.log_alpha.val().exp().into_scalar::<f32>()

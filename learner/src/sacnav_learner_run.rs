@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use sacnav_learner::{
-    CropBatch, CropPrefetcher, CropSampler, NavEncoder, NavInput, NavNetSpec, Sac, SacConfig,
-    SacStats, Transitions, WeightsPublisher, latest_checkpoint, policy_to_bytes, remove_incomplete,
-    select_device, write_checkpoint,
+    CropBatch, CropPrefetcher, CropSampler, NavEncoder, NavNetSpec, Sac, SacStats,
+    WeightsPublisher, choose_device, latest_checkpoint, policy_to_bytes, remove_incomplete,
+    write_checkpoint,
 };
-use sacnav_shared::{Config, RunIpc};
+use sacnav_shared::{Config, NetPreset, RunIpc};
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
@@ -51,8 +51,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     });
     let config = Config::load(config_path.as_deref())?;
     let lc = &config.learner;
-    let device = select_device(&lc.device)?;
-    eprintln!("learner: networks on {} ({device:?})", lc.device);
+    let chosen = choose_device(&lc.device)?;
+    eprintln!("learner: networks on {chosen}");
+    let device = chosen.device.clone();
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
@@ -92,20 +93,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let layout = config.layout.clone();
     let (w, h) = layout.image_size();
-    if (lc.rgb || lc.depth || lc.mask) && w != h {
+    if lc.preset == NetPreset::Small && (lc.rgb || lc.depth || lc.mask) && w != h {
         bail!("the small preset needs square images, the layout has {w}x{h}");
     }
     let spec = NavNetSpec::from_config(&config);
-    let input = spec.encoder.input.clone();
-    let encoder = spec.encoder.clone();
-    let sac_config = SacConfig {
-        hidden: spec.hidden.clone(),
-        ..SacConfig::default()
-    };
     let run_ipc = RunIpc::for_dir(&args.dir)?;
     let mut weights = WeightsPublisher::connect(&run_ipc, spec.hash(&config))?;
-    let mut sac: Sac<NavEncoder> =
-        Sac::new(sac_config, 2, &device, lc.seed, |d, _| encoder.init(d));
+    let mut sac: Sac<NavEncoder> = spec.sac(&device, lc.seed);
+    eprintln!(
+        "learner: preset {} ({} parameters), crops of {} steps ({} burn-in)",
+        lc.preset.name(),
+        sac.num_params(),
+        spec.crop_len(&config),
+        spec.burn_in
+    );
     let dir = learner_dir(&args.dir);
     let checkpoints = dir.join("checkpoints");
     let mut sampled_steps = 0u64;
@@ -144,10 +145,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .open(&metrics_path)
         .with_context(|| format!("opening {}", metrics_path.display()))?;
 
-    let (batch, crop_len) = (
-        config.sampler.batch as usize,
-        config.sampler.crop_len.max(2) as usize,
-    );
+    let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(&config));
+    // Sampled steps count every step of a crop, burn-in included.
     let steps_per_update = (batch * crop_len) as u64;
     let inserted_at_start = sampler.counters().committed_frames;
     let counters = {
@@ -181,8 +180,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             continue;
         }
         let crops = prefetch.next_batch()?;
-        let obs = NavInput::from_crops(&crops, &layout, &input, sac.device())?;
-        let transitions = Transitions::with_input(&crops, &input.act_scale, obs, sac.device())?;
+        let transitions = spec.transitions(&crops, &layout, sac.device())?;
         prefetch.recycle(crops);
         last = sac.update(&transitions);
         sampled_steps += steps_per_update;

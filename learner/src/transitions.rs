@@ -16,9 +16,17 @@ pub enum TransitionError {
     /// The action scale does not fit the header's two action components.
     #[error("action scale {0:?}: give 1 or 2 positive, finite limits")]
     BadScale(Vec<f32>),
-    /// A crop of one step holds no transition.
-    #[error("crops of {0} step(s) hold no transition: sampler.crop_len must be at least 2")]
-    CropTooShort(usize),
+    /// A crop holds no transition after its burn-in.
+    #[error(
+        "crops of {steps} step(s) with a burn-in of {burn_in} hold no transition: \
+         sampler.crop_len must be at least 2"
+    )]
+    CropTooShort {
+        /// Steps per crop.
+        steps: usize,
+        /// Warm-up steps.
+        burn_in: usize,
+    },
 }
 
 /// `N = B × T` transitions on a device: step `t` of crop `b` is row `b·T + t`; the next
@@ -67,6 +75,18 @@ impl<I> Transitions<I> {
         input: I,
         device: &Device,
     ) -> Result<Self, TransitionError> {
+        Self::with_burn_in(crops, act_scale, input, device, 0)
+    }
+
+    /// The same, the first `burn_in` steps of each crop weighted 0: they only warm up a
+    /// recurrent encoder (which must be told so, e.g. [`crate::NavInput::with_burn_in`]).
+    pub fn with_burn_in(
+        crops: &CropBatch,
+        act_scale: &[f32],
+        input: I,
+        device: &Device,
+        burn_in: usize,
+    ) -> Result<Self, TransitionError> {
         if act_scale.is_empty()
             || act_scale.len() > 2
             || act_scale.iter().any(|s| !s.is_finite() || *s <= 0.0)
@@ -74,8 +94,8 @@ impl<I> Transitions<I> {
             return Err(TransitionError::BadScale(act_scale.to_vec()));
         }
         let (b, t) = (crops.batch(), crops.crop_len());
-        if t < 2 {
-            return Err(TransitionError::CropTooShort(t));
+        if t < burn_in + 2 {
+            return Err(TransitionError::CropTooShort { steps: t, burn_in });
         }
         let n = b * t;
         let a = act_scale.len();
@@ -94,7 +114,8 @@ impl<I> Transitions<I> {
             let truncated = h.flags & FrameFlags::TRUNCATED != 0;
             let has_next = (i % t) + 1 < t && crops.valid[i + 1] == 1;
             not_done.push(if terminal { 0.0 } else { 1.0 });
-            weight.push(if real && !truncated && (terminal || has_next) {
+            let trained = i % t >= burn_in;
+            weight.push(if trained && real && !truncated && (terminal || has_next) {
                 1.0
             } else {
                 0.0

@@ -4,10 +4,10 @@
 
 use burn::tensor::Tensor;
 use sacnav_learner::{
-    CropBatch, Encoder, NavEncoderConfig, NavInput, NavInputConfig, NavInputError, Sac, SacConfig,
-    Transitions, select_device,
+    CropBatch, Encoder, EncoderInput, NavEncoderConfig, NavInput, NavInputConfig, NavInputError,
+    NavNetSpec, ResNetConfig, Sac, SacConfig, Transitions, select_device,
 };
-use sacnav_shared::{Config, FrameFlags};
+use sacnav_shared::{Config, FrameFlags, NetPreset};
 
 fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().unwrap()
@@ -123,7 +123,7 @@ fn a_navigation_update_gives_finite_losses_and_changes_the_policy() {
         hidden: vec![32],
         ..SacConfig::default()
     };
-    let mut sac = Sac::new(sac_config, 2, &device, 5, |d, _| cfg.init(d));
+    let mut sac = Sac::new(sac_config, 2, &device, 5, |d, s| cfg.init_seeded(d, s));
     let obs = NavInput::from_crops(&c, &config.layout, &cfg.input, sac.device()).unwrap();
     let batch = Transitions::with_input(&c, &cfg.input.act_scale, obs, sac.device()).unwrap();
     let inner = sac.device().clone().inner();
@@ -145,4 +145,138 @@ fn a_navigation_update_gives_finite_losses_and_changes_the_policy() {
     }
     assert_ne!(before, values(sac.policy().mode(&probe)));
     assert_eq!(sac.updates(), 3);
+}
+
+/// Two learners with the same seed, built and trained at the same time on two threads (so
+/// burn's shared generator is drawn from in an interleaved order), make bit-identical updates;
+/// another seed gives other weights.
+#[test]
+fn navigation_learners_with_one_seed_agree_bit_for_bit_even_when_built_concurrently() {
+    let run = |seed: u64| {
+        std::thread::spawn(move || {
+            let (config, c) = crops(2, 4);
+            let device = select_device("flex").unwrap();
+            let cfg = NavEncoderConfig::small(NavInputConfig::default(), 64);
+            let sac_config = SacConfig {
+                hidden: vec![16],
+                ..SacConfig::default()
+            };
+            let mut sac = Sac::new(sac_config, 2, &device, seed, |d, s| cfg.init_seeded(d, s));
+            let obs = NavInput::from_crops(&c, &config.layout, &cfg.input, sac.device()).unwrap();
+            let batch =
+                Transitions::with_input(&c, &cfg.input.act_scale, obs, sac.device()).unwrap();
+            let mut losses = Vec::new();
+            for _ in 0..2 {
+                let s = sac.update(&batch);
+                losses.extend([s.critic_loss, s.actor_loss, s.alpha_loss].map(f32::to_bits));
+            }
+            let inner = sac.device().clone().inner();
+            let probe = NavInput::from_crops(&c, &config.layout, &cfg.input, &inner).unwrap();
+            let mode: Vec<u32> = values(sac.policy().mode(&probe))
+                .into_iter()
+                .map(f32::to_bits)
+                .collect();
+            (losses, mode)
+        })
+    };
+    let (a, b, other) = (run(11), run(11), run(12));
+    let (a, b, other) = (a.join().unwrap(), b.join().unwrap(), other.join().unwrap());
+    assert_eq!(a, b);
+    assert_ne!(a.1, other.1);
+}
+
+/// The `paper` preset: a ResNet-50 with channels ÷ 4 on full-resolution images (stage outputs
+/// 64…512, about 1.5 M parameters in the trunk), LSTM 512; one SAC update runs and changes the
+/// policy.
+#[test]
+fn the_paper_preset_is_a_quarter_width_resnet50_with_an_lstm_of_512() {
+    let resnet = ResNetConfig::resnet50(5, 4, 128);
+    assert_eq!(
+        (resnet.stem, resnet.widths.clone()),
+        (16, vec![16, 32, 64, 128])
+    );
+    assert_eq!(resnet.blocks, vec![3, 4, 6, 3]);
+    let device = select_device("flex").unwrap();
+    use burn::module::Module;
+    let trunk = resnet.init(&device);
+    let params = trunk.num_params();
+    assert!(
+        (1_000_000..2_000_000).contains(&params),
+        "{params} parameters"
+    );
+    let x = Tensor::<4>::zeros([3, 5, 64, 64], &device);
+    assert_eq!(trunk.forward(x).dims(), [3, 128]);
+
+    let config = Config::from_toml("[learner]\npreset = \"paper\"\n", "t").unwrap();
+    let spec = NavNetSpec::from_config(&config);
+    assert_eq!(spec.preset, NetPreset::Paper);
+    assert_eq!(
+        (spec.encoder.lstm, spec.encoder.input.image_scale),
+        (512, 1)
+    );
+    assert_ne!(
+        spec.hash(&config),
+        NavNetSpec::from_config(&Config::load(None).unwrap()).hash(&config)
+    );
+    let (layout_config, c) = crops(2, 3);
+    let mut sac = spec.sac(&device, 3);
+    let batch = spec
+        .transitions(&c, &layout_config.layout, sac.device())
+        .unwrap();
+    let inner = sac.device().clone().inner();
+    let probe = NavInput::from_crops(&c, &config.layout, &spec.encoder.input, &inner).unwrap();
+    let before = values(sac.policy().mode(&probe));
+    let s = sac.update(&batch);
+    assert!(
+        s.critic_loss.is_finite() && s.actor_loss.is_finite(),
+        "{s:?}"
+    );
+    assert_ne!(before, values(sac.policy().mode(&probe)));
+}
+
+/// With a burn-in of `n`, the features are the same values as without (the state is carried
+/// through the warm-up steps), but no gradient reaches the warm-up steps' observations and
+/// their transitions weigh nothing.
+#[test]
+fn burn_in_steps_warm_up_the_state_without_gradients_or_loss() {
+    let (config, c) = crops(2, 6);
+    let device = select_device("flex").unwrap().autodiff();
+    let cfg = NavEncoderConfig::small(NavInputConfig::default(), 64);
+    let encoder = cfg.init_seeded(&device, 4);
+    let plain = NavInput::from_crops(&c, &config.layout, &cfg.input, &device).unwrap();
+    let warm = plain.clone().with_burn_in(2);
+    let bits = |t: Tensor<2>| values(t).into_iter().map(f32::to_bits).collect::<Vec<_>>();
+    assert_eq!(
+        bits(encoder.forward(&plain.inner())),
+        bits(encoder.forward(&warm.inner()))
+    );
+
+    let lidar = warm.lidar.clone().unwrap().require_grad();
+    let input = NavInput {
+        lidar: Some(lidar.clone()),
+        ..warm
+    };
+    let grads = encoder.forward(&input).sum().backward();
+    let g = values(lidar.grad(&grads).unwrap());
+    let per_row = 3 * 222;
+    for row in 0..12 {
+        let norm: f32 = g[row * per_row..(row + 1) * per_row]
+            .iter()
+            .map(|v| v.abs())
+            .sum();
+        if row % 6 < 2 {
+            assert_eq!(norm, 0.0, "row {row} is a warm-up step");
+        } else {
+            assert!(norm > 0.0, "row {row} is trained");
+        }
+    }
+
+    let plain_w = Transitions::with_input(&c, &cfg.input.act_scale, (), &device).unwrap();
+    let warm_w = Transitions::with_burn_in(&c, &cfg.input.act_scale, (), &device, 2).unwrap();
+    let (pw, ww) = (values(plain_w.weight), values(warm_w.weight));
+    for row in 0..12 {
+        let expected = if row % 6 < 2 { 0.0 } else { pw[row] };
+        assert_eq!(ww[row], expected, "row {row}");
+    }
+    assert!(Transitions::with_burn_in(&c, &cfg.input.act_scale, (), &device, 5).is_err());
 }

@@ -350,6 +350,16 @@ impl Config {
                 format!("must be within 1..=replay.max_unroll ({})", r.max_unroll),
             ));
         }
+        if s.crop_len.saturating_add(raw.learner.burn_in) > r.max_unroll {
+            return Err(field_err(
+                "learner.burn_in",
+                raw.learner.burn_in,
+                format!(
+                    "sampler.crop_len ({}) + learner.burn_in must be within replay.max_unroll ({})",
+                    s.crop_len, r.max_unroll
+                ),
+            ));
+        }
         if s.batch == 0 || s.batch > 65_536 {
             return Err(field_err(
                 "sampler.batch",
@@ -410,6 +420,15 @@ mod tests {
         assert!(e.to_string().starts_with("replay.capacity_mib = 1"), "{e}");
         let e = Config::from_toml("[sampler]\ncrop_len = 0\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("sampler.crop_len"), "{e}");
+        let e = Config::from_toml("[learner]\nburn_in = 90\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("learner.burn_in"), "{e}");
+        let e = Config::from_toml("[learner]\npreset = \"huge\"\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("learner.preset"), "{e}");
+        let paper =
+            Config::from_toml("[learner]\npreset = \"paper\"\nburn_in = 40\n", "t").unwrap();
+        assert_eq!(paper.learner.preset, crate::NetPreset::Paper);
+        assert_eq!((paper.learner.image_scale, paper.learner.burn_in), (1, 40));
+        assert_eq!(Config::load(None).unwrap().learner.image_scale, 4);
         let e = Config::from_toml("[replay]\nbogus = 1\n", "t").unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
         let e = Config::from_toml("[home]\nextra_room_types = [\"garage\"]\n", "t").unwrap_err();

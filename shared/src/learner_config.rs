@@ -9,14 +9,21 @@ use crate::config::ConfigError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawLearnerConfig {
-    /// Device the networks train on (default "flex", burn's CPU backend).
+    /// Device the networks train on: "auto" (burn's wgpu backend where a GPU is present, else
+    /// "flex"), "wgpu" (the GPU backend, whatever adapter there is) or "flex" (burn's CPU
+    /// backend; "cpu" is the same). Default "auto".
     pub device: String,
-    /// Network preset (default "small": pooled images, a few convolutions, LSTM 128).
+    /// Network preset: "small" (pooled images, a few convolutions, LSTM 128; for CPUs) or
+    /// "paper" (ResNet-50 with channels ÷ 4, LSTM 512; for GPUs). Default "small".
     pub preset: String,
     /// Observations the policy reads, of rgb, depth, mask, lidar (default all four).
     pub modalities: Vec<String>,
-    /// Images are average-pooled by this factor first (default 4).
-    pub image_scale: u32,
+    /// Images are average-pooled by this factor first (default 4 for "small", 1 for "paper").
+    pub image_scale: Option<u32>,
+    /// Steps at the start of each crop that only warm up the LSTM state: no loss, no gradient
+    /// (default 0: every crop starts from a zero state). The sampler then cuts crops of
+    /// `sampler.crop_len + burn_in` steps.
+    pub burn_in: u32,
     /// Steps that must be stored before training starts (default 2000).
     pub min_stored_steps: u64,
     /// Most sampled steps per inserted step; training waits when it would exceed it
@@ -37,10 +44,11 @@ pub struct RawLearnerConfig {
 impl Default for RawLearnerConfig {
     fn default() -> Self {
         Self {
-            device: "flex".into(),
+            device: "auto".into(),
             preset: "small".into(),
             modalities: ["rgb", "depth", "mask", "lidar"].map(String::from).to_vec(),
-            image_scale: 4,
+            image_scale: None,
+            burn_in: 0,
             min_stored_steps: 2000,
             max_sample_ratio: 32.0,
             checkpoint_every: 500,
@@ -52,13 +60,41 @@ impl Default for RawLearnerConfig {
     }
 }
 
+/// The network presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetPreset {
+    /// Images pooled, two convolutions, LSTM 128: one update of 32 × 20 steps in well under a
+    /// second on two CPU cores.
+    Small,
+    /// The paper's: ResNet-50 with channel counts divided by 4, LSTM 512.
+    Paper,
+}
+
+impl NetPreset {
+    /// The name in the config file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Small => "small",
+            Self::Paper => "paper",
+        }
+    }
+
+    /// The image pooling factor used when `learner.image_scale` is not given.
+    pub fn default_image_scale(self) -> u32 {
+        match self {
+            Self::Small => 4,
+            Self::Paper => 1,
+        }
+    }
+}
+
 /// Checked `[learner]` values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnerConfig {
     /// Device name.
     pub device: String,
     /// Network preset.
-    pub preset: String,
+    pub preset: NetPreset,
     /// RGB is read.
     pub rgb: bool,
     /// Depth is read.
@@ -69,6 +105,8 @@ pub struct LearnerConfig {
     pub lidar: bool,
     /// Image pooling factor.
     pub image_scale: usize,
+    /// Warm-up steps at the start of each crop.
+    pub burn_in: usize,
     /// Steps stored before training.
     pub min_stored_steps: u64,
     /// Cap of sampled per inserted steps.
@@ -93,20 +131,24 @@ impl LearnerConfig {
             value,
             reason: reason.to_string(),
         };
-        if !matches!(r.device.as_str(), "flex" | "cpu") {
+        if !matches!(r.device.as_str(), "auto" | "flex" | "cpu" | "wgpu") {
             return Err(err(
                 "learner.device",
                 r.device.clone(),
-                "this build runs \"flex\" (burn's CPU backend)",
+                "must be \"auto\", \"flex\" (or \"cpu\") or \"wgpu\"",
             ));
         }
-        if r.preset != "small" {
-            return Err(err(
-                "learner.preset",
-                r.preset.clone(),
-                "the presets built are: \"small\"",
-            ));
-        }
+        let preset = match r.preset.as_str() {
+            "small" => NetPreset::Small,
+            "paper" => NetPreset::Paper,
+            other => {
+                return Err(err(
+                    "learner.preset",
+                    other.to_string(),
+                    "must be \"small\" or \"paper\"",
+                ));
+            }
+        };
         let (mut rgb, mut depth, mut mask, mut lidar) = (false, false, false, false);
         for m in &r.modalities {
             match m.as_str() {
@@ -123,10 +165,11 @@ impl LearnerConfig {
                 }
             }
         }
-        if r.image_scale == 0 || r.image_scale > 64 {
+        let image_scale = r.image_scale.unwrap_or(preset.default_image_scale());
+        if image_scale == 0 || image_scale > 64 {
             return Err(err(
                 "learner.image_scale",
-                r.image_scale.to_string(),
+                image_scale.to_string(),
                 "must be within 1..=64",
             ));
         }
@@ -149,12 +192,13 @@ impl LearnerConfig {
         }
         Ok(Self {
             device: r.device.clone(),
-            preset: r.preset.clone(),
+            preset,
             rgb,
             depth,
             mask,
             lidar,
-            image_scale: r.image_scale as usize,
+            image_scale: image_scale as usize,
+            burn_in: r.burn_in as usize,
             min_stored_steps: r.min_stored_steps,
             max_sample_ratio: r.max_sample_ratio,
             checkpoint_every: r.checkpoint_every,

@@ -45,7 +45,7 @@ pub use config::{
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
-pub use learner_config::{LearnerConfig, RawLearnerConfig};
+pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};

@@ -189,33 +189,43 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
     let s_cached = measure("sample-cached", cached_frames)?;
     let s_small = measure("sample-small", small_frames)?;
     let s_large = measure("sample-large", large_frames)?;
-    // SAC updates of the learner's `small` preset (B × T from the sampler config) on crops of
-    // a filled store, sampled ahead on a thread.
-    let learner = {
-        let dir = fill_store(&base.join("learner"), small_frames)?;
+    // SAC updates of the learner's presets (B × T from the sampler config) on crops of a
+    // filled store, sampled ahead on a thread: `small` (the CPU preset) and `paper` (the GPU
+    // preset; on a CPU only a couple of its updates are timed, for scale).
+    let learner_dir = fill_store(&base.join("learner"), small_frames)?;
+    let learner_bench = |preset: &str, updates: usize| -> anyhow::Result<Value> {
         let mut cmd = Process::new(bin("sacnav-learner"));
-        cmd.args(["bench", "--updates", "6", "--batch"])
+        cmd.args(["bench", "--preset", preset, "--device", "auto", "--updates"])
+            .arg(updates.to_string())
+            .arg("--batch")
             .arg(batch.to_string())
             .arg("--crop-len")
             .arg(crop_len.to_string())
             .arg("--dir")
-            .arg(&dir);
+            .arg(&learner_dir);
         let mut p = Proc::spawn("learner", &mut cmd)?;
         let (status, out) = p
-            .wait_timeout(Duration::from_secs(300))
+            .wait_timeout(Duration::from_secs(600))
             .context("learner bench hung")?;
-        let _ = Process::new(bin("sacnav-replay"))
-            .args(["clean", "--dir"])
-            .arg(&dir)
-            .status();
-        ensure!(status.success(), "learner bench failed: {out}");
+        ensure!(status.success(), "learner bench ({preset}) failed: {out}");
         let line = out
             .lines()
             .rev()
             .find(|l| l.starts_with('{'))
             .unwrap_or("{}");
-        serde_json::from_str::<Value>(line)?
+        Ok(serde_json::from_str::<Value>(line)?)
     };
+    let learner = learner_bench("small", 6);
+    let learner_paper = match learner {
+        Ok(_) => learner_bench("paper", 2),
+        Err(_) => Ok(Value::Null),
+    };
+    let _ = Process::new(bin("sacnav-replay"))
+        .args(["clean", "--dir"])
+        .arg(&learner_dir)
+        .status();
+    let (learner, learner_paper) = (learner?, learner_paper?);
+    eprintln!("learner, paper preset: {learner_paper}");
     eprintln!("learner: {learner}");
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     let sample = json!({
@@ -273,6 +283,16 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "learner_small_update_under_0_3_s": f(&learner, "ms_per_update") < 300.0,
         "learner_wait_under_5_percent": f(&learner, "wait_fraction") < 0.05,
     });
+    let mut targets = targets;
+    // The paper preset's goal is for a GPU: more experience steps consumed per second than
+    // the paper's 8 GPUs (1,134/s). On a CPU the figure is reported, not judged.
+    if learner_paper["device"]
+        .as_str()
+        .is_some_and(|d| d != "flex")
+    {
+        targets["learner_paper_over_1134_sampled_steps_per_s"] =
+            json!(f(&learner_paper, "sampled_steps_per_s") > 1134.0);
+    }
     let result = json!({
         "frame_bytes": frame_bytes,
         "layout": layout.describe(),
@@ -286,6 +306,7 @@ fn measure_all(args: &Args, base: &Path) -> anyhow::Result<()> {
         "home_generation": home,
         "sim": sim,
         "learner": learner,
+        "learner_paper": learner_paper,
         "render": render["render"],
         "collector": render["collector"],
         "ratios": ratios,
@@ -387,6 +408,14 @@ fn print_table(r: &Value) {
         f(&r["learner"]["updates_per_s"]),
         f(&r["learner"]["sampled_steps_per_s"]),
         100.0 * f(&r["learner"]["wait_fraction"]),
+    );
+    println!(
+        "learner, paper preset, B={} T={} on {}: {:.0} ms per SAC update, {:.0} sampled steps/s",
+        r["learner_paper"]["batch"],
+        r["learner_paper"]["crop_len"],
+        r["learner_paper"]["device"],
+        f(&r["learner_paper"]["ms_per_update"]),
+        f(&r["learner_paper"]["sampled_steps_per_s"]),
     );
     println!("ratios: {}", r["ratios"]);
     println!("targets met: {}", r["targets_met"]);
