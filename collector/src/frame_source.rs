@@ -4,20 +4,10 @@ use sacnav_shared::FrameHeader;
 
 use sacnav_learner::{NavNetSpec, NavPolicy};
 
+use crate::frame_policy::{FramePolicy, FramePolicyError};
 use crate::render::RenderError;
 use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
 use crate::weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};
-
-/// Why a simulated collector cannot act with the learner's weights.
-#[derive(Debug, thiserror::Error)]
-pub enum LearnedPolicyError {
-    /// The weights service cannot be joined.
-    #[error(transparent)]
-    Weights(#[from] WeightsSubscribeError),
-    /// The policy's thread cannot be started.
-    #[error("starting the policy thread: {0}")]
-    Thread(String),
-}
 
 /// Why a source cannot produce its next frame.
 #[derive(Debug, thiserror::Error)]
@@ -28,9 +18,9 @@ pub enum SourceError {
     /// The camera failed.
     #[error(transparent)]
     Render(#[from] RenderError),
-    /// The learned policy could not read the observation.
+    /// The learned policy could not start or read the observation.
     #[error(transparent)]
-    Policy(#[from] sacnav_learner::NavPolicyError),
+    Policy(#[from] FramePolicyError),
 }
 use crate::synthetic::SyntheticSource;
 
@@ -136,7 +126,7 @@ impl SimSource {
         mut self,
         run: &sacnav_shared::RunIpc,
         config: &sacnav_shared::Config,
-    ) -> Result<Self, LearnedPolicyError> {
+    ) -> Result<Self, WeightsSubscribeError> {
         let spec = NavNetSpec::from_config(config);
         let weights = WeightsSubscriber::connect(
             run,
@@ -148,13 +138,6 @@ impl SimSource {
             policy: None,
             spec,
             config: config.clone(),
-            header: bytemuck::Zeroable::zeroed(),
-            body: vec![0; config.layout.body_bytes() / 8],
-            pool: rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .thread_name(|_| "policy".into())
-                .build()
-                .map_err(|e| LearnedPolicyError::Thread(e.to_string()))?,
         });
         Ok(self)
     }
@@ -164,7 +147,7 @@ impl SimSource {
         self.learned
             .as_ref()
             .and_then(|l| l.policy.as_ref())
-            .map_or(0, NavPolicy::version)
+            .map_or(0, |p| p.policy().version())
     }
 
     /// The environment.
@@ -188,60 +171,53 @@ impl SimSource {
     }
 }
 
-/// The learned policy of a simulated collector: the weights it listens for, the network once
-/// weights arrived, and a scratch frame of the current observation for it to read.
+/// The learned policy of a simulated collector: the weights it listens for and the network,
+/// fed with frames, once weights arrived.
 struct Learned {
     weights: WeightsSubscriber,
-    policy: Option<NavPolicy>,
+    policy: Option<FramePolicy>,
     spec: NavNetSpec,
     config: sacnav_shared::Config,
-    header: FrameHeader,
-    body: Vec<u64>,
-    /// One thread for the network: a collector has one core, and burn's CPU backend would
-    /// otherwise spread every small operation over all of them, contending with the other
-    /// collectors and the learner.
-    pool: rayon::ThreadPool,
 }
 
 impl Learned {
     /// At an episode start: takes the newest weights, if new ones came, and clears the LSTM.
-    fn episode_start(&mut self, collector_id: u32, episode_id: u64) {
+    fn episode_start(&mut self, collector_id: u32, episode_id: u64) -> Result<(), SourceError> {
         if let Some((version, bytes)) = self.weights.newest() {
-            let policy = self.policy.get_or_insert_with(|| {
+            if self.policy.is_none() {
                 let device = burn::tensor::Device::flex();
-                NavPolicy::new(
+                let net = NavPolicy::new(
                     &self.spec,
                     &self.config,
                     &device,
                     episode_seed(collector_id, episode_id),
-                )
-            });
-            if let Err(e) = policy.load(&bytes, version) {
+                );
+                self.policy = Some(FramePolicy::new(net, &self.config.layout)?);
+            }
+            if let Some(p) = self.policy.as_mut()
+                && let Err(e) = p.policy_mut().load(&bytes, version)
+            {
                 eprintln!(
                     "collector {collector_id}: refusing policy weights version {version}: {e}"
                 );
             }
         }
         if let Some(p) = self.policy.as_mut() {
-            if p.version() == 0 {
+            if p.policy().version() == 0 {
                 self.policy = None;
             } else {
-                p.reset();
+                p.policy_mut().reset();
             }
         }
+        Ok(())
     }
 
     /// The learned action for the current observation, or `None` before any weights arrived.
     fn act(&mut self, env: &mut Env) -> Result<Option<[f32; 2]>, SourceError> {
-        let Some(policy) = self.policy.as_mut() else {
-            return Ok(None);
-        };
-        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut self.body);
-        if !env.observation_frame(&mut self.header, body)? {
-            return Ok(None);
+        match self.policy.as_mut() {
+            Some(policy) => Ok(policy.act(env)?),
+            None => Ok(None),
         }
-        let header = &self.header;
-        Ok(Some(self.pool.install(|| policy.act(header, body))?))
     }
 }
 
@@ -264,7 +240,7 @@ impl FrameSource for SimSource {
             self.env
                 .reset(episode_seed(self.collector_id, self.episode_id))?;
             if let Some(l) = self.learned.as_mut() {
-                l.episode_start(self.collector_id, self.episode_id);
+                l.episode_start(self.collector_id, self.episode_id)?;
             }
         }
         let learned = match self.learned.as_mut() {

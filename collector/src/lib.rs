@@ -23,6 +23,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod eval;
+mod frame_policy;
 mod frame_publisher;
 mod frame_source;
 pub mod home;
@@ -32,11 +33,10 @@ mod sim_batch;
 mod synthetic;
 mod weights_subscriber;
 
+pub use frame_policy::{FramePolicy, FramePolicyError};
 pub use frame_publisher::FrameSample;
 pub use frame_publisher::{FramePublisher, PublishError, PublishStats};
-pub use frame_source::{
-    FrameSource, LearnedPolicyError, PolicyKind, SimSource, SourceError, episode_seed,
-};
+pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
 pub use sim_batch::SimBatch;
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
 pub use weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};

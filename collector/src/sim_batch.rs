@@ -75,7 +75,7 @@ impl SimBatch {
         mut self,
         run: &sacnav_shared::RunIpc,
         config: &Config,
-    ) -> Result<Self, crate::LearnedPolicyError> {
+    ) -> Result<Self, crate::WeightsSubscribeError> {
         self.lanes = self
             .lanes
             .into_iter()

@@ -297,9 +297,7 @@ pub fn policy_seed(episode_seed: u64) -> u64 {
 /// observation with its mean action, its LSTM state carried through the episode.
 #[derive(Debug)]
 pub struct LearnedPolicy {
-    policy: sacnav_learner::NavPolicy,
-    header: sacnav_shared::FrameHeader,
-    body: Vec<u64>,
+    policy: crate::FramePolicy,
     failed: bool,
 }
 
@@ -309,16 +307,14 @@ impl LearnedPolicy {
         record: &[u8],
         config: &sacnav_shared::Config,
         seed: u64,
-    ) -> Result<Self, sacnav_learner::NavPolicyError> {
+    ) -> Result<Self, crate::FramePolicyError> {
         let spec = sacnav_learner::NavNetSpec::from_config(config);
         let device = burn::tensor::Device::flex();
         let mut policy = sacnav_learner::NavPolicy::new(&spec, config, &device, seed);
         policy.load(record, 1)?;
         policy.set_deterministic(true);
         Ok(Self {
-            policy,
-            header: bytemuck::Zeroable::zeroed(),
-            body: vec![0; config.layout.body_bytes() / 8],
+            policy: crate::FramePolicy::new(policy, &config.layout)?,
             failed: false,
         })
     }
@@ -326,25 +322,20 @@ impl LearnedPolicy {
 
 impl EvalPolicy for LearnedPolicy {
     fn begin(&mut self, _env: &mut Env) {
-        self.policy.reset();
+        self.policy.policy_mut().reset();
     }
 
     fn act(&mut self, env: &mut Env) -> [f32; 2] {
-        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut self.body);
-        let action = match env.observation_frame(&mut self.header, body) {
-            Ok(true) => self
-                .policy
-                .act(&self.header, body)
-                .map_err(|e| e.to_string()),
-            Ok(false) => return [0.0; 2],
-            Err(e) => Err(e.to_string()),
-        };
-        action.unwrap_or_else(|e| {
-            if !self.failed {
-                eprintln!("eval: the learned policy cannot act ({e}); it stands still");
-                self.failed = true;
+        match self.policy.act(env) {
+            Ok(Some(action)) => action,
+            Ok(None) => [0.0; 2],
+            Err(e) => {
+                if !self.failed {
+                    eprintln!("eval: the learned policy cannot act ({e}); it stands still");
+                    self.failed = true;
+                }
+                [0.0; 2]
             }
-            [0.0; 2]
-        })
+        }
     }
 }

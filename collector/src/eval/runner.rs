@@ -36,7 +36,7 @@ pub enum EvalError {
     Reset(#[from] ResetError),
     /// The learned policy could not be built.
     #[error(transparent)]
-    Policy(#[from] sacnav_learner::NavPolicyError),
+    Policy(#[from] crate::FramePolicyError),
     /// The learned policy's camera could not start.
     #[error(transparent)]
     Camera(#[from] crate::render::RenderError),

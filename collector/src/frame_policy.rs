@@ -1,0 +1,78 @@
+//! A learned navigation policy fed with the frame of each observation, as the learner trains
+//! on them, its network on a thread of its own.
+
+use sacnav_learner::{NavPolicy, NavPolicyError};
+use sacnav_shared::{FrameHeader, FrameLayout};
+
+use crate::render::RenderError;
+use crate::sim::Env;
+
+/// Why a frame policy cannot start or act.
+#[derive(Debug, thiserror::Error)]
+pub enum FramePolicyError {
+    /// The observation could not be rendered.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// The network could not read the observation, or its weights were refused.
+    #[error(transparent)]
+    Policy(#[from] NavPolicyError),
+    /// The policy's thread could not be started.
+    #[error("starting the policy thread: {0}")]
+    Thread(String),
+}
+
+/// A [`NavPolicy`] with a scratch frame of the current observation for it to read, run on a
+/// one-thread pool: a collector or an evaluation worker has one core, and burn's CPU backend
+/// would otherwise spread every small operation over all of them, contending with the other
+/// collectors, workers and the learner.
+pub struct FramePolicy {
+    policy: NavPolicy,
+    header: FrameHeader,
+    body: Vec<u64>,
+    pool: rayon::ThreadPool,
+}
+
+impl std::fmt::Debug for FramePolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FramePolicy")
+            .field("policy", &self.policy)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FramePolicy {
+    /// `policy`, reading frames of `layout`.
+    pub fn new(policy: NavPolicy, layout: &FrameLayout) -> Result<Self, FramePolicyError> {
+        Ok(Self {
+            policy,
+            header: bytemuck::Zeroable::zeroed(),
+            // Frame bodies are whole 8-byte words (the layout aligns every modality).
+            body: vec![0; layout.body_bytes() / 8],
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(|_| "policy".into())
+                .build()
+                .map_err(|e| FramePolicyError::Thread(e.to_string()))?,
+        })
+    }
+
+    /// The network.
+    pub fn policy(&self) -> &NavPolicy {
+        &self.policy
+    }
+
+    /// The network, to load weights or reset its state.
+    pub fn policy_mut(&mut self) -> &mut NavPolicy {
+        &mut self.policy
+    }
+
+    /// The action for `env`'s current observation, or `None` when no episode runs.
+    pub fn act(&mut self, env: &mut Env) -> Result<Option<[f32; 2]>, FramePolicyError> {
+        let body: &mut [u8] = bytemuck::cast_slice_mut(&mut self.body);
+        if !env.observation_frame(&mut self.header, body)? {
+            return Ok(None);
+        }
+        let (policy, header) = (&mut self.policy, &self.header);
+        Ok(Some(self.pool.install(|| policy.act(header, body))?))
+    }
+}
