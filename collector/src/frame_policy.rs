@@ -1,8 +1,8 @@
 //! A learned navigation policy fed with the frame of each observation, as the learner trains
 //! on them, its network on a thread of its own.
 
-use sacnav_learner::{NavPolicy, NavPolicyError};
-use sacnav_shared::{FrameHeader, FrameLayout};
+use sacnav_learner::{NavNetSpec, NavPolicy, NavPolicyError};
+use sacnav_shared::{Config, FrameHeader};
 
 use crate::render::RenderError;
 use crate::sim::Env;
@@ -41,13 +41,16 @@ impl std::fmt::Debug for FramePolicy {
 }
 
 impl FramePolicy {
-    /// `policy`, reading frames of `layout`.
-    pub fn new(policy: NavPolicy, layout: &FrameLayout) -> Result<Self, FramePolicyError> {
+    /// A freshly initialised network of `spec` on burn's CPU backend, reading frames of
+    /// `config`'s layout, its sampling noise seeded by `seed`; load weights through
+    /// [`FramePolicy::policy_mut`].
+    pub fn new(spec: &NavNetSpec, config: &Config, seed: u64) -> Result<Self, FramePolicyError> {
+        let device = burn::tensor::Device::flex();
         Ok(Self {
-            policy,
+            policy: NavPolicy::new(spec, config, &device, seed),
             header: bytemuck::Zeroable::zeroed(),
             // Frame bodies are whole 8-byte words (the layout aligns every modality).
-            body: vec![0; layout.body_bytes() / 8],
+            body: vec![0; config.layout.body_bytes() / 8],
             pool: rayon::ThreadPoolBuilder::new()
                 .num_threads(1)
                 .thread_name(|_| "policy".into())

@@ -2,7 +2,7 @@
 
 use sacnav_shared::FrameHeader;
 
-use sacnav_learner::{NavNetSpec, NavPolicy};
+use sacnav_learner::NavNetSpec;
 
 use crate::frame_policy::{FramePolicy, FramePolicyError};
 use crate::render::RenderError;
@@ -184,19 +184,15 @@ impl Learned {
     /// At an episode start: takes the newest weights, if new ones came, and clears the LSTM.
     fn episode_start(&mut self, collector_id: u32, episode_id: u64) -> Result<(), SourceError> {
         if let Some((version, bytes)) = self.weights.newest() {
-            if self.policy.is_none() {
-                let device = burn::tensor::Device::flex();
-                let net = NavPolicy::new(
+            let policy = match &mut self.policy {
+                Some(p) => p,
+                None => self.policy.insert(FramePolicy::new(
                     &self.spec,
                     &self.config,
-                    &device,
                     episode_seed(collector_id, episode_id),
-                );
-                self.policy = Some(FramePolicy::new(net, &self.config.layout)?);
-            }
-            if let Some(p) = self.policy.as_mut()
-                && let Err(e) = p.policy_mut().load(&bytes, version)
-            {
+                )?),
+            };
+            if let Err(e) = policy.policy_mut().load(&bytes, version) {
                 eprintln!(
                     "collector {collector_id}: refusing policy weights version {version}: {e}"
                 );

@@ -69,11 +69,9 @@ mod gpu {
 
     use super::{ChosenDevice, DeviceError};
 
-    // `wgpu` finds adapters without errors of its own; the signature matches the build
-    // without a GPU backend.
-
     /// A wgpu device on the adapter wgpu prefers; `None` where no adapter answers, or where
-    /// `real_gpu_only` and the best adapter is a CPU rasteriser.
+    /// `real_gpu_only` and the best adapter is a CPU rasteriser. (Never an error here: the
+    /// signature is that of the build without a GPU backend.)
     pub(super) fn wgpu(real_gpu_only: bool) -> Result<Option<ChosenDevice>, DeviceError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12,

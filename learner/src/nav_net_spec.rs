@@ -115,8 +115,8 @@ impl NavNetSpec {
         layout: &FrameLayout,
         device: &Device,
     ) -> Result<Transitions<NavInput>, NavBatchError> {
-        let input = self.encoder.input.clone();
-        let obs = NavInput::from_crops(crops, layout, &input, device)?.with_burn_in(self.burn_in);
+        let input = &self.encoder.input;
+        let obs = NavInput::from_crops(crops, layout, input, device)?.with_burn_in(self.burn_in);
         Ok(Transitions::with_burn_in(
             crops,
             &input.act_scale,

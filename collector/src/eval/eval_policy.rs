@@ -309,12 +309,11 @@ impl LearnedPolicy {
         seed: u64,
     ) -> Result<Self, crate::FramePolicyError> {
         let spec = sacnav_learner::NavNetSpec::from_config(config);
-        let device = burn::tensor::Device::flex();
-        let mut policy = sacnav_learner::NavPolicy::new(&spec, config, &device, seed);
-        policy.load(record, 1)?;
-        policy.set_deterministic(true);
+        let mut policy = crate::FramePolicy::new(&spec, config, seed)?;
+        policy.policy_mut().load(record, 1)?;
+        policy.policy_mut().set_deterministic(true);
         Ok(Self {
-            policy: crate::FramePolicy::new(policy, &config.layout)?,
+            policy,
             failed: false,
         })
     }
