@@ -9,4 +9,4 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 (cd "$root" && cargo build --release --bins --quiet)
-exec "${CARGO_TARGET_DIR:-$root/target}/release/sacnav-collector" eval "$@"
+exec "${CARGO_TARGET_DIR:-$root/target}/release/sacnav-eval" "$@"

@@ -1,13 +1,12 @@
 //! Where a collector's frames come from.
 
-use sacnav_shared::FrameHeader;
+use sacnav_shared::{FrameHeader, SyntheticSource};
 
-use sacnav_learner::NavNetSpec;
+use sacnav_policy::{FramePolicy, FramePolicyError, NavNetSpec, NavPolicyError};
+use sacnav_sim::render::RenderError;
+use sacnav_sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
 
-use crate::frame_policy::{FramePolicy, FramePolicyError};
-use crate::render::RenderError;
-use crate::sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
-use crate::weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};
+use sacnav_shared::{WeightsSubscribeError, WeightsSubscriber};
 
 /// Why a source cannot produce its next frame.
 #[derive(Debug, thiserror::Error)]
@@ -18,11 +17,13 @@ pub enum SourceError {
     /// The camera failed.
     #[error(transparent)]
     Render(#[from] RenderError),
-    /// The learned policy could not start or read the observation.
+    /// The learned policy could not start.
     #[error(transparent)]
     Policy(#[from] FramePolicyError),
+    /// The learned policy could not read the observation.
+    #[error(transparent)]
+    Act(#[from] NavPolicyError),
 }
-use crate::synthetic::SyntheticSource;
 
 /// A stream of frames: `advance` moves to the next step, `write` writes its frame (and writes
 /// the same bytes again when called again, for a re-send).
@@ -112,7 +113,7 @@ impl SimSource {
     /// Turns the camera on with a renderer shared by a batch (see [`Env::share_camera`]).
     pub fn with_shared_camera(
         mut self,
-        renderer: std::sync::Arc<std::sync::Mutex<crate::render::Renderer>>,
+        renderer: std::sync::Arc<std::sync::Mutex<sacnav_sim::render::Renderer>>,
         slot: usize,
     ) -> Self {
         self.env.share_camera(renderer, slot);
@@ -211,7 +212,9 @@ impl Learned {
     /// The learned action for the current observation, or `None` before any weights arrived.
     fn act(&mut self, env: &mut Env) -> Result<Option<[f32; 2]>, SourceError> {
         match self.policy.as_mut() {
-            Some(policy) => Ok(policy.act(env)?),
+            Some(policy) => {
+                policy.act_with(|h, b| env.observation_frame(h, b).map_err(SourceError::from))
+            }
             None => Ok(None),
         }
     }

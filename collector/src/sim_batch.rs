@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex};
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
 use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError};
-use crate::render::{RenderError, Renderer, View};
+use sacnav_sim::render::{RenderError, Renderer, View};
 
 /// `E` simulated environments ("lanes") of one collector process. Lane `k` publishes as
 /// collector `first_id + k` on its own service and is seeded exactly like a single-environment
@@ -75,7 +75,7 @@ impl SimBatch {
         mut self,
         run: &sacnav_shared::RunIpc,
         config: &Config,
-    ) -> Result<Self, crate::WeightsSubscribeError> {
+    ) -> Result<Self, sacnav_shared::WeightsSubscribeError> {
         self.lanes = self
             .lanes
             .into_iter()

@@ -4,7 +4,7 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use sacnav_replay::{CropBatch, CropSampler, SampleError};
+use sacnav_store::{CropBatch, CropSampler, SampleError};
 
 /// Batches sampled ahead.
 const AHEAD: usize = 2;

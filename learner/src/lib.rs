@@ -2,15 +2,14 @@
 //! copies out of the shards (one upload per modality, no deserialisation).
 //!
 //! - [`Sac`]: twin critics with Polyak targets, a tanh-squashed Gaussian actor and a learned
-//!   temperature over any [`Encoder`], trained by one backward pass per update;
-//! - [`Transitions`] cut from a [`CropBatch`] with padding, truncation, terminal steps and an
+//!   temperature over any encoder, trained by one backward pass per update;
+//! - [`Transitions`] cut from a crop batch with padding, truncation, terminal steps and an
 //!   optional burn-in handled;
-//! - the navigation networks ([`NavNetSpec`] from the config's `[learner]` table): the `small`
-//!   preset for CPUs and the `paper` preset (a quarter-width [`ResNet`]-50 and an LSTM of 512)
-//!   for GPUs, both initialised from the seed alone ([`reseed`]);
-//! - crops sampled ahead on a thread ([`CropPrefetcher`]), checkpoints written whole
-//!   ([`write_checkpoint`]), the actor's weights published to the collectors
-//!   ([`WeightsPublisher`]) and run there one step at a time ([`NavPolicy`]);
+//! - the navigation networks of the `sacnav-policy` crate, trained through [`NavTraining`];
+//! - the training loop on a live replay ([`TrainRun`]): crops sampled ahead on a thread
+//!   ([`CropPrefetcher`]), metrics as [`TrainMetrics`] lines, checkpoints written whole, the
+//!   actor's weights published to the collectors ([`sacnav_shared::WeightsPublisher`]);
+//! - update timing of a preset ([`bench_updates`]);
 //! - the reference check of the SAC code, the pendulum swing-up ([`train_pendulum`]), fed
 //!   through the same store and sampler.
 //!
@@ -31,52 +30,27 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
-mod bottleneck;
-mod checkpoint;
 mod crop_prefetcher;
 mod device;
-mod encoder;
-mod gaussian_actor;
-mod mlp;
-mod nav_encoder;
-mod nav_input;
-mod nav_net_spec;
-mod nav_policy;
+mod nav_training;
 pub mod pendulum;
 mod pendulum_trainer;
 mod polyak;
-mod resnet;
 mod sac;
-mod seeded_init;
+mod train_metrics;
+mod train_run;
 mod transitions;
-mod twin_critic;
-mod weights_publisher;
+mod update_bench;
 
-pub use bottleneck::{Bottleneck, BottleneckConfig};
-pub use checkpoint::{
-    CheckpointError, complete_checkpoints, latest_checkpoint, remove_incomplete, write_checkpoint,
-};
 pub use crop_prefetcher::CropPrefetcher;
 pub use device::{ChosenDevice, DeviceError, choose_device, select_device};
-pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};
-pub use gaussian_actor::{GaussianActor, GaussianActorConfig};
-pub use mlp::{Mlp, MlpConfig};
-pub use nav_encoder::{
-    ConvNet, ConvSpec, ImageNet, ImageTrunk, LidarNet, NavEncoder, NavEncoderConfig,
-};
-pub use nav_input::{NavInput, NavInputConfig, NavInputError};
-pub use nav_net_spec::{NavBatchError, NavNetSpec};
-pub use nav_policy::{
-    NavPolicy, NavPolicyError, policy_bytes_from_checkpoint, policy_to_bytes, resolve_checkpoint,
-};
+pub use nav_training::{NavBatchError, NavTraining};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };
 pub use polyak::polyak_update;
-pub use resnet::{ResNet, ResNetConfig};
-pub use sac::{Sac, SacActor, SacConfig, SacCritic, SacStats};
-pub use sacnav_replay::{CropBatch, CropInfo, CropSampler, SampleError, SamplerStats};
-pub use seeded_init::reseed;
+pub use sac::{Sac, SacConfig, SacStats};
+pub use train_metrics::{TrainMetrics, TrainSummary};
+pub use train_run::{TrainError, TrainRun};
 pub use transitions::{TransitionError, Transitions, next_step_features};
-pub use twin_critic::{TwinCritic, TwinCriticConfig};
-pub use weights_publisher::{WeightsPublishError, WeightsPublisher};
+pub use update_bench::{UpdateBenchError, UpdateBenchReport, bench_updates};

@@ -4,15 +4,34 @@ use std::path::PathBuf;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
 use sacnav_learner::{
-    CropBatch, CropPrefetcher, CropSampler, NavNetSpec, PendulumTrainerConfig, SacConfig,
-    choose_device, train_pendulum,
+    PendulumTrainerConfig, SacConfig, TrainRun, bench_updates, choose_device, train_pendulum,
 };
-use sacnav_shared::{Config, NetPreset};
+use sacnav_shared::{Config, RunDir};
 
-mod sacnav_learner_run;
-
-use sacnav_learner_run::RunArgs;
+/// Arguments of `run`.
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// Run directory shared with the replay.
+    #[arg(long)]
+    dir: PathBuf,
+    /// Config file (TOML); default: the run directory's `config.toml` if the replay wrote
+    /// one, else the built-in defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Continue from the newest complete checkpoint in `DIR/learner/checkpoints`.
+    #[arg(long)]
+    resume: bool,
+    /// Stop after this many updates in total (0: no limit).
+    #[arg(long, default_value_t = 0)]
+    updates: u64,
+    /// Stop after this many seconds (0: no limit).
+    #[arg(long, default_value_t = 0.0)]
+    seconds: f64,
+}
 
 /// Trains Soft Actor-Critic on crops sampled from a sacnav replay store.
 #[derive(Debug, Parser)]
@@ -104,7 +123,7 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
-        Command::Run(args) => sacnav_learner_run::run(args),
+        Command::Run(args) => run(args),
         Command::Bench {
             dir,
             config,
@@ -116,7 +135,8 @@ fn main() -> anyhow::Result<()> {
             updates,
             device,
         } => {
-            let path = config.or_else(|| Some(dir.join("config.toml")).filter(|p| p.is_file()));
+            let path =
+                config.or_else(|| Some(RunDir::new(&dir).config_file()).filter(|p| p.is_file()));
             let mut raw = Config::load(path.as_deref())?.raw;
             if let Some(p) = preset {
                 raw.learner.preset = p;
@@ -136,7 +156,9 @@ fn main() -> anyhow::Result<()> {
             if let Some(c) = crop_len {
                 raw.sampler.crop_len = c;
             }
-            bench(&dir, &Config::from_raw(raw)?, updates)
+            let report = bench_updates(&dir, &Config::from_raw(raw)?, updates)?;
+            println!("{}", serde_json::to_string(&report)?);
+            Ok(())
         }
         Command::Pendulum {
             steps,
@@ -160,7 +182,7 @@ fn main() -> anyhow::Result<()> {
             let tmp;
             let dir = match dir {
                 Some(d) => {
-                    if d.join("index.snv").exists() {
+                    if d.join(sacnav_store::format::INDEX_FILE).exists() {
                         bail!(
                             "{} already holds a store; give an empty directory",
                             d.display()
@@ -209,76 +231,24 @@ fn main() -> anyhow::Result<()> {
     }
 }
 
-/// Times SAC updates of `config`'s navigation network on crops from `dir`'s store.
-fn bench(dir: &std::path::Path, config: &Config, updates: usize) -> anyhow::Result<()> {
-    if updates == 0 {
-        bail!("--updates must be positive");
+/// `run`: trains until SIGINT/SIGTERM or a limit, then prints the summary as JSON.
+fn run(args: RunArgs) -> anyhow::Result<()> {
+    if !args.seconds.is_finite() || args.seconds < 0.0 {
+        bail!("--seconds must be non-negative, got {}", args.seconds);
     }
-    let lc = &config.learner;
-    let chosen = choose_device(&lc.device)?;
-    eprintln!("learner: networks on {chosen}");
-    let dev = chosen.device.clone();
-    let sampler = CropSampler::open(dir, Some(&config.layout), 1)
-        .with_context(|| format!("opening the store of {}", dir.display()))?;
-    let layout = sampler.layout().clone();
-    let (w, h) = layout.image_size();
-    if lc.preset == NetPreset::Small && w != h {
-        bail!("the small preset needs square images, the layout has {w}x{h}");
+    let run = TrainRun {
+        dir: RunDir::new(args.dir),
+        resume: args.resume,
+        updates: args.updates,
+        seconds: args.seconds,
+    };
+    let config = Config::load(run.config_path(args.config).as_deref())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
-    let spec = NavNetSpec::from_config(config);
-    let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
-    let mut sac = spec.sac(&dev, lc.seed);
-    eprintln!(
-        "learner: preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
-        lc.preset.name(),
-        sac.num_params(),
-        spec.burn_in
-    );
-    let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
-    let warmup = 2;
-    let mut times = Vec::new();
-    let mut input_ms = Vec::new();
-    let mut started = std::time::Instant::now();
-    let mut waited_before = std::time::Duration::ZERO;
-    let mut last = None;
-    for i in 0..warmup + updates {
-        if i == warmup {
-            started = std::time::Instant::now();
-            waited_before = prefetch.waited();
-        }
-        let t = std::time::Instant::now();
-        let crops = prefetch.next_batch()?;
-        let t_input = std::time::Instant::now();
-        let transitions = spec.transitions(&crops, &layout, sac.device())?;
-        if i >= warmup {
-            input_ms.push(t_input.elapsed().as_secs_f64() * 1e3);
-        }
-        prefetch.recycle(crops);
-        last = Some(sac.update(&transitions));
-        if i >= warmup {
-            times.push(t.elapsed().as_secs_f64() * 1e3);
-        }
+    if let Some(summary) = run.train(&config, &stop)? {
+        println!("{}", serde_json::to_string(&summary)?);
     }
-    let total = started.elapsed().as_secs_f64();
-    let waited = (prefetch.waited() - waited_before).as_secs_f64();
-    times.sort_by(f64::total_cmp);
-    input_ms.sort_by(f64::total_cmp);
-    let report = serde_json::json!({
-        "preset": lc.preset.name(),
-        "device": chosen.backend,
-        "adapter": chosen.detail,
-        "parameters": sac.num_params(),
-        "batch": batch,
-        "crop_len": crop_len,
-        "burn_in": spec.burn_in,
-        "updates": updates,
-        "ms_per_update": times[times.len() / 2],
-        "ms_inputs_per_update": input_ms[input_ms.len() / 2],
-        "updates_per_s": updates as f64 / total,
-        "sampled_steps_per_s": (updates * batch * crop_len) as f64 / total,
-        "wait_fraction": waited / total,
-        "last_update": last,
-    });
-    println!("{report}");
     Ok(())
 }

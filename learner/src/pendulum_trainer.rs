@@ -6,16 +6,16 @@ use std::path::Path;
 use std::time::Instant;
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_replay::{
+use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, body_checksum};
+use sacnav_store::{
     CropBatch, CropSampler, OpenUnroll, SampleError, ShardStore, StoreOpenError, StoreWriteError,
 };
-use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, body_checksum};
 use serde::Serialize;
 
-use crate::encoder::StateInput;
 use crate::pendulum::{MAX_TORQUE, OBS_DIM, Pendulum};
 use crate::sac::{Sac, SacConfig, SacStats};
 use crate::transitions::{TransitionError, Transitions};
+use sacnav_policy::StateInput;
 
 /// Episodes the reported mean return is taken over.
 const RETURN_WINDOW: usize = 10;

@@ -8,13 +8,14 @@ use std::path::{Path, PathBuf};
 
 use sacnav_shared::{SplitMix64, mix64};
 
-use crate::checkpoint::CheckpointError;
+use sacnav_policy::{
+    Encoder, EncoderInput, GaussianActor, GaussianActorConfig, SacActor, SacCritic, StateEncoder,
+    TwinCriticConfig, standard_normals,
+};
+use sacnav_shared::{CheckpointDir, CheckpointError};
 
-use crate::encoder::{Encoder, EncoderInput, StateEncoder};
-use crate::gaussian_actor::{GaussianActor, GaussianActorConfig, standard_normals};
 use crate::polyak::polyak_update;
 use crate::transitions::{Transitions, next_step_features};
-use crate::twin_critic::{TwinCritic, TwinCriticConfig};
 
 /// SAC hyper-parameters (the paper's: γ = 0.99, τ = 0.005, Adam at 3.16e-4, target entropy
 /// −|A|).
@@ -70,37 +71,6 @@ pub struct SacStats {
 #[derive(Module, Debug)]
 struct Temperature {
     log_alpha: Param<Tensor<1>>,
-}
-
-/// The actor: an encoder and a squashed Gaussian head over its features.
-#[derive(Module, Debug)]
-pub struct SacActor<E: Encoder> {
-    /// Observations to features.
-    pub enc: E,
-    /// Features to the action distribution.
-    pub head: GaussianActor,
-}
-
-impl<E: Encoder> SacActor<E> {
-    /// Actions `[N, A]` in (−1, 1) and log-probabilities `[N, 1]` for the `N` steps of
-    /// `input`, with standard normal `noise` `[N, A]`.
-    pub fn sample(&self, input: &E::Input, noise: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        self.head.sample(self.enc.forward(input), noise)
-    }
-
-    /// Deterministic actions `[N, A]`.
-    pub fn mode(&self, input: &E::Input) -> Tensor<2> {
-        self.head.mode(self.enc.forward(input))
-    }
-}
-
-/// The critics: an encoder and twin Q heads over its features and the action.
-#[derive(Module, Debug)]
-pub struct SacCritic<E: Encoder> {
-    /// Observations to features.
-    pub enc: E,
-    /// `Q₁`, `Q₂` of features and action.
-    pub heads: TwinCritic,
 }
 
 /// A SAC learner: one encoder (with the LSTM) whose features feed the actor head and the twin
@@ -332,32 +302,24 @@ impl<E: Encoder> Sac<E> {
                 message: e.to_string(),
             })
         };
-        let p = |name: &str| dir.join(name);
+        let ckpt = CheckpointDir::new(dir);
+        let p = |name: &str| ckpt.record(name);
+        record(p("critic"), self.critic.clone().save_file(p("critic")))?;
+        record(p("actor"), self.actor.clone().save_file(p("actor")))?;
+        record(p("target"), self.target.clone().save_file(p("target")))?;
         record(
-            p("critic.bpk"),
-            self.critic.clone().save_file(p("critic.bpk")),
+            p("temperature"),
+            self.temperature.clone().save_file(p("temperature")),
         )?;
-        record(p("actor.bpk"), self.actor.clone().save_file(p("actor.bpk")))?;
-        record(
-            p("target.bpk"),
-            self.target.clone().save_file(p("target.bpk")),
-        )?;
-        record(
-            p("temperature.bpk"),
-            self.temperature.clone().save_file(p("temperature.bpk")),
-        )?;
-        record(
-            p("critic_opt.bpk"),
-            self.critic_opt.save(p("critic_opt.bpk")),
-        )?;
-        record(p("actor_opt.bpk"), self.actor_opt.save(p("actor_opt.bpk")))?;
-        record(p("alpha_opt.bpk"), self.alpha_opt.save(p("alpha_opt.bpk")))?;
+        record(p("critic_opt"), self.critic_opt.save(p("critic_opt")))?;
+        record(p("actor_opt"), self.actor_opt.save(p("actor_opt")))?;
+        record(p("alpha_opt"), self.alpha_opt.save(p("alpha_opt")))?;
         let state = serde_json::json!({
             "updates": self.updates,
             "rng": self.rng.state(),
         });
-        std::fs::write(p("sac.json"), state.to_string()).map_err(|source| CheckpointError::Io {
-            path: p("sac.json"),
+        std::fs::write(ckpt.sac_state(), state.to_string()).map_err(|source| CheckpointError::Io {
+            path: ckpt.sac_state(),
             source,
         })
     }
@@ -365,7 +327,8 @@ impl<E: Encoder> Sac<E> {
     /// Loads what [`Sac::save`] wrote in `dir` into this learner (built with the same
     /// configuration and encoder shape).
     pub fn load(mut self, dir: &Path) -> Result<Self, CheckpointError> {
-        let p = |name: &str| dir.join(name);
+        let ckpt = CheckpointDir::new(dir);
+        let p = |name: &str| ckpt.record(name);
         let record = |name: &str| {
             let path = p(name);
             move |e: burn::store::RecordError| CheckpointError::Record {
@@ -375,33 +338,33 @@ impl<E: Encoder> Sac<E> {
         };
         self.critic = self
             .critic
-            .try_load_file(p("critic.bpk"))
-            .map_err(record("critic.bpk"))?;
+            .try_load_file(p("critic"))
+            .map_err(record("critic"))?;
         self.actor = self
             .actor
-            .try_load_file(p("actor.bpk"))
-            .map_err(record("actor.bpk"))?;
+            .try_load_file(p("actor"))
+            .map_err(record("actor"))?;
         self.target = self
             .target
-            .try_load_file(p("target.bpk"))
-            .map_err(record("target.bpk"))?;
+            .try_load_file(p("target"))
+            .map_err(record("target"))?;
         self.temperature = self
             .temperature
-            .try_load_file(p("temperature.bpk"))
-            .map_err(record("temperature.bpk"))?;
+            .try_load_file(p("temperature"))
+            .map_err(record("temperature"))?;
         self.critic_opt = self
             .critic_opt
-            .load(p("critic_opt.bpk"))
-            .map_err(record("critic_opt.bpk"))?;
+            .load(p("critic_opt"))
+            .map_err(record("critic_opt"))?;
         self.actor_opt = self
             .actor_opt
-            .load(p("actor_opt.bpk"))
-            .map_err(record("actor_opt.bpk"))?;
+            .load(p("actor_opt"))
+            .map_err(record("actor_opt"))?;
         self.alpha_opt = self
             .alpha_opt
-            .load(p("alpha_opt.bpk"))
-            .map_err(record("alpha_opt.bpk"))?;
-        let path = p("sac.json");
+            .load(p("alpha_opt"))
+            .map_err(record("alpha_opt"))?;
+        let path = ckpt.sac_state();
         let bad = |message: String| CheckpointError::State {
             path: path.clone(),
             message,

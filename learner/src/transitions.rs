@@ -2,10 +2,10 @@
 //! once per modality.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_replay::CropBatch;
 use sacnav_shared::FrameFlags;
+use sacnav_store::CropBatch;
 
-use crate::encoder::StateInput;
+use sacnav_policy::StateInput;
 
 /// Why a crop batch cannot become transitions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -79,7 +79,7 @@ impl<I> Transitions<I> {
     }
 
     /// The same, the first `burn_in` steps of each crop weighted 0: they only warm up a
-    /// recurrent encoder (which must be told so, e.g. [`crate::NavInput::with_burn_in`]).
+    /// recurrent encoder (which must be told so, e.g. [`sacnav_policy::NavInput::with_burn_in`]).
     pub fn with_burn_in(
         crops: &CropBatch,
         act_scale: &[f32],

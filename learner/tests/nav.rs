@@ -3,11 +3,13 @@
 #![allow(clippy::unwrap_used)]
 
 use burn::tensor::Tensor;
-use sacnav_learner::{
-    CropBatch, Encoder, EncoderInput, NavEncoderConfig, NavInput, NavInputConfig, NavInputError,
-    NavNetSpec, ResNetConfig, Sac, SacConfig, Transitions, select_device,
+use sacnav_learner::{NavTraining, Sac, SacConfig, Transitions, select_device};
+use sacnav_policy::{
+    Encoder, EncoderInput, NavEncoderConfig, NavInput, NavInputConfig, NavInputError, NavNetSpec,
+    ResNetConfig,
 };
 use sacnav_shared::{Config, FrameFlags, NetPreset};
+use sacnav_store::CropBatch;
 
 fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().unwrap()

@@ -5,10 +5,12 @@
 use burn::module::Module;
 use burn::tensor::{Tensor, TensorData};
 use sacnav_learner::{
-    CropBatch, PendulumTrainerConfig, Sac, SacConfig, StateInput, Transitions, TwinCriticConfig,
-    next_step_features, polyak_update, select_device, train_pendulum,
+    PendulumTrainerConfig, Sac, SacConfig, Transitions, next_step_features, polyak_update,
+    select_device, train_pendulum,
 };
+use sacnav_policy::{StateInput, TwinCriticConfig};
 use sacnav_shared::{Config, FrameFlags};
+use sacnav_store::CropBatch;
 
 fn state_layout(crop_len: usize) -> Config {
     Config::from_toml(
@@ -75,7 +77,7 @@ fn polyak_moves_each_target_parameter_by_tau() {
     let target = cfg.init_seeded(&device, 2);
     let obs = Tensor::<2>::from_data(TensorData::new(vec![0.1f32, -0.2, 0.3], [1, 3]), &device);
     let act = Tensor::<2>::from_data(TensorData::new(vec![0.5f32], [1, 1]), &device);
-    let q = |c: &sacnav_learner::TwinCritic| {
+    let q = |c: &sacnav_policy::TwinCritic| {
         let (a, _) = c.forward(obs.clone(), act.clone());
         a.into_scalar::<f32>()
     };
@@ -221,7 +223,7 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
         hidden: vec![16],
         ..SacConfig::default()
     };
-    let batch = |sac: &Sac<sacnav_learner::StateEncoder>| {
+    let batch = |sac: &Sac<sacnav_policy::StateEncoder>| {
         Transitions::from_crops(&crops, &[1.0], sac.device()).unwrap()
     };
     let bits = |s: sacnav_learner::SacStats| {
@@ -266,9 +268,10 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
 
 #[test]
 fn the_prefetcher_delivers_sampled_batches_and_reports_an_empty_store() {
-    use sacnav_learner::{CropPrefetcher, CropSampler};
-    use sacnav_replay::{OpenUnroll, SampleError, ShardStore};
+    use sacnav_learner::CropPrefetcher;
     use sacnav_shared::{FrameHeader, body_checksum};
+    use sacnav_store::CropSampler;
+    use sacnav_store::{OpenUnroll, SampleError, ShardStore};
     let config = Config::from_toml(
         "[layout]\nrgb = false\ndepth = false\nmask = false\nlidar = false\nstate = 2\n\
          [replay]\nstorage = \"dir\"\ncapacity_mib = 4\nshard_count = 1\n",

@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::listener::{Listener, ListenerCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::*;
 use sacnav_shared::{
     Config, FrameError, FrameFlags, FrameHeader, FrameService, RunIpc, RunIpcError, WakeService,
@@ -14,8 +14,8 @@ use sacnav_shared::{
 };
 use serde::Serialize;
 
-use crate::format::UnrollFlags;
-use crate::store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
+use sacnav_store::format::UnrollFlags;
+use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 
 /// Frames taken from one collector before the others get a turn.
 const BATCH_PER_STREAM: usize = 64;
@@ -30,9 +30,18 @@ pub enum IngestError {
     /// iceoryx2 setup failed.
     #[error(transparent)]
     Ipc(#[from] RunIpcError),
-    /// A port could not be created.
-    #[error("iceoryx2: {0}")]
-    Port(String),
+    /// The wake-up listener could not be created.
+    #[error("iceoryx2: creating the wake-up listener")]
+    Listener(#[source] ListenerCreateError),
+    /// A collector's subscriber could not be created.
+    #[error("iceoryx2: subscribing to collector {id}")]
+    Subscriber {
+        /// The collector.
+        id: u32,
+        /// iceoryx2's error.
+        #[source]
+        source: SubscriberCreateError,
+    },
     /// The store refused a frame.
     #[error(transparent)]
     Store(#[from] StoreWriteError),
@@ -192,7 +201,7 @@ impl Ingest {
         let listener = wake
             .listener_builder()
             .create()
-            .map_err(|e| IngestError::Port(format!("listener: {e:?}")))?;
+            .map_err(IngestError::Listener)?;
         let now = Instant::now();
         Ok(Self {
             node,
@@ -255,22 +264,31 @@ impl Ingest {
             let mut round = 0;
             let ids: Vec<u32> = self.streams.keys().copied().collect();
             for id in ids {
+                // The stream is taken out of the map while its frames are ingested, so that
+                // committing (which needs the whole ingest) and the stream's state never
+                // borrow each other.
+                let Some(mut stream) = self.streams.remove(&id) else {
+                    continue;
+                };
+                let mut result = Ok(());
                 for _ in 0..BATCH_PER_STREAM {
-                    let Some(stream) = self.streams.get(&id) else {
-                        break;
-                    };
                     let sample = match stream.subscriber.receive() {
                         Ok(Some(s)) => s,
                         Ok(None) => break,
                         Err(e) => {
-                            eprintln!("replay: receive from collector {id} failed: {e:?}");
+                            eprintln!("replay: receive from collector {id} failed: {e}");
                             break;
                         }
                     };
                     round += 1;
                     let header = *sample.user_header();
-                    self.ingest_frame(id, &header, sample.payload())?;
+                    result = self.ingest_frame(&mut stream, id, &header, sample.payload());
+                    if result.is_err() {
+                        break;
+                    }
                 }
+                self.streams.insert(id, stream);
+                result?;
             }
             total += round;
             if round == 0 {
@@ -282,7 +300,8 @@ impl Ingest {
         }
     }
 
-    fn invalid(&mut self, id: u32, what: &'static str, detail: impl FnOnce() -> String) {
+    /// Counts (and now and then logs) an invalid frame of collector `id`.
+    fn count_invalid(&mut self, id: u32, what: &'static str, detail: impl FnOnce() -> String) {
         let n = self.counters.invalid_by_reason.entry(what).or_default();
         *n += 1;
         if *n <= LOGGED_PER_KIND {
@@ -292,25 +311,23 @@ impl Ingest {
             );
         }
         self.counters.invalid += 1;
-        if let Some(s) = self.streams.get_mut(&id) {
-            s.invalid += 1;
-        }
     }
 
+    /// Validates one frame of `stream` (collector `id`) and appends it to its open unroll,
+    /// committing the unroll when the episode ends, the unroll is full or the stream broke.
     fn ingest_frame(
         &mut self,
+        stream: &mut Stream,
         id: u32,
         header: &FrameHeader,
         body: &[u8],
     ) -> Result<(), IngestError> {
         if let Err(e) = validate_frame(&self.config.layout, id, header, body) {
-            self.invalid(id, reason(&e), || e.to_string());
+            stream.invalid += 1;
+            self.count_invalid(id, reason(&e), || e.to_string());
             return Ok(());
         }
         let max_unroll = self.config.replay.max_unroll;
-        let Some(stream) = self.streams.get_mut(&id) else {
-            return Ok(());
-        };
         let starts = header.has(FrameFlags::EPISODE_START);
         let fits = match stream.expect {
             Expect::Any => true,
@@ -327,7 +344,8 @@ impl Ingest {
             if let Some(open) = open {
                 self.commit(open, UnrollFlags::CUT_STREAM);
             }
-            self.invalid(id, "sequence", || {
+            stream.invalid += 1;
+            self.count_invalid(id, "sequence", || {
                 format!(
                     "expected {expect:?}, got episode {} step {}",
                     header.episode_id, header.step
@@ -335,11 +353,9 @@ impl Ingest {
             });
             return Ok(());
         }
-        let stream = self.streams.get_mut(&id).expect("stream checked above");
         if starts && let Some(open) = stream.open.take() {
             self.commit(open, UnrollFlags::CUT_STREAM);
         }
-        let stream = self.streams.get_mut(&id).expect("stream checked above");
         let mut open = stream
             .open
             .take()
@@ -363,7 +379,6 @@ impl Ingest {
         self.counters.frames += 1;
         self.counters.bytes += (FrameHeader::SIZE + body.len()) as u64;
         let ends = header.has(FrameFlags::TERMINAL) || header.has(FrameFlags::TRUNCATED);
-        let stream = self.streams.get_mut(&id).expect("stream checked above");
         stream.frames += 1;
         if starts {
             stream.episode_return = 0.0;
@@ -382,7 +397,6 @@ impl Ingest {
             self.counters.recent_success_rate =
                 self.recent.iter().filter(|e| e.1).count() as f64 / n;
         }
-        let stream = self.streams.get_mut(&id).expect("stream checked above");
         if ends {
             stream.expect = Expect::Start;
             self.commit(open, UnrollFlags::EPISODE_END);
@@ -476,7 +490,7 @@ impl Ingest {
             .subscriber_builder()
             .buffer_size(self.config.replay.subscriber_buffer as usize)
             .create()
-            .map_err(|e| IngestError::Port(format!("subscriber: {e:?}")))?;
+            .map_err(|source| IngestError::Subscriber { id, source })?;
         Ok(Stream {
             service,
             subscriber,

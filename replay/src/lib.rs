@@ -1,61 +1,24 @@
-//! The sacnav replay: frames from every collector are validated, grouped into unrolls of up to
-//! `max_unroll` steps and appended into pre-allocated, memory-mapped shard files; readers in
-//! other processes sample crops of consecutive steps from committed unrolls, without
-//! deserialization.
+//! The sacnav replay process: discovers every collector of a run over iceoryx2, validates its
+//! frames, groups them into unrolls and commits them into the [`sacnav_store`] shards, and
+//! reports its status for the launcher.
 //!
-//! The on-disk format is documented byte by byte in `replay/FORMAT.md`.
+//! ```no_run
+//! use std::sync::atomic::AtomicBool;
+//! use sacnav_replay::Ingest;
+//! use sacnav_shared::{Config, RunIpc};
+//! use sacnav_store::ShardStore;
 //!
-//! ```
-//! use sacnav_replay::{CropBatch, CropSampler, OpenUnroll, ShardStore};
-//! use sacnav_shared::{Config, FrameFlags, FrameHeader};
-//!
-//! let dir = tempfile::tempdir().unwrap();
-//! let config = Config::from_toml(
-//!     "[layout]\nwidth = 8\nheight = 8\n[replay]\nstorage = \"dir\"\ncapacity_mib = 8\nmax_collectors = 4",
-//!     "example",
-//! ).unwrap();
-//! let (mut store, _recovery) = ShardStore::open(dir.path(), &config).unwrap();
-//!
-//! // One unroll of 30 steps from collector 1.
-//! let mut unroll = OpenUnroll::new(1, 7, 0);
-//! let body = vec![0u8; config.layout.body_bytes()];
-//! for step in 0..30 {
-//!     let mut h = FrameHeader::new(&config.layout);
-//!     h.collector_id = 1;
-//!     h.episode_id = 7;
-//!     h.step = step;
-//!     h.flags = if step == 0 { FrameFlags::EPISODE_START } else { 0 };
-//!     h.body_checksum = sacnav_shared::body_checksum(&body);
-//!     store.push_frame(&mut unroll, &h, &body).unwrap();
-//! }
-//! store.commit(unroll, 0);
-//!
-//! // A reader (usually another process) samples crops of 20 steps.
-//! let mut sampler = CropSampler::open(dir.path(), Some(&config.layout), 42).unwrap();
-//! let mut batch = CropBatch::new(&config.layout, 4, 20);
-//! sampler.sample(&mut batch).unwrap();
-//! assert!(batch.valid.iter().all(|&v| v == 1));
-//! assert!(batch.crops.iter().all(|c| c.first_step <= 10));
+//! let dir = std::path::Path::new("runs/demo");
+//! let config = Config::default();
+//! let (store, recovery) = ShardStore::open(dir, &config).unwrap();
+//! let run = RunIpc::for_dir(dir).unwrap();
+//! let mut ingest = Ingest::new(run, config, store, recovery).unwrap();
+//! let stop = AtomicBool::new(false);
+//! ingest.run(&stop, |_status| {}).unwrap();
 //! ```
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
-mod crop_batch;
-pub mod format;
-pub mod ingest;
-mod sampler;
-mod store;
-mod store_check;
-mod store_map;
-mod stream_copy;
-mod verify;
+mod ingest;
 
-pub use crop_batch::{CropBatch, CropInfo};
-pub use sampler::{CropSampler, SampleError, SamplerStats};
-pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
-pub use store_check::StoredFrameError;
-pub use store_map::{
-    StoreCounters, StoreGeometry, StoreOpenError, existing_shard_dir, prepare_shard_dir,
-    remove_orphans, remove_store, writer_is_running,
-};
-pub use verify::{UnrollSummary, VerifyReport, committed_unrolls, verify_run_dir};
+pub use ingest::{Ingest, IngestCounters, IngestError, ReplayStatus};

@@ -7,9 +7,9 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_replay::ingest::{Ingest, ReplayStatus};
-use sacnav_replay::{ShardStore, verify_run_dir};
-use sacnav_shared::{Config, RunIpc};
+use sacnav_replay::{Ingest, ReplayStatus};
+use sacnav_shared::{Config, RunDir, RunIpc};
+use sacnav_store::{ShardStore, verify_run_dir};
 
 /// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
 /// frames into unrolls (up to `replay.max_unroll` steps, cut at episode end) and appends them
@@ -82,7 +82,7 @@ fn main() -> anyhow::Result<()> {
             orphans,
         } => {
             if orphans {
-                for removed in sacnav_replay::remove_orphans().context("scanning /dev/shm")? {
+                for removed in sacnav_store::remove_orphans().context("scanning /dev/shm")? {
                     println!("removed {}", removed.display());
                 }
                 return Ok(());
@@ -94,7 +94,7 @@ fn main() -> anyhow::Result<()> {
                 return Ok(());
             }
             anyhow::ensure!(
-                !sacnav_replay::writer_is_running(&dir.join("shards")),
+                !sacnav_store::writer_is_running(&RunDir::new(&dir).shards()),
                 "a replay is still running in {}",
                 dir.display()
             );
@@ -103,7 +103,7 @@ fn main() -> anyhow::Result<()> {
             RunIpc::cleanup_dead_nodes(&node);
             drop(node);
             if !keep_shards {
-                sacnav_replay::remove_store(&dir)
+                sacnav_store::remove_store(&dir)
                     .with_context(|| format!("removing the store of {}", dir.display()))?;
             }
             for path in run.leftover_files() {
@@ -142,15 +142,16 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         recovery.frames,
         recovery.discarded
     );
+    let run_dir = RunDir::new(dir);
     write_atomic(
-        &dir.join("layout.txt"),
+        &run_dir.layout_file(),
         format!("{}\n", config.layout).as_bytes(),
     )?;
-    write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
+    write_atomic(&run_dir.config_file(), config.to_toml().as_bytes())?;
     let run = RunIpc::for_dir(dir)?;
     let mut ingest = Ingest::new(run, config, store, recovery)?;
-    let json_path = dir.join("replay-status.json");
-    let txt_path = dir.join("replay-status.txt");
+    let json_path = run_dir.status_json();
+    let txt_path = run_dir.status_txt();
     ingest.run(&stop, |status: &ReplayStatus| {
         if let Ok(json) = serde_json::to_vec(status) {
             let _ = write_atomic(&json_path, &json);

@@ -47,7 +47,7 @@ impl FrameFlags {
 /// time by `Pod`), shared verbatim through iceoryx2 and stored verbatim in the replay shards.
 ///
 /// All numbers are little-endian (the host order of every supported platform). Byte offsets are
-/// listed in `replay/FORMAT.md`.
+/// listed in `replay/store/FORMAT.md`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, ZeroCopySend)]
 #[type_name("sacnav::FrameHeader")]

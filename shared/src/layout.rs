@@ -240,6 +240,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn descriptions_read_as_the_store_format_documents_them() {
+        let default = FrameLayout::new(&LayoutConfig::default()).unwrap();
+        assert_eq!(
+            default.describe(),
+            "v2 64x64 body=35456 rgb@0+12288 depth@12288+16384 mask@28672+4096 lidar@32768+2664"
+        );
+        let state_only = LayoutConfig {
+            rgb: false,
+            depth: false,
+            mask: false,
+            lidar: false,
+            state: 3,
+            ..LayoutConfig::default()
+        };
+        let state_only = FrameLayout::new(&state_only).unwrap();
+        assert_eq!(state_only.describe(), "v2 64x64 body=64 state@0+12");
+    }
+
+    #[test]
     fn default_layout_offsets_are_aligned_and_disjoint() {
         let layout = FrameLayout::new(&LayoutConfig::default()).unwrap();
         let rgb = layout.range(Modality::Rgb).unwrap();

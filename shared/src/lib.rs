@@ -1,5 +1,7 @@
 //! Pieces every sacnav process agrees on: the fixed frame layout, the run configuration,
-//! frame validation, and how iceoryx2 services of one run are named.
+//! frame validation, the paths of a run directory ([`RunDir`]), how iceoryx2 services of one
+//! run are named and both ends of each ([`FramePublisher`], [`WeightsPublisher`],
+//! [`WeightsSubscriber`]; the replay subscribes to frames), and deterministic synthetic frames for tests and benchmarks.
 //!
 //! A frame is one environment step: a [`FrameHeader`] (a `#[repr(C)]`, padding-free, `Pod`
 //! struct) followed by a body whose per-modality offsets come from a [`FrameLayout`] computed
@@ -24,31 +26,46 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod checkpoint_dir;
 mod checksum;
 mod config;
+mod frame_publisher;
 mod header;
 mod home_config;
 mod layout;
 mod learner_config;
 mod rng;
 mod run;
+mod run_dir;
 mod sim_config;
+mod synthetic;
 mod validate;
 mod views;
 mod weights_header;
+mod weights_publisher;
+mod weights_subscriber;
 
+pub use checkpoint_dir::{
+    CheckpointDir, CheckpointError, complete_checkpoints, latest_checkpoint, remove_incomplete,
+    write_checkpoint,
+};
 pub use checksum::body_checksum;
 pub use config::{
     CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
+pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStats};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
+pub use run_dir::RunDir;
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
+pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
 pub use validate::{FrameError, validate_frame};
 pub use views::{BodyMut, BodyRef};
 pub use weights_header::WeightsHeader;
+pub use weights_publisher::{WeightsPublishError, WeightsPublisher};
+pub use weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};

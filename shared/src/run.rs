@@ -2,9 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
+use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::event_id::EventId;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::config::Config;
 use crate::header::FrameHeader;
@@ -16,6 +20,8 @@ const SHM_DIR: &str = "/dev/shm";
 const FRAMES_PREFIX: &str = "sacnav/frames/";
 /// Service name of the learner's policy weights.
 const WEIGHTS_SERVICE: &str = "sacnav/weights";
+/// Alignment of frame payloads in shared memory (cache lines; streaming stores need 16).
+const FRAME_ALIGNMENT: usize = 64;
 /// Name of the event service collectors notify after each frame.
 const WAKE_SERVICE: &str = "sacnav/wake";
 
@@ -30,19 +36,61 @@ pub enum RunIpcError {
         /// Why.
         source: std::io::Error,
     },
-    /// iceoryx2 refused an operation.
-    #[error("iceoryx2: {what}: {message}")]
-    Ipc {
-        /// What was being done.
-        what: String,
+    /// iceoryx2 refused a name (of the prefix or a node).
+    #[error("iceoryx2 refused the name {name:?}")]
+    Name {
+        /// The name.
+        name: String,
         /// iceoryx2's error.
-        message: String,
+        #[source]
+        source: SemanticStringError,
+    },
+    /// iceoryx2 refused a service name.
+    #[error("iceoryx2 refused the service name {name:?}")]
+    ServiceName {
+        /// The name.
+        name: String,
+        /// iceoryx2's error.
+        #[source]
+        source: ServiceNameError,
+    },
+    /// iceoryx2 refused the payload alignment.
+    #[error("iceoryx2 refused a payload alignment of {0} bytes")]
+    Alignment(usize),
+    /// A node could not be created.
+    #[error("iceoryx2: creating node {name}")]
+    Node {
+        /// The node's name.
+        name: String,
+        /// iceoryx2's error.
+        #[source]
+        source: NodeCreationFailure,
+    },
+    /// A publish-subscribe service could not be opened or created.
+    #[error("iceoryx2: opening service {name}")]
+    Service {
+        /// The service's name.
+        name: String,
+        /// iceoryx2's error.
+        #[source]
+        source: PublishSubscribeOpenOrCreateError,
+    },
+    /// The wake-up event service could not be opened or created.
+    #[error("iceoryx2: opening event service {name}")]
+    Event {
+        /// The service's name.
+        name: String,
+        /// iceoryx2's error.
+        #[source]
+        source: EventOpenOrCreateError,
     },
 }
 
-fn ipc_err(what: impl Into<String>) -> impl FnOnce(String) -> RunIpcError {
-    let what = what.into();
-    move |message| RunIpcError::Ipc { what, message }
+fn service_name(name: &str) -> Result<ServiceName, RunIpcError> {
+    ServiceName::new(name).map_err(|source| RunIpcError::ServiceName {
+        name: name.to_string(),
+        source,
+    })
 }
 
 /// The frame service type: a [`FrameHeader`] user header and the body as a byte slice.
@@ -75,13 +123,14 @@ impl RunIpc {
     /// The setup for the run whose directory had the absolute, canonical path `canonical`
     /// (which need not exist any more, e.g. to clean up after it).
     pub fn for_canonical_dir(canonical: &Path) -> Result<Self, RunIpcError> {
-        let hash = xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes());
+        let hash = crate::run_dir::RunDir::hash_of(canonical);
         let prefix = format!("snv{:012x}_", hash & 0xFFFF_FFFF_FFFF);
         let mut config = iceoryx2::config::Config::default();
-        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| RunIpcError::Ipc {
-            what: "prefix".into(),
-            message: format!("{e:?}"),
-        })?;
+        config.global.prefix =
+            FileName::new(prefix.as_bytes()).map_err(|source| RunIpcError::Name {
+                name: prefix.clone(),
+                source,
+            })?;
         Ok(Self { prefix, config })
     }
 
@@ -97,18 +146,18 @@ impl RunIpc {
 
     /// A node of this run named `name`. SIGINT/SIGTERM are left to the caller.
     pub fn node(&self, name: &str) -> Result<Node<ipc::Service>, RunIpcError> {
-        let node_name = NodeName::new(name).map_err(|e| RunIpcError::Ipc {
-            what: format!("node name {name}"),
-            message: format!("{e:?}"),
+        let node_name = NodeName::new(name).map_err(|source| RunIpcError::Name {
+            name: name.to_string(),
+            source,
         })?;
         NodeBuilder::new()
             .config(&self.config)
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
-            .map_err(|e| RunIpcError::Ipc {
-                what: format!("create node {name}"),
-                message: format!("{e:?}"),
+            .map_err(|source| RunIpcError::Node {
+                name: name.to_string(),
+                source,
             })
     }
 
@@ -130,18 +179,14 @@ impl RunIpc {
         config: &Config,
     ) -> Result<FrameService, RunIpcError> {
         let name = Self::frames_service_name(id);
-        let service_name = ServiceName::new(&name).map_err(|e| RunIpcError::Ipc {
-            what: format!("service name {name}"),
-            message: format!("{e:?}"),
-        })?;
+        let service_name = service_name(&name)?;
         let buffer = config.replay.subscriber_buffer as usize;
         node.service_builder(&service_name)
             .publish_subscribe::<[u8]>()
             .user_header::<FrameHeader>()
-            .payload_alignment(Alignment::new(64).ok_or_else(|| RunIpcError::Ipc {
-                what: "alignment".into(),
-                message: "64 is not a power of two".into(),
-            })?)
+            .payload_alignment(
+                Alignment::new(FRAME_ALIGNMENT).ok_or(RunIpcError::Alignment(FRAME_ALIGNMENT))?,
+            )
             .enable_safe_overflow(false)
             .history_size(0)
             .subscriber_max_buffer_size(buffer)
@@ -150,17 +195,14 @@ impl RunIpc {
             .max_subscribers(4)
             .max_nodes(12)
             .open_or_create()
-            .map_err(|e| ipc_err(format!("open frame service {name}"))(format!("{e:?}")))
+            .map_err(|source| RunIpcError::Service { name, source })
     }
 
     /// Opens (or creates) the run's policy-weights service: one publisher (the learner), a
     /// history of one blob so a collector that attaches later gets the newest, and safe
     /// overflow on (an older blob is worth nothing once a newer one exists).
     pub fn weights_service(node: &Node<ipc::Service>) -> Result<WeightsService, RunIpcError> {
-        let service_name = ServiceName::new(WEIGHTS_SERVICE).map_err(|e| RunIpcError::Ipc {
-            what: format!("service name {WEIGHTS_SERVICE}"),
-            message: format!("{e:?}"),
-        })?;
+        let service_name = service_name(WEIGHTS_SERVICE)?;
         node.service_builder(&service_name)
             .publish_subscribe::<[u8]>()
             .user_header::<WeightsHeader>()
@@ -172,7 +214,10 @@ impl RunIpc {
             .max_subscribers(256)
             .max_nodes(260)
             .open_or_create()
-            .map_err(|e| ipc_err("open the weights service")(format!("{e:?}")))
+            .map_err(|source| RunIpcError::Service {
+                name: WEIGHTS_SERVICE.to_string(),
+                source,
+            })
     }
 
     /// Opens (or creates) the run's wake-up event service.
@@ -180,10 +225,7 @@ impl RunIpc {
         node: &Node<ipc::Service>,
         config: &Config,
     ) -> Result<WakeService, RunIpcError> {
-        let service_name = ServiceName::new(WAKE_SERVICE).map_err(|e| RunIpcError::Ipc {
-            what: "wake service name".into(),
-            message: format!("{e:?}"),
-        })?;
+        let service_name = service_name(WAKE_SERVICE)?;
         let ports = 2 * config.replay.max_collectors as usize + 8;
         node.service_builder(&service_name)
             .event()
@@ -191,7 +233,10 @@ impl RunIpc {
             .max_listeners(4)
             .max_nodes(ports + 4)
             .open_or_create()
-            .map_err(|e| ipc_err("open wake service")(format!("{e:?}")))
+            .map_err(|source| RunIpcError::Event {
+                name: WAKE_SERVICE.to_string(),
+                source,
+            })
     }
 
     /// The event id collectors send after a frame.

@@ -1,5 +1,5 @@
-//! Helpers for sacnav's process-level tests and benchmark: locating the built binaries,
-//! supervising child processes, reading the replay's status file.
+//! Helpers for sacnav's process-level tests and the benchmark ([`bench`]): locating the built
+//! binaries, supervising child processes, reading the replay's status file.
 //!
 //! ```no_run
 //! use sacnav_tests::{Proc, bin, wait_for_status};
@@ -12,6 +12,7 @@
 //! drop(replay); // SIGKILL and reap
 //! ```
 
+pub mod bench;
 mod procs;
 mod status;
 

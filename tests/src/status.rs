@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 /// The replay's latest status (`<dir>/replay-status.json`), if it has written one.
 pub fn read_status(dir: &Path) -> Option<serde_json::Value> {
-    let text = std::fs::read_to_string(dir.join("replay-status.json")).ok()?;
+    let text = std::fs::read_to_string(sacnav_shared::RunDir::new(dir).status_json()).ok()?;
     serde_json::from_str(&text).ok()
 }
 

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use clap::Parser;
-use sacnav_collector::{FramePublisher, SyntheticSource};
 use sacnav_shared::{Config, FrameHeader, RunIpc, body_checksum};
+use sacnav_shared::{FramePublisher, SyntheticSource};
 
 /// Kinds of corruption, one per frame in turn.
 const KINDS: [&str; 7] = [

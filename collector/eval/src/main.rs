@@ -1,0 +1,166 @@
+//! `sacnav-eval`: a policy on a fixed, seeded episode set of held-out homes.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Parser, ValueEnum};
+use sacnav_eval::{
+    EvalPolicyName, EvalReport, episode_set, run_eval, run_eval_learned, write_episode_pages,
+};
+use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
+use sacnav_shared::{CollisionMode, Config};
+use sacnav_sim::home::Split;
+
+/// Evaluate a policy on a fixed, seeded episode set of a split: success rate, SPL, soft SPL,
+/// collisions, by goal class and start distance. Prints a Markdown table; writes JSON
+/// (`--json`) and pictures with an index page (`--out`). The same policy and episode set
+/// give the same numbers on any number of threads.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav-eval", version, about, long_about)]
+struct Args {
+    /// Policy: random, roomba, tgt (topological graph traversal), oracle, or learned (with
+    /// `--checkpoint`).
+    #[arg(long, value_parser = parse_policy)]
+    policy: EvalPolicyName,
+    /// Split: test (the fixed test homes), validation or train.
+    #[arg(long, value_parser = parse_split, default_value = "test")]
+    split: SplitArg,
+    /// Collision mode.
+    #[arg(long, value_parser = parse_mode, default_value = "stuck")]
+    mode: ModeArg,
+    /// Episodes per floor.
+    #[arg(long, default_value_t = 10)]
+    episodes_per_floor: usize,
+    /// Checkpoint of a learned policy: a checkpoint, a checkpoints folder or a run directory
+    /// (its newest complete checkpoint is taken).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Write the report as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write episode pictures and an index page here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Episodes drawn (the first ones of the set).
+    #[arg(long, default_value_t = 12)]
+    pictures: usize,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Config file (TOML); for a learned policy, the one the learner trained with.
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SplitArg {
+    /// The fixed test homes.
+    Test,
+    /// Validation homes.
+    Validation,
+    /// Training homes.
+    Train,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ModeArg {
+    /// Motion into an obstacle stops at contact.
+    Stuck,
+    /// Motion slides along the obstacle.
+    Slide,
+}
+
+/// `value` as one of `T`'s names, or an error that lists them.
+fn parse_known<T: ValueEnum>(what: &str, value: &str) -> Result<T, String> {
+    T::from_str(value, false).map_err(|_| {
+        let known: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
+            .collect();
+        format!("unknown {what} {value:?}; known: {}", known.join(", "))
+    })
+}
+
+fn parse_policy(value: &str) -> Result<EvalPolicyName, String> {
+    parse_known("policy", value)
+}
+
+fn parse_split(value: &str) -> Result<SplitArg, String> {
+    parse_known("split", value)
+}
+
+fn parse_mode(value: &str) -> Result<ModeArg, String> {
+    parse_known("mode", value)
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    let (split, split_name) = match a.split {
+        SplitArg::Test => (Split::Test, "test"),
+        SplitArg::Validation => (Split::Validation, "validation"),
+        SplitArg::Train => (Split::Train, "train"),
+    };
+    let mut config = Config::load(a.config.as_deref())?;
+    let mode_name = match a.mode {
+        ModeArg::Stuck => "stuck",
+        ModeArg::Slide => "slide",
+    };
+    config.sim.collision = match a.mode {
+        ModeArg::Stuck => CollisionMode::Stuck,
+        ModeArg::Slide => CollisionMode::Slide,
+    };
+    let specs = episode_set(split, a.episodes_per_floor, &config.home);
+    if specs.is_empty() {
+        bail!(
+            "the episode set is empty (--episodes-per-floor {})",
+            a.episodes_per_floor
+        );
+    }
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let start = Instant::now();
+    let results = match (a.policy, &a.checkpoint) {
+        (EvalPolicyName::Learned, None) => bail!("--policy learned needs --checkpoint DIR"),
+        (EvalPolicyName::Learned, Some(dir)) => {
+            if !dir.is_dir() {
+                bail!("checkpoint directory {} does not exist", dir.display());
+            }
+            let Some(ckpt) = resolve_checkpoint(dir) else {
+                bail!(
+                    "no complete checkpoint in {} (nor in its learner/checkpoints)",
+                    dir.display()
+                );
+            };
+            let spec = NavNetSpec::from_config(&config);
+            let record = policy_bytes_from_checkpoint(&spec, &ckpt).with_context(|| {
+                format!(
+                    "loading {} (evaluate with the config the learner trained with)",
+                    ckpt.display()
+                )
+            })?;
+            eprintln!("eval: the learned policy of {}", ckpt.display());
+            run_eval_learned(&config, &record, &specs, threads)?
+        }
+        (policy, _) => run_eval(&config, policy, &specs, threads)?,
+    };
+    let secs = start.elapsed().as_secs_f64();
+    let name = a.policy.name();
+    let report = EvalReport::new(name, split_name, mode_name, &results);
+    let table = report.markdown();
+    println!("{table}");
+    eprintln!(
+        "{} episodes in {secs:.1} s on {threads} threads",
+        results.len()
+    );
+    if let Some(path) = &a.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(dir) = &a.out {
+        let title = format!("{name} on the {split_name} split ({mode_name} mode)");
+        write_episode_pages(dir, &title, &table, &results, a.pictures, &config.home)?;
+    }
+    Ok(())
+}

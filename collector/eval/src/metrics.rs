@@ -1,0 +1,187 @@
+//! Success rate, SPL and soft SPL, overall and by goal class and start distance.
+
+use std::collections::BTreeMap;
+
+use sacnav_shared::GOAL_CLASSES;
+use serde::Serialize;
+
+use crate::episode_set::EpisodeSpec;
+
+/// What one evaluation episode did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EpisodeResult {
+    /// The episode.
+    pub spec: EpisodeSpec,
+    /// Goal class.
+    pub goal_class: u32,
+    /// Geodesic distance from the start to the success region: o_i.
+    pub start_distance: f32,
+    /// Geodesic distance left at the end.
+    pub final_distance: f32,
+    /// Path length driven: l_i.
+    pub path_length: f32,
+    /// Whether it succeeded: S_i.
+    pub success: bool,
+    /// Steps taken.
+    pub steps: u32,
+    /// Steps whose motion was blocked.
+    pub collisions: u32,
+    /// Poses (x, y) at every step, start included.
+    #[serde(skip)]
+    pub path: Vec<[f32; 2]>,
+    /// Whether each step collided.
+    #[serde(skip)]
+    pub collided: Vec<bool>,
+}
+
+/// SPL of one episode: S · o / max(l, o).
+pub fn spl(success: bool, shortest: f32, path: f32) -> f32 {
+    if !success {
+        return 0.0;
+    }
+    let denom = path.max(shortest);
+    if denom <= 0.0 { 1.0 } else { shortest / denom }
+}
+
+/// Soft SPL of one episode: (1 − d_T / o) · o / max(l, o), clamped at 0.
+pub fn soft_spl(shortest: f32, final_distance: f32, path: f32) -> f32 {
+    if shortest <= 0.0 {
+        return 1.0;
+    }
+    let progress = (1.0 - final_distance / shortest).max(0.0);
+    progress * shortest / path.max(shortest)
+}
+
+/// Aggregates of a group of episodes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Group {
+    /// Episodes.
+    pub episodes: usize,
+    /// Success rate.
+    pub sr: f64,
+    /// Mean SPL.
+    pub spl: f64,
+}
+
+fn group<'a>(results: impl Iterator<Item = &'a EpisodeResult>) -> Group {
+    let (mut n, mut s, mut p) = (0usize, 0.0f64, 0.0f64);
+    for r in results {
+        n += 1;
+        s += f64::from(u8::from(r.success));
+        p += f64::from(spl(r.success, r.start_distance, r.path_length));
+    }
+    if n == 0 {
+        Group::default()
+    } else {
+        Group {
+            episodes: n,
+            sr: s / n as f64,
+            spl: p / n as f64,
+        }
+    }
+}
+
+/// The report of an evaluation run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// Policy name.
+    pub policy: String,
+    /// Split name.
+    pub split: String,
+    /// Collision mode.
+    pub mode: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Success rate.
+    pub sr: f64,
+    /// Mean SPL.
+    pub spl: f64,
+    /// Mean soft SPL.
+    pub soft_spl: f64,
+    /// Mean collisions per episode.
+    pub collisions_per_episode: f64,
+    /// By goal class.
+    pub by_class: BTreeMap<String, Group>,
+    /// By start distance bucket: "0-5", "5-10", "10-15" metres.
+    pub by_distance: BTreeMap<String, Group>,
+}
+
+/// Start-distance buckets.
+const BUCKETS: [(&str, f32, f32); 3] = [
+    ("0-5", 0.0, 5.0),
+    ("5-10", 5.0, 10.0),
+    ("10-15", 10.0, f32::INFINITY),
+];
+
+impl EvalReport {
+    /// Summarises `results`.
+    pub fn new(policy: &str, split: &str, mode: &str, results: &[EpisodeResult]) -> Self {
+        let all = group(results.iter());
+        let n = results.len().max(1) as f64;
+        let mut by_class = BTreeMap::new();
+        for (c, name) in GOAL_CLASSES.iter().enumerate() {
+            let g = group(results.iter().filter(|r| r.goal_class as usize == c));
+            if g.episodes > 0 {
+                by_class.insert((*name).to_string(), g);
+            }
+        }
+        let mut by_distance = BTreeMap::new();
+        for (name, lo, hi) in BUCKETS {
+            by_distance.insert(
+                name.to_string(),
+                group(
+                    results
+                        .iter()
+                        .filter(|r| r.start_distance >= lo && r.start_distance < hi),
+                ),
+            );
+        }
+        Self {
+            policy: policy.to_string(),
+            split: split.to_string(),
+            mode: mode.to_string(),
+            episodes: results.len(),
+            sr: all.sr,
+            spl: all.spl,
+            soft_spl: results
+                .iter()
+                .map(|r| f64::from(soft_spl(r.start_distance, r.final_distance, r.path_length)))
+                .sum::<f64>()
+                / n,
+            collisions_per_episode: results.iter().map(|r| f64::from(r.collisions)).sum::<f64>()
+                / n,
+            by_class,
+            by_distance,
+        }
+    }
+
+    /// The report as a Markdown table.
+    pub fn markdown(&self) -> String {
+        let mut t = format!(
+            "| policy | split | mode | episodes | SR | SPL | soft SPL | collisions/episode |\n|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n\n",
+            self.policy,
+            self.split,
+            self.mode,
+            self.episodes,
+            self.sr,
+            self.spl,
+            self.soft_spl,
+            self.collisions_per_episode
+        );
+        t.push_str("| by goal class | episodes | SR | SPL |\n|---|---|---|---|\n");
+        for (k, g) in &self.by_class {
+            t.push_str(&format!(
+                "| {k} | {} | {:.3} | {:.3} |\n",
+                g.episodes, g.sr, g.spl
+            ));
+        }
+        t.push_str("\n| by start distance (m) | episodes | SR | SPL |\n|---|---|---|---|\n");
+        for (k, g) in &self.by_distance {
+            t.push_str(&format!(
+                "| {k} | {} | {:.3} | {:.3} |\n",
+                g.episodes, g.sr, g.spl
+            ));
+        }
+        t
+    }
+}

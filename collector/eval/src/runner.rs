@@ -1,0 +1,184 @@
+//! Running an episode set with a policy, in parallel across cores, deterministically.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use sacnav_shared::Config;
+
+use crate::episode_set::EpisodeSpec;
+use crate::eval_policy::{
+    EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline,
+    roomba_baseline,
+};
+use crate::metrics::EpisodeResult;
+use sacnav_sim::{Env, EpisodeMode, ResetError};
+
+/// The policies `eval` knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EvalPolicyName {
+    /// Uniform random twists.
+    Random,
+    /// The Roomba baseline.
+    Roomba,
+    /// Topological graph traversal.
+    Tgt,
+    /// The geodesic oracle.
+    Oracle,
+    /// A learner checkpoint's actor (its weights given to [`run_eval_learned`]).
+    Learned,
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// An episode could not start.
+    #[error(transparent)]
+    Reset(#[from] ResetError),
+    /// The learned policy could not be built.
+    #[error(transparent)]
+    Policy(#[from] sacnav_policy::FramePolicyError),
+    /// The learned policy's camera could not start.
+    #[error(transparent)]
+    Camera(#[from] sacnav_sim::render::RenderError),
+    /// `Learned` without weights, or weights for a scripted policy.
+    #[error("the learned policy needs weights, and only it takes them")]
+    Weights,
+}
+
+impl EvalPolicyName {
+    /// Name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            EvalPolicyName::Random => "random",
+            EvalPolicyName::Roomba => "roomba",
+            EvalPolicyName::Tgt => "tgt",
+            EvalPolicyName::Oracle => "oracle",
+            EvalPolicyName::Learned => "learned",
+        }
+    }
+
+    fn make(
+        self,
+        seed: u64,
+        config: &Config,
+        weights: Option<&[u8]>,
+    ) -> Result<Box<dyn EvalPolicy>, EvalError> {
+        let sim = &config.sim;
+        Ok(match (self, weights) {
+            (EvalPolicyName::Random, None) => Box::new(random_baseline(seed, sim)),
+            (EvalPolicyName::Roomba, None) => Box::new(roomba_baseline(seed, sim)),
+            (EvalPolicyName::Tgt, None) => Box::new(TgtPolicy::new(sim)),
+            (EvalPolicyName::Oracle, None) => Box::new(OraclePolicy::new(sim)),
+            (EvalPolicyName::Learned, Some(w)) => Box::new(LearnedPolicy::new(w, config, seed)?),
+            _ => return Err(EvalError::Weights),
+        })
+    }
+}
+
+/// Runs one episode.
+pub fn run_episode(
+    env: &mut Env,
+    spec: &EpisodeSpec,
+    policy: EvalPolicyName,
+    config: &Config,
+    weights: Option<&[u8]>,
+) -> Result<EpisodeResult, EvalError> {
+    let start = env.reset_home(spec.home, Some(spec.floor), spec.seed)?;
+    let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
+    agent.begin(env);
+    let mut path = vec![[start.pose.x, start.pose.y]];
+    let mut collided = Vec::new();
+    let mut last = None;
+    while env.running() {
+        let action = agent.act(env);
+        let Some(info) = env.step(action) else { break };
+        path.push([info.pose.x, info.pose.y]);
+        collided.push(info.collision);
+        last = Some(info);
+    }
+    let final_distance = last.map_or(start.start_distance, |i| i.distance);
+    Ok(EpisodeResult {
+        spec: *spec,
+        goal_class: start.goal_class,
+        start_distance: start.start_distance,
+        final_distance,
+        path_length: env.path_length(),
+        success: last.is_some_and(|i| i.success),
+        steps: last.map_or(0, |i| i.step + 1),
+        collisions: collided.iter().filter(|&&c| c).count() as u32,
+        path,
+        collided,
+    })
+}
+
+/// Runs every episode of `specs` with the scripted `policy` on `threads` threads (each with
+/// its own environment); results come back in episode order, identical whatever the thread
+/// count.
+pub fn run_eval(
+    config: &Config,
+    policy: EvalPolicyName,
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_policy(config, policy, None, specs, threads)
+}
+
+/// Runs every episode of `specs` with the learned policy of weights `record` (as
+/// [`sacnav_policy::policy_bytes_from_checkpoint`] gives them), the camera on in every
+/// environment; like [`run_eval`] otherwise.
+pub fn run_eval_learned(
+    config: &Config,
+    record: &[u8],
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_policy(
+        config,
+        EvalPolicyName::Learned,
+        Some(record),
+        specs,
+        threads,
+    )
+}
+
+fn run_policy(
+    config: &Config,
+    policy: EvalPolicyName,
+    weights: Option<&[u8]>,
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
+    let next = AtomicUsize::new(0);
+    let results = Mutex::new(Vec::with_capacity(specs.len()));
+    let failure = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            scope.spawn(|| {
+                let mut env = Env::new(config, EpisodeMode::Eval);
+                if weights.is_some()
+                    && let Err(e) = env.enable_camera()
+                {
+                    *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.into());
+                    return;
+                }
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(spec) = specs.get(i) else { break };
+                    match run_episode(&mut env, spec, policy, config, weights) {
+                        Ok(r) => results.lock().unwrap_or_else(|p| p.into_inner()).push(r),
+                        Err(e) => {
+                            *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                            break;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    results.sort_by_key(|r| r.spec.index);
+    Ok(results)
+}

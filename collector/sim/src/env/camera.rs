@@ -1,0 +1,121 @@
+//! The environment's camera: its renderer (own or shared by a batch) and rendering views.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use super::{Env, SUCCESS_IMAGE_FRACTION};
+use crate::render::{RenderError, Renderer, View};
+use crate::world::Pose2;
+
+/// The renderer of an environment (its own, or one shared by the environments of a batch),
+/// the floor slot it draws this environment's floor from, the floor that slot holds, and a
+/// scratch frame body.
+pub(super) struct Camera {
+    pub(super) renderer: Arc<Mutex<Renderer>>,
+    pub(super) slot: usize,
+    pub(super) floor: Option<(u64, u32)>,
+    pub(super) scratch: Vec<u64>,
+}
+
+impl Env {
+    /// Turns the camera on: frames get rendered RGB, depth and goal mask, and success is
+    /// decided on the rendered mask (goal pixels in the central 20 % of the image columns).
+    pub fn enable_camera(&mut self) -> Result<(), RenderError> {
+        let (w, h) = self.config.layout.image_size();
+        let renderer = Renderer::new(w as u32, h as u32)?;
+        self.share_camera(Arc::new(Mutex::new(renderer)), 0);
+        Ok(())
+    }
+
+    /// Turns the camera on with a renderer shared by several environments (a batch), this one
+    /// drawing its floor from floor slot `slot` of it: each environment needs its own slot.
+    pub fn share_camera(&mut self, renderer: Arc<Mutex<Renderer>>, slot: usize) {
+        self.camera = Some(Camera {
+            renderer,
+            slot,
+            floor: None,
+            scratch: vec![0; self.config.layout.body_bytes() / 8],
+        });
+    }
+
+    /// Whether the camera is on.
+    pub fn camera_enabled(&self) -> bool {
+        self.camera.is_some()
+    }
+
+    /// Makes the renderer hold the current floor.
+    pub(super) fn sync_camera(&mut self) {
+        let (Some(cam), Some(e)) = (self.camera.as_mut(), self.episode.as_ref()) else {
+            return;
+        };
+        let key = (e.start.home, e.start.floor);
+        if cam.floor != Some(key) {
+            lock(&cam.renderer).set_floor_slot(cam.slot, &e.sim.floor);
+            cam.floor = Some(key);
+        }
+    }
+
+    /// The camera view of the frame [`Env::write_frame`] would write now (the observation of
+    /// the last step), with this environment's floor loaded into its slot; `None` when the
+    /// camera is off or no step was taken. For rendering several environments in one batch.
+    pub fn frame_view(&mut self) -> Option<View> {
+        self.sync_camera();
+        let slot = self.camera.as_ref()?.slot;
+        let (obs, _) = self.episode.as_ref()?.last.as_ref()?;
+        Some(View {
+            pose: obs.pose,
+            goal_class: obs.goal_class,
+            slot,
+        })
+    }
+
+    /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
+    pub(super) fn mask_success(&mut self, pose: Pose2, goal: u32) -> Result<bool, RenderError> {
+        let Some(mut scratch) = self.camera.as_mut().map(|c| std::mem::take(&mut c.scratch)) else {
+            return Ok(false);
+        };
+        let rendered = self.render_view(pose, goal, bytemuck::cast_slice_mut(&mut scratch));
+        let layout = &self.config.layout;
+        let seen = rendered.map(|()| {
+            let body: &[u8] = bytemuck::cast_slice(&scratch);
+            let (w, h) = layout.image_size();
+            let lo = ((1.0 - SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).floor() as usize;
+            let hi = ((1.0 + SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).ceil() as usize;
+            layout.body(body).mask().is_some_and(|mask| {
+                (0..h).any(|y| mask[y * w + lo..y * w + hi.min(w)].contains(&1))
+            })
+        });
+        if let Some(c) = self.camera.as_mut() {
+            c.scratch = scratch;
+        }
+        seen
+    }
+
+    /// Renders the camera's view from `pose`, with the mask of `goal_class`, straight into
+    /// `body` (one readback per image), the camera holding the current floor; nothing when the
+    /// camera is off.
+    pub(super) fn render_view(
+        &mut self,
+        pose: Pose2,
+        goal_class: u32,
+        body: &mut [u8],
+    ) -> Result<(), RenderError> {
+        self.sync_camera();
+        let Some(cam) = self.camera.as_ref() else {
+            return Ok(());
+        };
+        let view = View {
+            pose,
+            goal_class,
+            slot: cam.slot,
+        };
+        lock(&cam.renderer).render_batch(&[view], &self.config.layout, &mut [body])
+    }
+}
+
+/// The renderer, also when another environment of the batch panicked while holding it (the
+/// renderer keeps no state between renders that a panic could leave half-changed).
+fn lock(renderer: &Mutex<Renderer>) -> MutexGuard<'_, Renderer> {
+    renderer
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}

@@ -1,0 +1,67 @@
+//! The sacnav navigation networks and their CPU inference, shared by the learner (which trains
+//! them), the collectors (which act with the newest published weights) and the evaluator
+//! (which runs a checkpoint's actor):
+//!
+//! - [`NavInput`]: a crop batch's observations as tensors (images pooled and stacked, LiDAR,
+//!   previous action, bump bit, goal one-hot);
+//! - [`NavEncoder`]: the embedders summed and an LSTM along each crop, in two presets (`small`
+//!   for CPUs, `paper`: a quarter-width [`ResNet`]-50 and an LSTM of 512), described by a
+//!   [`NavNetSpec`] built from the config; every weight drawn from the seed alone ([`reseed`]);
+//! - [`SacActor`] and [`SacCritic`]: an encoder with a [`GaussianActor`] or [`TwinCritic`]
+//!   head;
+//! - [`NavPolicy`] steps an actor through an episode one frame at a time and loads published
+//!   weights; [`FramePolicy`] runs it on a one-thread pool over a scratch frame.
+//!
+//! The crate builds burn's CPU backend (`flex`) only; the learner adds the GPU backend.
+//!
+//! ```
+//! use sacnav_policy::{FramePolicy, NavNetSpec};
+//! use sacnav_shared::{Config, FrameFlags, FrameHeader};
+//!
+//! let config = Config::default();
+//! let spec = NavNetSpec::from_config(&config);
+//! let mut policy = FramePolicy::new(&spec, &config, 7).unwrap();
+//! let action = policy
+//!     .act_with(|header: &mut FrameHeader, _body: &mut [u8]| {
+//!         *header = FrameHeader::new(&config.layout);
+//!         header.flags = FrameFlags::EPISODE_START;
+//!         Ok::<_, sacnav_policy::NavPolicyError>(true)
+//!     })
+//!     .unwrap()
+//!     .unwrap();
+//! assert!(action[0].abs() <= config.sim.max_linear && action[1].abs() <= config.sim.max_angular);
+//! ```
+
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod bottleneck;
+mod encoder;
+mod frame_policy;
+mod gaussian_actor;
+mod mlp;
+mod nav_encoder;
+mod nav_input;
+mod nav_net_spec;
+mod nav_policy;
+mod resnet;
+mod sac_actor;
+mod seeded_init;
+mod twin_critic;
+
+pub use bottleneck::{Bottleneck, BottleneckConfig};
+pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};
+pub use frame_policy::{FramePolicy, FramePolicyError};
+pub use gaussian_actor::{GaussianActor, GaussianActorConfig, standard_normals};
+pub use mlp::{Mlp, MlpConfig};
+pub use nav_encoder::{
+    ConvNet, ConvSpec, ImageNet, ImageTrunk, LidarNet, NavEncoder, NavEncoderConfig,
+};
+pub use nav_input::{NavInput, NavInputConfig, NavInputError};
+pub use nav_net_spec::NavNetSpec;
+pub use nav_policy::{
+    NavPolicy, NavPolicyError, policy_bytes_from_checkpoint, policy_to_bytes, resolve_checkpoint,
+};
+pub use resnet::{ResNet, ResNetConfig};
+pub use sac_actor::{SacActor, SacCritic};
+pub use seeded_init::reseed;
+pub use twin_critic::{TwinCritic, TwinCriticConfig};

@@ -1,0 +1,259 @@
+//! The navigation observations of a batch of crops as tensors: images stacked on channels,
+//! LiDAR, previous action, bump bit and goal one-hot, each uploaded once.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_shared::{FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
+use sacnav_store::CropBatch;
+
+use crate::encoder::EncoderInput;
+
+/// Which observations the policy sees and how they are scaled (the paper's ablations switch
+/// modalities off).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavInputConfig {
+    /// RGB image.
+    pub rgb: bool,
+    /// Depth image.
+    pub depth: bool,
+    /// Goal mask (the paper's "Det").
+    pub mask: bool,
+    /// LiDAR scan.
+    pub lidar: bool,
+    /// Images are average-pooled by this factor before the encoder (1: full resolution).
+    pub image_scale: usize,
+    /// Depth beyond this (metres) reads as this; depth is divided by it.
+    pub max_depth: f32,
+    /// LiDAR points are divided by this (metres).
+    pub lidar_range: f32,
+    /// Largest |linear| and |angular| speed: actions are divided by these.
+    pub act_scale: [f32; 2],
+}
+
+impl Default for NavInputConfig {
+    fn default() -> Self {
+        Self {
+            rgb: true,
+            depth: true,
+            mask: true,
+            lidar: true,
+            image_scale: 4,
+            max_depth: 10.0,
+            lidar_range: 8.0,
+            act_scale: [0.5, 1.5],
+        }
+    }
+}
+
+impl NavInputConfig {
+    /// Image channels the encoder sees.
+    pub fn channels(&self) -> usize {
+        3 * usize::from(self.rgb) + usize::from(self.depth) + usize::from(self.mask)
+    }
+}
+
+/// Why crops cannot become navigation inputs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NavInputError {
+    /// The policy wants a modality the frames do not carry.
+    #[error("the policy reads {0}, but the frame layout does not carry it")]
+    Missing(&'static str),
+    /// The image side is not a multiple of the pooling factor.
+    #[error("images of {side} pixels cannot be pooled by {scale}")]
+    Scale {
+        /// Image width or height.
+        side: usize,
+        /// `image_scale`.
+        scale: usize,
+    },
+}
+
+/// Observations of `B × T` crop steps, row `b·T + t`.
+#[derive(Debug, Clone)]
+pub struct NavInput {
+    /// `[N, C, H/s, W/s]`: RGB/255, depth/max, mask, in that order, those enabled.
+    pub images: Option<Tensor<4>>,
+    /// `[N, 3, 222]`: agent-relative LiDAR points / range, channels x, y, z.
+    pub lidar: Option<Tensor<3>>,
+    /// `[N, 2]`: previous action / limits.
+    pub prev_action: Tensor<2>,
+    /// `[N, 1]`: the previous step collided.
+    pub bumped: Tensor<2>,
+    /// `[N, 9]`: goal class one-hot.
+    pub goal: Tensor<2>,
+    /// Crops, `B`.
+    pub batch: usize,
+    /// Steps per crop, `T`.
+    pub crop_len: usize,
+    /// The first steps of each crop that only warm up the LSTM state (see
+    /// [`NavInput::with_burn_in`]).
+    pub burn_in: usize,
+}
+
+impl EncoderInput for NavInput {
+    fn inner(&self) -> Self {
+        Self {
+            images: self.images.clone().map(Tensor::inner),
+            lidar: self.lidar.clone().map(Tensor::inner),
+            prev_action: self.prev_action.clone().inner(),
+            bumped: self.bumped.clone().inner(),
+            goal: self.goal.clone().inner(),
+            batch: self.batch,
+            crop_len: self.crop_len,
+            burn_in: self.burn_in,
+        }
+    }
+}
+
+impl NavInput {
+    /// The observations of `crops` (frames of `layout`) on `device`.
+    pub fn from_crops(
+        crops: &CropBatch,
+        layout: &FrameLayout,
+        config: &NavInputConfig,
+        device: &Device,
+    ) -> Result<Self, NavInputError> {
+        let (b, t) = (crops.batch(), crops.crop_len());
+        let n = b * t;
+        let (w, h) = layout.image_size();
+        for (wanted, empty, name) in [
+            (config.rgb, crops.rgb.is_empty(), "rgb"),
+            (config.depth, crops.depth.is_empty(), "depth"),
+            (config.mask, crops.mask.is_empty(), "mask"),
+            (config.lidar, crops.lidar.is_empty(), "lidar"),
+        ] {
+            if wanted && empty {
+                return Err(NavInputError::Missing(name));
+            }
+        }
+        let c = config.channels();
+        let images = if c == 0 {
+            None
+        } else {
+            let s = config.image_scale.max(1);
+            for side in [w, h] {
+                if side % s != 0 {
+                    return Err(NavInputError::Scale { side, scale: s });
+                }
+            }
+            let (oh, ow) = (h / s, w / s);
+            let pooled = pool_images(crops, config, n, (w, h), s);
+            Some(Tensor::<4>::from_data(
+                TensorData::new(pooled, [n, c, oh, ow]),
+                device,
+            ))
+        };
+        let lidar = config.lidar.then(|| {
+            // [N, 222, 3] points → [N, 3, 222] channels, scaled.
+            let inv = 1.0 / config.lidar_range;
+            let mut v = vec![0.0f32; n * 3 * LIDAR_RAYS];
+            for (i, scan) in crops.lidar.chunks_exact(LIDAR_RAYS * 3).enumerate().take(n) {
+                let out = &mut v[i * 3 * LIDAR_RAYS..(i + 1) * 3 * LIDAR_RAYS];
+                for (r, p) in scan.chunks_exact(3).enumerate() {
+                    for k in 0..3 {
+                        out[k * LIDAR_RAYS + r] = p[k] * inv;
+                    }
+                }
+            }
+            Tensor::<3>::from_data(TensorData::new(v, [n, 3, LIDAR_RAYS]), device)
+        });
+        let classes = NUM_GOAL_CLASSES as usize;
+        let mut prev = Vec::with_capacity(n * 2);
+        let mut bumped = Vec::with_capacity(n);
+        let mut goal = vec![0.0f32; n * classes];
+        for (i, hd) in crops.headers.iter().enumerate().take(n) {
+            prev.push((hd.prev_action[0] / config.act_scale[0]).clamp(-1.0, 1.0));
+            prev.push((hd.prev_action[1] / config.act_scale[1]).clamp(-1.0, 1.0));
+            bumped.push(f32::from(u8::from(hd.flags & FrameFlags::BUMPED != 0)));
+            if crops.valid[i] == 1 && (hd.goal_class as usize) < classes {
+                goal[i * classes + hd.goal_class as usize] = 1.0;
+            }
+        }
+        Ok(Self {
+            images,
+            lidar,
+            prev_action: Tensor::from_data(TensorData::new(prev, [n, 2]), device),
+            bumped: Tensor::from_data(TensorData::new(bumped, [n, 1]), device),
+            goal: Tensor::from_data(TensorData::new(goal, [n, classes]), device),
+            batch: b,
+            crop_len: t,
+            burn_in: 0,
+        })
+    }
+
+    /// The same, the first `steps` of each crop (fewer than `T`) only warming up the encoder's
+    /// recurrent state: no gradient reaches or leaves them.
+    pub fn with_burn_in(mut self, steps: usize) -> Self {
+        self.burn_in = steps.min(self.crop_len.saturating_sub(1));
+        self
+    }
+}
+
+/// The enabled images of `n` crop steps, each averaged over `s × s` blocks, as `[N, C, H/s,
+/// W/s]` f32 channels: RGB / 255, depth clamped to `max_depth` / `max_depth`, mask. One pass
+/// over the bytes, split across the cores.
+fn pool_images(
+    crops: &CropBatch,
+    config: &NavInputConfig,
+    n: usize,
+    (w, h): (usize, usize),
+    s: usize,
+) -> Vec<f32> {
+    let c = config.channels();
+    let (oh, ow) = (h / s, w / s);
+    let per_image = c * oh * ow;
+    let mut out = vec![0.0f32; n * per_image];
+    let px = w * h;
+    let inv = 1.0 / (s * s) as f32;
+    let pool_one = |i: usize, dst: &mut [f32]| {
+        let mut plane = 0;
+        let pool = |dst: &mut [f32], read: &dyn Fn(usize) -> f32| {
+            for oy in 0..oh {
+                for ox in 0..ow {
+                    let mut sum = 0.0;
+                    for dy in 0..s {
+                        let row = (oy * s + dy) * w + ox * s;
+                        for dx in 0..s {
+                            sum += read(row + dx);
+                        }
+                    }
+                    dst[oy * ow + ox] = sum * inv;
+                }
+            }
+        };
+        if config.rgb {
+            let rgb = &crops.rgb[i * px * 3..(i + 1) * px * 3];
+            for k in 0..3 {
+                let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+                pool(d, &|p| f32::from(rgb[p * 3 + k]) * (1.0 / 255.0));
+                plane += 1;
+            }
+        }
+        if config.depth {
+            let depth = &crops.depth[i * px..(i + 1) * px];
+            let (max, inv_max) = (config.max_depth, 1.0 / config.max_depth);
+            let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+            pool(d, &|p| depth[p].clamp(0.0, max) * inv_max);
+            plane += 1;
+        }
+        if config.mask {
+            let mask = &crops.mask[i * px..(i + 1) * px];
+            let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
+            pool(d, &|p| f32::from(mask[p]));
+        }
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(n.max(1));
+    let per_thread = n.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (chunk_index, chunk) in out.chunks_mut(per_thread * per_image).enumerate() {
+            let pool_one = &pool_one;
+            scope.spawn(move || {
+                for (k, dst) in chunk.chunks_mut(per_image).enumerate() {
+                    pool_one(chunk_index * per_thread + k, dst);
+                }
+            });
+        }
+    });
+    out
+}

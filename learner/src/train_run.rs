@@ -1,0 +1,320 @@
+//! Training on a live replay: wait for the store, sample crops ahead, update SAC under the
+//! sample/insert cap, write metrics, publish the actor, checkpoint.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
+use sacnav_shared::{
+    CheckpointError, Config, NetPreset, RunDir, RunIpc, RunIpcError, WeightsPublishError,
+    WeightsPublisher, latest_checkpoint, remove_incomplete, write_checkpoint,
+};
+use sacnav_store::{CropBatch, CropSampler, SampleError, StoreOpenError};
+
+use crate::crop_prefetcher::CropPrefetcher;
+use crate::device::{DeviceError, choose_device};
+use crate::nav_training::{NavBatchError, NavTraining};
+use crate::sac::{Sac, SacStats};
+use crate::train_metrics::{TrainMetrics, TrainSummary};
+
+/// Why training stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The configured device cannot run here.
+    #[error(transparent)]
+    Device(#[from] DeviceError),
+    /// The network cannot read this layout.
+    #[error("{0}")]
+    Layout(String),
+    /// The store could not be opened.
+    #[error("opening the store of {dir}")]
+    Store {
+        /// The run directory.
+        dir: PathBuf,
+        /// Why.
+        #[source]
+        source: StoreOpenError,
+    },
+    /// Crops could not be sampled.
+    #[error(transparent)]
+    Sample(#[from] SampleError),
+    /// A batch could not be turned into transitions.
+    #[error(transparent)]
+    Batch(#[from] NavBatchError),
+    /// The run's iceoryx2 resources could not be set up.
+    #[error(transparent)]
+    Ipc(#[from] RunIpcError),
+    /// The actor could not be published.
+    #[error(transparent)]
+    Publish(#[from] WeightsPublishError),
+    /// The actor could not be serialised.
+    #[error(transparent)]
+    Policy(#[from] NavPolicyError),
+    /// A checkpoint could not be written or read.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// A file of the learner could not be written.
+    #[error("{path}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// How long and from where a training run goes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainRun {
+    /// The run directory shared with the replay.
+    pub dir: RunDir,
+    /// Continue from the newest complete checkpoint.
+    pub resume: bool,
+    /// Stop after this many updates in total (0: no limit).
+    pub updates: u64,
+    /// Stop after this many seconds (0: no limit).
+    pub seconds: f64,
+}
+
+impl TrainRun {
+    /// The config a run uses: `explicit`, else the run directory's `config.toml` if the replay
+    /// wrote one, else none (the defaults).
+    pub fn config_path(&self, explicit: Option<PathBuf>) -> Option<PathBuf> {
+        explicit.or_else(|| Some(self.dir.config_file()).filter(|p| p.is_file()))
+    }
+
+    /// Trains `config`'s network on the run's replay until `stop`, the update limit or the
+    /// time limit. `None` when stopped before training started.
+    pub fn train(
+        &self,
+        config: &Config,
+        stop: &AtomicBool,
+    ) -> Result<Option<TrainSummary>, TrainError> {
+        let lc = &config.learner;
+        let chosen = choose_device(&lc.device)?;
+        eprintln!("learner: networks on {chosen}");
+        let started = Instant::now();
+        let deadline =
+            (self.seconds > 0.0).then(|| started + Duration::from_secs_f64(self.seconds));
+        let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
+        let root = self.dir.root();
+
+        // The store, once the replay made it, and enough steps in it.
+        let sampler = loop {
+            match CropSampler::open(root, Some(&config.layout), lc.seed ^ 0x5A3B) {
+                Ok(s) => break s,
+                Err(e) => {
+                    if stop.load(Ordering::Relaxed) || out_of_time() {
+                        eprintln!("learner: stopped while waiting for a replay store ({e})");
+                        return Ok(None);
+                    }
+                    std::thread::sleep(Duration::from_millis(200));
+                }
+            }
+        };
+        let mut announced = false;
+        while sampler.counters().committed_frames < lc.min_stored_steps {
+            if !announced {
+                eprintln!(
+                    "learner: waiting for {} stored steps (learner.min_stored_steps)",
+                    lc.min_stored_steps
+                );
+                announced = true;
+            }
+            if stop.load(Ordering::Relaxed) || out_of_time() {
+                eprintln!("learner: stopped before training started");
+                return Ok(None);
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+
+        let layout = config.layout.clone();
+        let (w, h) = layout.image_size();
+        if lc.preset == NetPreset::Small && (lc.rgb || lc.depth || lc.mask) && w != h {
+            return Err(TrainError::Layout(format!(
+                "the small preset needs square images, the layout has {w}x{h}"
+            )));
+        }
+        let spec = NavNetSpec::from_config(config);
+        let run_ipc = RunIpc::for_dir(root)?;
+        let mut weights = WeightsPublisher::connect(&run_ipc, spec.hash(config))?;
+        let mut sac: Sac<NavEncoder> = spec.sac(&chosen.device, lc.seed);
+        eprintln!(
+            "learner: preset {} ({} parameters), crops of {} steps ({} burn-in)",
+            lc.preset.name(),
+            sac.num_params(),
+            spec.crop_len(config),
+            spec.burn_in
+        );
+        let checkpoints = self.dir.checkpoints();
+        let mut sampled_steps = 0u64;
+        let mut resumed_from = None;
+        for half in remove_incomplete(&checkpoints)? {
+            eprintln!(
+                "learner: removed the half-written checkpoint {}",
+                half.display()
+            );
+        }
+        if self.resume {
+            match latest_checkpoint(&checkpoints)? {
+                Some(ckpt) => {
+                    sac = sac.load(&ckpt)?;
+                    sampled_steps = read_learner_state(&ckpt)?;
+                    resumed_from = Some(ckpt.display().to_string());
+                    eprintln!(
+                        "learner: resumed from {} ({} updates)",
+                        ckpt.display(),
+                        sac.updates()
+                    );
+                }
+                None => eprintln!(
+                    "learner: no complete checkpoint in {}; starting fresh",
+                    checkpoints.display()
+                ),
+            }
+        }
+        let learner_dir = self.dir.learner();
+        std::fs::create_dir_all(&learner_dir).map_err(io(&learner_dir))?;
+        let metrics_path = self.dir.metrics_file();
+        let mut metrics = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&metrics_path)
+            .map_err(io(&metrics_path))?;
+
+        let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
+        // Sampled steps count every step of a crop, burn-in included.
+        let steps_per_update = (batch * crop_len) as u64;
+        let inserted_at_start = sampler.counters().committed_frames;
+        // A second read-only map of the store, for its counters while the first one samples.
+        let counters =
+            CropSampler::open(root, Some(&layout), 0).map_err(|source| TrainError::Store {
+                dir: root.to_path_buf(),
+                source,
+            })?;
+        let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
+        let train_start = Instant::now();
+        let mut throttled = Duration::ZERO;
+        let mut window = (
+            Instant::now(),
+            sac.updates(),
+            inserted_at_start,
+            Duration::ZERO,
+        );
+        let mut last = SacStats::default();
+        let mut last_checkpoint = sac.updates();
+        loop {
+            if stop.load(Ordering::Relaxed)
+                || out_of_time()
+                || (self.updates > 0 && sac.updates() >= self.updates)
+            {
+                break;
+            }
+            // Rate limit: sampled steps stay under max_sample_ratio × inserted steps.
+            let inserted = counters.counters().committed_frames;
+            if (sampled_steps + steps_per_update) as f64 > lc.max_sample_ratio * inserted as f64 {
+                let t = Instant::now();
+                std::thread::sleep(Duration::from_millis(5));
+                throttled += t.elapsed();
+                continue;
+            }
+            let crops = prefetch.next_batch()?;
+            let transitions = spec.transitions(&crops, &layout, sac.device())?;
+            prefetch.recycle(crops);
+            last = sac.update(&transitions);
+            sampled_steps += steps_per_update;
+            let updates = sac.updates();
+            if updates.is_multiple_of(lc.metrics_every) {
+                let now = Instant::now();
+                let secs = now.duration_since(window.0).as_secs_f64().max(1e-9);
+                let waited = prefetch.waited() + throttled;
+                let line = TrainMetrics {
+                    updates,
+                    seconds: train_start.elapsed().as_secs_f64(),
+                    critic_loss: last.critic_loss,
+                    actor_loss: last.actor_loss,
+                    alpha_loss: last.alpha_loss,
+                    alpha: last.alpha,
+                    entropy: last.entropy,
+                    q_mean: last.q_mean,
+                    updates_per_s: (updates - window.1) as f64 / secs,
+                    sampled_steps_per_s: (updates - window.1) as f64 * steps_per_update as f64
+                        / secs,
+                    inserted_steps_per_s: inserted.saturating_sub(window.2) as f64 / secs,
+                    wait_fraction: (waited - window.3).as_secs_f64() / secs,
+                    sampled_steps,
+                    inserted_steps: inserted,
+                };
+                let json = serde_json::to_string(&line).unwrap_or_default();
+                writeln!(metrics, "{json}").map_err(io(&metrics_path))?;
+                eprintln!("{}", line.progress_line());
+                window = (now, updates, inserted, waited);
+            }
+            if updates.is_multiple_of(lc.publish_every) {
+                let blob = policy_to_bytes(&sac.policy())?;
+                weights.publish(updates, &blob)?;
+            }
+            if updates - last_checkpoint >= lc.checkpoint_every {
+                checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)?;
+                last_checkpoint = updates;
+            }
+        }
+        if sac.updates() > last_checkpoint {
+            checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)?;
+        }
+        Ok(Some(TrainSummary {
+            updates: sac.updates(),
+            resumed_from,
+            sampled_steps,
+            seconds: started.elapsed().as_secs_f64(),
+            last_update: last,
+        }))
+    }
+}
+
+/// The counters of the training loop kept with each checkpoint.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct LearnerState {
+    sampled_steps: u64,
+}
+
+/// Writes a checkpoint of `sac` and the learner's counters.
+fn checkpoint(
+    sac: &Sac<NavEncoder>,
+    root: &Path,
+    keep: usize,
+    sampled_steps: u64,
+) -> Result<(), CheckpointError> {
+    let dst = write_checkpoint(root, sac.updates(), keep, |tmp| {
+        sac.save(tmp)?;
+        let path = sacnav_shared::CheckpointDir::new(tmp).learner_state();
+        let state = serde_json::to_string(&LearnerState { sampled_steps }).unwrap_or_default();
+        std::fs::write(&path, state).map_err(|source| CheckpointError::Io { path, source })
+    })?;
+    eprintln!("learner: checkpoint {}", dst.display());
+    Ok(())
+}
+
+/// The sampled-step count stored with a checkpoint.
+fn read_learner_state(ckpt: &Path) -> Result<u64, CheckpointError> {
+    let path = sacnav_shared::CheckpointDir::new(ckpt).learner_state();
+    let text = std::fs::read_to_string(&path).map_err(|source| CheckpointError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let state: LearnerState = serde_json::from_str(&text).map_err(|e| CheckpointError::State {
+        path,
+        message: e.to_string(),
+    })?;
+    Ok(state.sampled_steps)
+}

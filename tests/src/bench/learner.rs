@@ -1,0 +1,41 @@
+//! SAC updates of the learner's presets, timed by `sacnav-learner bench`.
+
+use std::path::Path;
+use std::process::Command as Process;
+use std::time::Duration;
+
+use anyhow::{Context, ensure};
+
+use super::report::LearnerFigures;
+use crate::{Proc, bin};
+
+/// Times `updates` updates of `preset` (B × T = `batch` × `crop_len`) on crops of the store
+/// of `dir`, on the best device there is.
+pub fn learner_bench(
+    dir: &Path,
+    preset: &str,
+    updates: usize,
+    batch: usize,
+    crop_len: usize,
+) -> anyhow::Result<LearnerFigures> {
+    let mut cmd = Process::new(bin("sacnav-learner"));
+    cmd.args(["bench", "--preset", preset, "--device", "auto", "--updates"])
+        .arg(updates.to_string())
+        .arg("--batch")
+        .arg(batch.to_string())
+        .arg("--crop-len")
+        .arg(crop_len.to_string())
+        .arg("--dir")
+        .arg(dir);
+    let mut p = Proc::spawn("learner", &mut cmd)?;
+    let (status, out) = p
+        .wait_timeout(Duration::from_secs(600))
+        .context("learner bench hung")?;
+    ensure!(status.success(), "learner bench ({preset}) failed: {out}");
+    let line = out
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .context("learner bench printed no JSON")?;
+    serde_json::from_str(line).with_context(|| format!("learner bench printed {line}"))
+}

@@ -1,0 +1,21 @@
+//! The throughput benchmark behind `sacnav-bench`: each hop of the pipeline measured in one
+//! run beside the machine's memcpy and a socket + serializer baseline, as a typed
+//! [`BenchReport`].
+
+mod ingest;
+mod learner;
+mod machine;
+mod measure;
+mod render;
+mod report;
+mod sample;
+mod sim_figures;
+mod socket;
+mod table;
+
+pub use ingest::{clean, fill_store, ingest_run};
+pub use measure::{BenchOptions, measure_all};
+pub use render::render_worker;
+pub use report::*;
+pub use sample::sample_worker;
+pub use socket::socket_sink;

@@ -1,0 +1,163 @@
+//! The camera renderer in a worker process, and the full simulated collector step against a
+//! replay.
+
+use std::path::Path;
+use std::process::Command as Process;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, ensure};
+use sacnav_shared::Config;
+use sacnav_sim::render::{Renderer, View};
+use sacnav_sim::{Env, EpisodeMode, Pose2};
+use serde::Deserialize;
+
+use super::report::{CollectorFigures, RenderFigures, RenderWorkerFigures};
+use crate::{Proc, bin, wait_for_status};
+
+/// Environments a collector steps together in the batched collector measurement (`--envs`).
+const COLLECTOR_BATCH: u32 = 16;
+
+/// The part of a collector's summary the benchmark reads.
+#[derive(Debug, Deserialize)]
+struct CollectorOutput {
+    frames_per_s: f64,
+}
+
+/// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
+/// separate process, with lavapipe on one thread and on all; and the full simulated collector
+/// step (physics, LiDAR, render, publish) against a replay.
+pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, CollectorFigures)> {
+    let exe = std::env::current_exe()?;
+    let run = |threads: Option<&str>, tiles: u32| -> anyhow::Result<RenderWorkerFigures> {
+        let mut cmd = Process::new(&exe);
+        cmd.args([
+            "render-worker",
+            "--seconds",
+            "2",
+            "--tiles",
+            &tiles.to_string(),
+        ]);
+        if let Some(t) = threads {
+            cmd.env("LP_NUM_THREADS", t);
+        }
+        let mut p = Proc::spawn("render", &mut cmd)?;
+        let (status, out) = p
+            .wait_timeout(Duration::from_secs(120))
+            .context("render worker hung")?;
+        ensure!(status.success(), "render worker failed: {out}");
+        Ok(serde_json::from_str(out.trim())?)
+    };
+    let one = run(Some("1"), 1)?;
+    let all = run(None, 1)?;
+    let tiled = run(Some("1"), 16)?;
+    // The full collector step: a simulated collector with its camera, publishing to a replay.
+    let dir = base.join("collector-sim");
+    std::fs::create_dir_all(&dir)?;
+    // Steps of every environment per second, over 6,000 frames, start-up included, with the
+    // collector pinned to core 0 (its lavapipe thread too) and the replay kept off it, where
+    // `taskset` exists and there is more than one core.
+    let pinned = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
+        && Process::new("taskset")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success());
+    let mut replay_cmd = if pinned {
+        let mut c = Process::new("taskset");
+        c.args(["-c", "1-1023"]).arg(bin("sacnav-replay"));
+        c
+    } else {
+        Process::new(bin("sacnav-replay"))
+    };
+    let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
+    wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
+    let collector_fps = |envs: u32| -> anyhow::Result<f64> {
+        let mut c = if pinned {
+            let mut c = Process::new("taskset");
+            c.args(["-c", "0"]).arg(bin("sacnav-collector"));
+            c
+        } else {
+            Process::new(bin("sacnav-collector"))
+        };
+        c.args(["--source", "sim", "--id", "100", "--envs"])
+            .arg(envs.to_string())
+            .arg("--frames")
+            .arg((6000 / envs).to_string())
+            .arg("--dir")
+            .arg(&dir)
+            .env("LP_NUM_THREADS", "1");
+        let mut p = Proc::spawn("collector", &mut c)?;
+        let (status, out) = p
+            .wait_timeout(Duration::from_secs(300))
+            .context("collector hung")?;
+        ensure!(status.success(), "sim collector failed: {out}");
+        let summary: CollectorOutput = serde_json::from_str(out.trim())?;
+        Ok(summary.frames_per_s)
+    };
+    let single = collector_fps(1)?;
+    let batched = collector_fps(COLLECTOR_BATCH)?;
+    replay.stop(Duration::from_secs(20));
+    let render = RenderFigures {
+        adapter: one.adapter.clone(),
+        width: one.width,
+        height: one.height,
+        steps_per_s_one_thread: one.renders_per_s,
+        steps_per_s: all.renders_per_s,
+        tiled_16_views_per_s_one_thread: tiled.renders_per_s,
+        batched_steps_per_s_one_thread: tiled.renders_per_s,
+    };
+    let collector = CollectorFigures {
+        steps_per_s: batched,
+        envs: COLLECTOR_BATCH,
+        single_env_steps_per_s: single,
+        lavapipe_threads: 1,
+        pinned_to_one_core: pinned,
+    };
+    Ok((render, collector))
+}
+
+/// The worker: renders `tiles` views at a time into frames for `seconds`.
+pub fn render_worker(seconds: f64, tiles: u32) -> anyhow::Result<RenderWorkerFigures> {
+    let config = Config::load(None)?;
+    let layout = config.layout.clone();
+    let mut env = Env::new(&config, EpisodeMode::Eval);
+    let start = env.reset(1)?;
+    let (w, h) = layout.image_size();
+    let mut renderer = Renderer::tiled(w as u32, h as u32, tiles)?;
+    if let Some((floor, _)) = env.floor_and_world() {
+        renderer.set_floor(floor);
+    }
+    let tiles = renderer.tiles();
+    let mut storages: Vec<Vec<u64>> = (0..tiles)
+        .map(|_| vec![0u64; layout.body_bytes() / 8])
+        .collect();
+    let mut pose = start.pose;
+    let t0 = Instant::now();
+    let mut n = 0u64;
+    while t0.elapsed().as_secs_f64() < seconds {
+        let views: Vec<View> = (0..tiles)
+            .map(|k| {
+                pose.yaw += 0.05;
+                View {
+                    pose: Pose2 {
+                        yaw: pose.yaw + k as f32 * 0.3,
+                        ..pose
+                    },
+                    goal_class: start.goal_class,
+                    slot: 0,
+                }
+            })
+            .collect();
+        let mut bodies: Vec<&mut [u8]> = storages
+            .iter_mut()
+            .map(|s| bytemuck::cast_slice_mut::<u64, u8>(s))
+            .collect();
+        renderer.render_batch(&views, &layout, &mut bodies)?;
+        n += tiles as u64;
+    }
+    Ok(RenderWorkerFigures {
+        renders_per_s: n as f64 / t0.elapsed().as_secs_f64(),
+        adapter: renderer.adapter_name().to_string(),
+        width: w,
+        height: h,
+    })
+}

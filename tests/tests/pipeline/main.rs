@@ -1,0 +1,12 @@
+//! Process-level tests of the pipeline, one binary: real replay, collector, launcher and
+//! learner processes in a temp dir each, killed with SIGKILL at random moments.
+
+mod checking_sampler;
+mod configs;
+mod launcher;
+mod learner;
+mod learner_run;
+mod run;
+mod shm;
+mod sigkill;
+mod sim;

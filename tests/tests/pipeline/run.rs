@@ -1,0 +1,95 @@
+//! A run directory in a temp dir with the tests' small config, and its processes.
+
+use std::path::Path;
+use std::process::Command;
+
+use sacnav_shared::Config;
+use sacnav_tests::{Proc, bin, read_status};
+
+/// A small layout keeps the test's memory and CPU modest; capacity is large enough that
+/// nothing is evicted, so every committed unroll must survive to the end.
+pub const CONFIG: &str = r#"
+[layout]
+width = 16
+height = 16
+[replay]
+storage = "shm"
+capacity_mib = 256
+shard_count = 3
+max_collectors = 16
+subscriber_buffer = 16
+status_interval_ms = 50
+[collector]
+episode_len_min = 3
+episode_len_max = 160
+send_timeout_ms = 500
+"#;
+
+pub struct Run {
+    pub dir: tempfile::TempDir,
+    pub config_path: std::path::PathBuf,
+    pub config: Config,
+}
+
+impl Run {
+    pub fn new() -> Self {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let config_path = dir.path().join("test-config.toml");
+        std::fs::write(&config_path, CONFIG).expect("write config");
+        let config = Config::from_toml(CONFIG, "test").expect("config");
+        Self {
+            dir,
+            config_path,
+            config,
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    pub fn replay(&self) -> Proc {
+        let mut cmd = Command::new(bin("sacnav-replay"));
+        cmd.args(["run", "--dir"])
+            .arg(self.path())
+            .arg("--config")
+            .arg(&self.config_path);
+        Proc::spawn("replay", &mut cmd).expect("spawn replay")
+    }
+
+    pub fn collector(&self, id: u32, rate: u32) -> Proc {
+        let mut cmd = Command::new(bin("sacnav-collector"));
+        cmd.args(["--source", "synthetic", "--dir"])
+            .arg(self.path())
+            .arg("--config")
+            .arg(&self.config_path)
+            .args(["--id", &id.to_string(), "--rate", &rate.to_string()]);
+        Proc::spawn("collector", &mut cmd).expect("spawn collector")
+    }
+
+    /// Runs `sacnav-replay verify`; returns whether it passed and its JSON report.
+    pub fn verify(&self) -> (bool, serde_json::Value) {
+        let out = Command::new(bin("sacnav-replay"))
+            .args(["verify", "--dir"])
+            .arg(self.path())
+            .output()
+            .expect("verify");
+        let report = serde_json::from_slice(&out.stdout).expect("verify json");
+        (out.status.success(), report)
+    }
+
+    pub fn frames(&self) -> u64 {
+        read_status(self.path())
+            .and_then(|s| s["frames"].as_u64())
+            .unwrap_or(0)
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        let _ = Command::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(self.path())
+            .status();
+    }
+}
