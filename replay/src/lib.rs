@@ -9,7 +9,7 @@
 //! use sacnav_store::ShardStore;
 //!
 //! let dir = std::path::Path::new("runs/demo");
-//! let config = Config::default();
+//! let config = Config::load(None).unwrap();
 //! let (store, recovery) = ShardStore::open(dir, &config).unwrap();
 //! let run = RunIpc::for_dir(dir).unwrap();
 //! let mut ingest = Ingest::new(run, config, store, recovery).unwrap();

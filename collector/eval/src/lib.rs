@@ -10,7 +10,7 @@
 //! use sacnav_shared::Config;
 //! use sacnav_sim::home::Split;
 //!
-//! let config = Config::default();
+//! let config = Config::load(None).unwrap();
 //! let specs = episode_set(Split::Test, 2, &config.home);
 //! let results = run_eval(&config, EvalPolicyName::Roomba, &specs, 2).unwrap();
 //! println!("{}", EvalReport::new("roomba", "test", "stuck", &results).markdown());

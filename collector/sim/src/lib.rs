@@ -7,7 +7,7 @@
 //! use sacnav_shared::Config;
 //! use sacnav_sim::{Env, EpisodeMode, Policy, RandomPolicy};
 //!
-//! let config = Config::default();
+//! let config = Config::load(None).unwrap();
 //! let mut env = Env::new(&config, EpisodeMode::Collect);
 //! let start = env.reset(11).unwrap();
 //! assert!(start.start_distance > 0.0);

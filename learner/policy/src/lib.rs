@@ -18,7 +18,7 @@
 //! use sacnav_policy::{FramePolicy, NavNetSpec};
 //! use sacnav_shared::{Config, FrameFlags, FrameHeader};
 //!
-//! let config = Config::default();
+//! let config = Config::load(None).unwrap();
 //! let spec = NavNetSpec::from_config(&config);
 //! let mut policy = FramePolicy::new(&spec, &config, 7).unwrap();
 //! let action = policy

@@ -17,7 +17,7 @@ use sacnav_shared::SplitMix64;
 /// ```
 /// use burn::nn::LinearConfig;
 /// use burn::tensor::Device;
-/// use sacnav_learner::reseed;
+/// use sacnav_policy::reseed;
 ///
 /// let device = Device::flex();
 /// let a = reseed(LinearConfig::new(4, 3).init(&device), 7);
