@@ -23,7 +23,7 @@ pub enum RoomType {
 }
 
 impl RoomType {
-    /// Every type, in the order of `sacnav_shared::ROOM_TYPE_NAMES`.
+    /// Every type, in the order of `sacnav_shared::ROOM_TYPE_NAMES` (a test of the sim checks it).
     pub const ALL: [RoomType; 7] = [
         RoomType::Kitchen,
         RoomType::Bathroom,

@@ -309,3 +309,31 @@ fn the_home_command_draws_a_png_with_every_room_colour() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("missing-dir"));
 }
+
+#[test]
+fn a_room_type_named_in_the_config_is_the_type_of_that_name() {
+    let mut seen = Vec::new();
+    for name in sacnav_shared::ROOM_TYPE_NAMES {
+        let config = Config::from_toml(
+            &format!("[home]\nextra_room_types = [\"{name}\"]\n"),
+            "test",
+        )
+        .unwrap();
+        let [index] = config.home.extra_room_types[..] else {
+            panic!("{name}: {:?}", config.home.extra_room_types);
+        };
+        // The generator turns the config's index into a type through `RoomType::ALL`.
+        let kind = RoomType::ALL[index];
+        assert_eq!(kind.name(), name);
+        assert_eq!(
+            kind as usize, index,
+            "RoomType::ALL is out of order at {name}"
+        );
+        assert!(
+            !seen.contains(&kind),
+            "{name} appears twice in RoomType::ALL"
+        );
+        seen.push(kind);
+    }
+    assert_eq!(seen.len(), RoomType::ALL.len());
+}
