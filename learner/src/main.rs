@@ -135,8 +135,7 @@ fn main() -> anyhow::Result<()> {
             updates,
             device,
         } => {
-            let path =
-                config.or_else(|| Some(RunDir::new(&dir).config_file()).filter(|p| p.is_file()));
+            let path = RunDir::new(&dir).config_or(config);
             let mut raw = Config::load(path.as_deref())?.raw;
             if let Some(p) = preset {
                 raw.learner.preset = p;
@@ -242,7 +241,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         updates: args.updates,
         seconds: args.seconds,
     };
-    let config = Config::load(run.config_path(args.config).as_deref())?;
+    let config = Config::load(run.dir.config_or(args.config).as_deref())?;
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;

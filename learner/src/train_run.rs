@@ -87,12 +87,6 @@ pub struct TrainRun {
 }
 
 impl TrainRun {
-    /// The config a run uses: `explicit`, else the run directory's `config.toml` if the replay
-    /// wrote one, else none (the defaults).
-    pub fn config_path(&self, explicit: Option<PathBuf>) -> Option<PathBuf> {
-        explicit.or_else(|| Some(self.dir.config_file()).filter(|p| p.is_file()))
-    }
-
     /// Trains `config`'s network on the run's replay until `stop`, the update limit or the
     /// time limit. `None` when stopped before training started.
     pub fn train(

@@ -44,6 +44,12 @@ impl RunDir {
         self.root.join("config.toml")
     }
 
+    /// The config a process of this run uses: `explicit` when given, else the run's
+    /// `config.toml` if the replay wrote one, else none (the built-in defaults).
+    pub fn config_or(&self, explicit: Option<PathBuf>) -> Option<PathBuf> {
+        explicit.or_else(|| Some(self.config_file()).filter(|p| p.is_file()))
+    }
+
     /// The frame layout the replay wrote, one line.
     pub fn layout_file(&self) -> PathBuf {
         self.root.join("layout.txt")

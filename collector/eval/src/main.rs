@@ -102,14 +102,11 @@ fn main() -> anyhow::Result<()> {
         SplitArg::Train => (Split::Train, "train"),
     };
     let mut config = Config::load(a.config.as_deref())?;
-    let mode_name = match a.mode {
-        ModeArg::Stuck => "stuck",
-        ModeArg::Slide => "slide",
+    let (collision, mode_name) = match a.mode {
+        ModeArg::Stuck => (CollisionMode::Stuck, "stuck"),
+        ModeArg::Slide => (CollisionMode::Slide, "slide"),
     };
-    config.sim.collision = match a.mode {
-        ModeArg::Stuck => CollisionMode::Stuck,
-        ModeArg::Slide => CollisionMode::Slide,
-    };
+    config.sim.collision = collision;
     let specs = episode_set(split, a.episodes_per_floor, &config.home);
     if specs.is_empty() {
         bail!(

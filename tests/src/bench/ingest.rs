@@ -29,9 +29,11 @@ pub struct IngestRun {
 
 /// The part of a collector's summary the benchmark reads.
 #[derive(Debug, Deserialize)]
-struct CollectorOutput {
-    frames: u64,
-    frames_per_s: f64,
+pub(super) struct CollectorOutput {
+    /// Frames delivered.
+    pub frames: u64,
+    /// Frames delivered per second.
+    pub frames_per_s: f64,
 }
 
 /// Removes the shards and shared memory of run directory `dir`.

@@ -9,19 +9,13 @@ use anyhow::{Context, ensure};
 use sacnav_shared::Config;
 use sacnav_sim::render::{Renderer, View};
 use sacnav_sim::{Env, EpisodeMode, Pose2};
-use serde::Deserialize;
 
+use super::ingest::CollectorOutput;
 use super::report::{CollectorFigures, RenderFigures, RenderWorkerFigures};
 use crate::{Proc, bin, wait_for_status};
 
 /// Environments a collector steps together in the batched collector measurement (`--envs`).
 const COLLECTOR_BATCH: u32 = 16;
-
-/// The part of a collector's summary the benchmark reads.
-#[derive(Debug, Deserialize)]
-struct CollectorOutput {
-    frames_per_s: f64,
-}
 
 /// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
 /// separate process, with lavapipe on one thread and on all; and the full simulated collector
