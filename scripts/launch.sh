@@ -38,7 +38,7 @@ target/release with cargo).
 TXT
 }
 
-collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1 learner=0 policy=""
+collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1 with_learner=0 policy=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --collectors) collectors=${2:?--collectors needs a value}; shift 2 ;;
@@ -48,7 +48,7 @@ while [[ $# -gt 0 ]]; do
     --config) config=${2:?--config needs a value}; shift 2 ;;
     --rate) rate=${2:?--rate needs a value}; shift 2 ;;
     --envs) envs=${2:?--envs needs a value}; shift 2 ;;
-    --learner) learner=1; shift ;;
+    --learner) with_learner=1; shift ;;
     --policy) policy=${2:?--policy needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
@@ -57,9 +57,9 @@ done
 [[ $collectors =~ ^[0-9]+$ && $collectors -ge 1 ]] || { echo "launch.sh: --collectors must be a positive integer, got '$collectors'" >&2; exit 2; }
 [[ $envs =~ ^[0-9]+$ && $envs -ge 1 ]] || { echo "launch.sh: --envs must be a positive integer, got '$envs'" >&2; exit 2; }
 [[ $envs -eq 1 || $source == sim ]] || { echo "launch.sh: --envs $envs needs --source sim" >&2; exit 2; }
-[[ -z $policy ]] && { if (( learner )); then policy=learned; else policy=random; fi; }
+[[ -z $policy ]] && { if (( with_learner )); then policy=learned; else policy=random; fi; }
 [[ $policy =~ ^(random|roomba|learned)$ ]] || { echo "launch.sh: --policy must be random, roomba or learned, got '$policy'" >&2; exit 2; }
-[[ $policy != learned || $learner -eq 1 ]] || { echo "launch.sh: --policy learned needs --learner" >&2; exit 2; }
+[[ $policy != learned || $with_learner -eq 1 ]] || { echo "launch.sh: --policy learned needs --learner" >&2; exit 2; }
 policy_args=()
 [[ $source == sim ]] && policy_args=(--policy "$policy")
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "launch.sh: --seconds must be a whole number of seconds, got '$seconds'" >&2; exit 2; }
@@ -73,11 +73,20 @@ else
   bin=${CARGO_TARGET_DIR:-$root/target}/release
 fi
 
-mkdir -p "$dir/logs" "$dir/pids"
+mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
+# Every path of the run directory, from the one place that names them (RunDir).
+names=(replay learner)
+for ((i = 0; i < collectors; i++)); do names+=("collector-$i"); done
+declare -A log out pid_file
+process_args=()
+for name in "${names[@]}"; do process_args+=(--process "$name"); done
+paths=$("$bin/sacnav-replay" paths --dir "$dir" "${process_args[@]}") || exit 1
+eval "$paths"
+mkdir -p "$logs" "$pids"
 cfg=()
 [[ -n $config ]] && cfg=(--config "$(cd "$(dirname "$config")" && pwd)/$(basename "$config")")
-log() { printf '%s launch: %s\n' "$(date +%H:%M:%S)" "$*" | tee -a "$dir/logs/launch.log" >&2; }
+log() { printf '%s launch: %s\n' "$(date +%H:%M:%S)" "$*" | tee -a "$launch_log" >&2; }
 
 declare -a cpid
 restarts=0
@@ -88,23 +97,23 @@ start_collector() {
   local i=$1
   # setsid: a terminal's Ctrl-C reaches only this script, which stops everything in order.
   setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${policy_args[@]}" "${cfg[@]}" \
-    >>"$dir/logs/collector-$i.log" 2>&1 &
+    >>"${log[collector-$i]}" 2>&1 &
   cpid[$i]=$!
-  echo "${cpid[$i]}" >"$dir/pids/collector-$i.pid"
+  echo "${cpid[$i]}" >"${pid_file[collector-$i]}"
 }
 
 lpid=""
 start_learner() {
   setsid "$bin/sacnav-learner" run --resume --dir "$dir" "${cfg[@]}" \
-    >>"$dir/logs/learner.out" 2>>"$dir/logs/learner.log" &
+    >>"${out[learner]}" 2>>"${log[learner]}" &
   lpid=$!
-  echo "$lpid" >"$dir/pids/learner.pid"
+  echo "$lpid" >"${pid_file[learner]}"
 }
 
 # The learner's newest metrics line, shortened for the status line.
 learner_status() {
   local m
-  m=$(tail -n 1 "$dir/learner/metrics.jsonl" 2>/dev/null) || { echo "learner: waiting"; return; }
+  m=$(tail -n 1 "$metrics_file" 2>/dev/null) || { echo "learner: waiting"; return; }
   [[ -n $m ]] || { echo "learner: waiting"; return; }
   local u ups wait
   u=$(grep -o '"updates":[0-9]*' <<<"$m" | cut -d: -f2)
@@ -124,24 +133,24 @@ stop_pid() {  # stop_pid PID GRACE_SECONDS
   wait "$pid" 2>/dev/null || true
 }
 
-rm -f "$dir/replay-status.json"
-setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"$dir/logs/replay.log" &
+rm -f "$status_json"
+setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"${log[replay]}" &
 rpid=$!
-echo "$rpid" >"$dir/pids/replay.pid"
+echo "$rpid" >"${pid_file[replay]}"
 for _ in $(seq 600); do
-  [[ -f $dir/replay-status.json ]] && break
+  [[ -f $status_json ]] && break
   alive "$rpid" || break
   sleep 0.1
 done
-if ! alive "$rpid" || [[ ! -f $dir/replay-status.json ]]; then
-  log "the replay did not start; its log ($dir/logs/replay.log) ends with:"
-  tail -n 5 "$dir/logs/replay.log" >&2 || true
+if ! alive "$rpid" || [[ ! -f $status_json ]]; then
+  log "the replay did not start; its log (${log[replay]}) ends with:"
+  tail -n 5 "${log[replay]}" >&2 || true
   stop_pid "$rpid" 5
-  rm -f "$dir/pids/replay.pid"
+  rm -f "${pid_file[replay]}"
   exit 1
 fi
 log "replay running (pid $rpid) in $dir"
-(( learner )) && { start_learner; log "learner running (pid $lpid)"; }
+(( with_learner )) && { start_learner; log "learner running (pid $lpid)"; }
 for ((i = 0; i < collectors; i++)); do start_collector "$i"; done
 log "$collectors collectors started (source $source, $envs environment(s) each)"
 
@@ -164,25 +173,25 @@ while (( stop == 0 )); do
       start_collector "$i"
     fi
   done
-  if (( learner )) && ! alive "$lpid"; then
+  if (( with_learner )) && ! alive "$lpid"; then
     wait "$lpid" && code=0 || code=$?
     restarts=$((restarts + 1))
     log "the learner (pid $lpid) died (exit code $code); restarting it from its newest checkpoint"
     start_learner
   fi
-  line=$(cat "$dir/replay-status.txt" 2>/dev/null || echo "no status yet")
+  line=$(cat "$status_txt" 2>/dev/null || echo "no status yet")
   extra=""
-  (( learner )) && extra=" | $(learner_status)"
+  (( with_learner )) && extra=" | $(learner_status)"
   printf '[%4ds] %s%s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$extra" "$restarts"
   if (( seconds > 0 && SECONDS - start >= seconds )); then break; fi
 done
 
 log "stopping"
-for ((i = 0; i < collectors; i++)); do stop_pid "${cpid[$i]}" 10; rm -f "$dir/pids/collector-$i.pid"; done
-if (( learner )); then stop_pid "$lpid" 60; rm -f "$dir/pids/learner.pid"; fi
+for ((i = 0; i < collectors; i++)); do stop_pid "${cpid[$i]}" 10; rm -f "${pid_file[collector-$i]}"; done
+if (( with_learner )); then stop_pid "$lpid" 60; rm -f "${pid_file[learner]}"; fi
 stop_pid "$rpid" 30
-rm -f "$dir/pids/replay.pid"
+rm -f "${pid_file[replay]}"
 "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1
-log "final: $(cat "$dir/replay-status.txt" 2>/dev/null || echo 'no status') | restarts $restarts"
+log "final: $(cat "$status_txt" 2>/dev/null || echo 'no status') | restarts $restarts"
 log "check the run with: $bin/sacnav-replay verify --dir $dir"
 exit "$status"

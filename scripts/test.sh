@@ -3,5 +3,28 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
+
+# Targets marked `test = false` build no unit-test harness, so a #[test] in one would never
+# run: refuse that before building.
+mapfile -t untested < <(
+while IFS= read -r manifest; do
+  crate=$(dirname "$manifest")
+  awk '/^\[lib\]/{s="lib"} /^\[\[bin\]\]/{s="bin"; p=""} /^\[[a-z]/&&!/^\[lib\]/{s=""}
+       s=="bin" && /^path *=/{gsub(/.*= *"|"/,""); p=$0}
+       /^test *= *false/{ if (s=="lib") print "lib"; else if (s=="bin") print p }' "$manifest" |
+    while IFS= read -r target; do
+      if [[ $target == lib ]]; then
+        grep -rl --include='*.rs' '#\[test\]' "$crate/src" | grep -v -e '/main\.rs$' -e '/bin/' || true
+      else
+        grep -l '#\[test\]' "$crate/$target" || true
+      fi
+    done
+done < <(find . -name Cargo.toml -not -path './target/*' -not -path '*/target/*'))
+if (( ${#untested[@]} )); then
+  echo "test.sh: these files hold #[test]s but their target says test = false in its Cargo.toml:" >&2
+  printf '  %s\n' "${untested[@]}" >&2
+  exit 1
+fi
+
 cargo build --release --bins --locked
 cargo test --release --workspace --locked

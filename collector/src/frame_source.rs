@@ -45,15 +45,15 @@ impl FrameSource for SyntheticSource {
     }
 }
 
-/// Which scripted policy drives a simulated collector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which policy drives a simulated collector (also the collector's `--policy` values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum PolicyKind {
-    /// Uniformly random twists.
+    /// Uniformly random twists within the limits.
     Random,
-    /// Straight until a collision, then turn until free.
+    /// Straight until a collision, then turn a random way until free.
     Roomba,
-    /// The learner's newest published actor (uniformly random twists until the first
-    /// weights arrive); see [`SimSource::with_learned_policy`].
+    /// The learner's newest published actor, loaded at episode starts (random twists until
+    /// the first weights arrive).
     Learned,
 }
 

@@ -18,27 +18,6 @@ enum Source {
     Sim,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum PolicyArg {
-    /// Uniformly random twists within the limits.
-    Random,
-    /// Straight until a collision, then turn a random way until free.
-    Roomba,
-    /// The learner's newest published actor, loaded at episode starts (random twists until
-    /// the first weights arrive).
-    Learned,
-}
-
-impl From<PolicyArg> for PolicyKind {
-    fn from(p: PolicyArg) -> Self {
-        match p {
-            PolicyArg::Random => PolicyKind::Random,
-            PolicyArg::Roomba => PolicyKind::Roomba,
-            PolicyArg::Learned => PolicyKind::Learned,
-        }
-    }
-}
-
 /// Produces one frame per environment step and publishes it, zero-copy, to the run's replay.
 ///
 /// The collector writes each frame in place into a loaned iceoryx2 sample. No frame is dropped:
@@ -56,7 +35,7 @@ struct Args {
     source: Source,
     /// Policy of the `sim` source.
     #[arg(long, value_enum, default_value = "random")]
-    policy: PolicyArg,
+    policy: PolicyKind,
     /// With the `sim` source: leave the camera off (image fields stay zero, success is decided
     /// geometrically). By default frames carry rendered RGB, depth and goal mask.
     #[arg(long)]
@@ -98,7 +77,7 @@ fn main() -> anyhow::Result<()> {
     let source = match args.source {
         Source::Synthetic => SourceKind::Synthetic,
         Source::Sim => SourceKind::Sim {
-            policy: args.policy.into(),
+            policy: args.policy,
             camera: !args.no_camera,
         },
     };

@@ -6,13 +6,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::port::listener::{Listener, ListenerCreateError};
-use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::*;
 use sacnav_shared::{
-    Config, FrameError, FrameFlags, FrameHeader, FrameService, RunIpc, RunIpcError, WakeService,
-    validate_frame,
+    Config, FrameError, FrameFlags, FrameHeader, FrameSubscribeError, FrameSubscriber, RunIpc,
+    RunIpcError, WakeService, validate_frame,
 };
-use serde::Serialize;
+
+use crate::replay_status::{IngestCounters, RECENT_EPISODES, ReplayStatus};
 
 use sacnav_store::format::UnrollFlags;
 use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
@@ -33,15 +33,9 @@ pub enum IngestError {
     /// The wake-up listener could not be created.
     #[error("iceoryx2: creating the wake-up listener")]
     Listener(#[source] ListenerCreateError),
-    /// A collector's subscriber could not be created.
-    #[error("iceoryx2: subscribing to collector {id}")]
-    Subscriber {
-        /// The collector.
-        id: u32,
-        /// iceoryx2's error.
-        #[source]
-        source: SubscriberCreateError,
-    },
+    /// A collector's frames could not be subscribed to.
+    #[error(transparent)]
+    Subscribe(#[from] FrameSubscribeError),
     /// The store refused a frame.
     #[error(transparent)]
     Store(#[from] StoreWriteError),
@@ -59,8 +53,7 @@ enum Expect {
 }
 
 struct Stream {
-    service: FrameService,
-    subscriber: Subscriber<ipc::Service, [u8], FrameHeader>,
+    frames_in: FrameSubscriber,
     open: Option<OpenUnroll>,
     expect: Expect,
     seen_publisher: bool,
@@ -69,72 +62,6 @@ struct Stream {
     invalid: u64,
     /// Sum of the rewards of the stream's episode so far.
     episode_return: f64,
-}
-
-/// Episodes the recent return and success rate are taken over.
-const RECENT_EPISODES: usize = 100;
-
-/// Counters of the ingest loop, written to the status file.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct IngestCounters {
-    /// Frames validated and stored.
-    pub frames: u64,
-    /// Bytes of those frames (header + body).
-    pub bytes: u64,
-    /// Unrolls committed by this process.
-    pub unrolls: u64,
-    /// Frames dropped as invalid.
-    pub invalid: u64,
-    /// Invalid frames by reason.
-    pub invalid_by_reason: BTreeMap<&'static str, u64>,
-    /// Collectors connected now.
-    pub collectors: usize,
-    /// Collector streams that ended (publisher gone).
-    pub collectors_gone: u64,
-    /// Wall-clock time of the first stored frame, ns since the Unix epoch (0: none yet).
-    pub first_frame_unix_ns: u64,
-    /// Wall-clock time of the latest stored frame, ns since the Unix epoch.
-    pub last_frame_unix_ns: u64,
-    /// Episodes seen to their end (terminal or truncated) from their first step.
-    pub episodes: u64,
-    /// Mean return of the last 100 such episodes (0 before any).
-    pub recent_mean_return: f64,
-    /// Fraction of them that ended in success.
-    pub recent_success_rate: f64,
-}
-
-/// A snapshot of the replay for the status file.
-#[derive(Debug, Clone, Serialize)]
-pub struct ReplayStatus {
-    /// "running" or "stopped".
-    pub state: &'static str,
-    /// Process id.
-    pub pid: u32,
-    /// Seconds since start.
-    pub uptime_s: f64,
-    /// Ingest counters.
-    #[serde(flatten)]
-    pub counters: IngestCounters,
-    /// Frames per second over the last status period.
-    pub frames_per_s: f64,
-    /// GB/s over the last status period.
-    pub gbps: f64,
-    /// Unrolls readable now.
-    pub live_unrolls: u64,
-    /// Frames readable now.
-    pub live_frames: u64,
-    /// Frame slots over all shards.
-    pub total_slots: u64,
-    /// `live_frames / total_slots`.
-    pub fill: f64,
-    /// Unrolls evicted over the store's life.
-    pub evicted_unrolls: u64,
-    /// What recovery found at start.
-    pub recovered_unrolls: u64,
-    /// Records discarded by recovery.
-    pub discarded_on_recovery: u64,
-    /// Connected collectors: (id, frames stored, frames dropped as invalid).
-    pub streams: Vec<(u32, u64, u64)>,
 }
 
 fn unix_ns() -> u64 {
@@ -272,7 +199,7 @@ impl Ingest {
                 };
                 let mut result = Ok(());
                 for _ in 0..BATCH_PER_STREAM {
-                    let sample = match stream.subscriber.receive() {
+                    let sample = match stream.frames_in.receive() {
                         Ok(Some(s)) => s,
                         Ok(None) => break,
                         Err(e) => {
@@ -434,14 +361,7 @@ impl Ingest {
     /// collectors that are gone.
     fn discover(&mut self) {
         RunIpc::cleanup_dead_nodes(&self.node);
-        let mut found = Vec::new();
-        let _ = ipc::Service::list(self.run.config(), |details| {
-            if let Some(id) = RunIpc::collector_id_of(details.static_details.name().as_str()) {
-                found.push(id);
-            }
-            CallbackProgression::Continue
-        });
-        for id in found {
+        for id in self.run.collector_ids() {
             if self.streams.contains_key(&id) {
                 continue;
             }
@@ -465,7 +385,7 @@ impl Ingest {
         let now = Instant::now();
         let mut gone = Vec::new();
         for (id, stream) in &mut self.streams {
-            let publishers = stream.service.dynamic_config().number_of_publishers();
+            let publishers = stream.frames_in.publishers();
             if publishers > 0 {
                 stream.seen_publisher = true;
             } else if stream.seen_publisher
@@ -485,15 +405,8 @@ impl Ingest {
     }
 
     fn subscribe(&self, id: u32) -> Result<Stream, IngestError> {
-        let service = RunIpc::frames_service(&self.node, id, &self.config)?;
-        let subscriber = service
-            .subscriber_builder()
-            .buffer_size(self.config.replay.subscriber_buffer as usize)
-            .create()
-            .map_err(|source| IngestError::Subscriber { id, source })?;
         Ok(Stream {
-            service,
-            subscriber,
+            frames_in: FrameSubscriber::open(&self.node, id, &self.config)?,
             open: None,
             expect: Expect::Any,
             seen_publisher: false,

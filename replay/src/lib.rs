@@ -20,5 +20,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod ingest;
+mod replay_status;
 
-pub use ingest::{Ingest, IngestCounters, IngestError, ReplayStatus};
+pub use ingest::{Ingest, IngestError};
+pub use replay_status::{IngestCounters, ReplayStatus};

@@ -57,6 +57,17 @@ enum Command {
         #[arg(long, conflicts_with = "dir")]
         orphans: bool,
     },
+    /// Print the run directory's paths as shell assignments (`status_json='…'`, …; with
+    /// `--process NAME`, also `log[NAME]`, `out[NAME]` and `pid_file[NAME]`), for scripts to
+    /// `eval`. The directory is made absolute but not created.
+    Paths {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+        /// A process of the launcher (letters, digits, `-` and `_`); repeatable.
+        #[arg(long = "process", value_parser = process_name)]
+        processes: Vec<String>,
+    },
     /// List iceoryx2 files left by the run's processes (exit 1 if there are any).
     Leftovers {
         /// Run directory.
@@ -109,6 +120,12 @@ fn main() -> anyhow::Result<()> {
             for path in run.leftover_files() {
                 let _ = std::fs::remove_file(&path).or_else(|_| std::fs::remove_dir_all(&path));
             }
+            Ok(())
+        }
+        Command::Paths { dir, processes } => {
+            let dir = std::path::absolute(&dir)
+                .with_context(|| format!("resolving {}", dir.display()))?;
+            print!("{}", RunDir::new(dir).shell_assignments(&processes)?);
             Ok(())
         }
         Command::Leftovers { dir } => {
@@ -179,6 +196,20 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         c.frames, c.unrolls, c.invalid
     );
     Ok(())
+}
+
+/// A launcher process name: a file-name stem and a shell array key at once.
+fn process_name(s: &str) -> Result<String, String> {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        Ok(s.to_string())
+    } else {
+        Err(format!(
+            "{s:?} is not a process name (letters, digits, '-' and '_' only)"
+        ))
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename, so readers never see half.

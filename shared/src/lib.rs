@@ -1,7 +1,7 @@
 //! Pieces every sacnav process agrees on: the fixed frame layout, the run configuration,
 //! frame validation, the paths of a run directory ([`RunDir`]), how iceoryx2 services of one
 //! run are named and both ends of each ([`FramePublisher`], [`WeightsPublisher`],
-//! [`WeightsSubscriber`]; the replay subscribes to frames), and deterministic synthetic frames for tests and benchmarks.
+//! [`FrameSubscriber`], [`WeightsSubscriber`]), and deterministic synthetic frames for tests and benchmarks.
 //!
 //! A frame is one environment step: a [`FrameHeader`] (a `#[repr(C)]`, padding-free, `Pod`
 //! struct) followed by a body whose per-modality offsets come from a [`FrameLayout`] computed
@@ -30,6 +30,7 @@ mod checkpoint_dir;
 mod checksum;
 mod config;
 mod frame_publisher;
+mod frame_subscriber;
 mod header;
 mod home_config;
 mod layout;
@@ -55,13 +56,14 @@ pub use config::{
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
 pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStats};
+pub use frame_subscriber::{FrameReceived, FrameSubscribeError, FrameSubscriber};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
-pub use run_dir::RunDir;
+pub use run_dir::{NotUtf8Path, RunDir};
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
 pub use validate::{FrameError, validate_frame};

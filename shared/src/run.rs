@@ -171,6 +171,20 @@ impl RunIpc {
         service_name.strip_prefix(FRAMES_PREFIX)?.parse().ok()
     }
 
+    /// The ids of the collectors whose frame services exist in this run now (live or not yet
+    /// cleaned up), in no particular order.
+    pub fn collector_ids(&self) -> Vec<u32> {
+        let mut found = Vec::new();
+        // A listing that fails part way leaves what it found: the next discovery tries again.
+        let _ = ipc::Service::list(&self.config, |details| {
+            if let Some(id) = Self::collector_id_of(details.static_details.name().as_str()) {
+                found.push(id);
+            }
+            CallbackProgression::Continue
+        });
+        found
+    }
+
     /// Opens (or creates) collector `id`'s frame service with the run's settings; publisher and
     /// subscriber sides must use this same call so the services agree.
     pub fn frames_service(
