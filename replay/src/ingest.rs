@@ -21,6 +21,8 @@ use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 const BATCH_PER_STREAM: usize = 64;
 /// How long a discovered service may stay without a publisher before it is dropped.
 const PUBLISHER_GRACE: Duration = Duration::from_secs(2);
+/// The shortest wait for a wake-up between drains.
+const MIN_WAIT: Duration = Duration::from_millis(1);
 /// Invalid frames of each kind described in the log before going quiet.
 const LOGGED_PER_KIND: u64 = 5;
 
@@ -168,9 +170,12 @@ impl Ingest {
                 next_tick = now + interval;
             }
             if self.drain()? == 0 {
+                // At least a millisecond: iceoryx2 waits on a socket whose receive timeout
+                // of zero (or of under a microsecond, rounded down) means no timeout at all,
+                // and with every collector blocked nothing would ever wake the replay again.
                 let wait = next_tick
                     .saturating_duration_since(Instant::now())
-                    .min(interval);
+                    .clamp(MIN_WAIT, interval.max(MIN_WAIT));
                 // Sleeps until a collector signals a frame (or the next tick): no spinning.
                 let _ = self.listener.timed_wait(|_| {}, wait);
             }
