@@ -2,11 +2,9 @@
 
 use sacnav_shared::{FrameHeader, SyntheticSource};
 
-use sacnav_policy::{FramePolicy, FramePolicyError, NavNetSpec, NavPolicyError};
+use sacnav_policy::{FramePolicyError, NavPolicyError};
 use sacnav_sim::render::RenderError;
 use sacnav_sim::{Env, EpisodeMode, Policy, RandomPolicy, ResetError, RoombaPolicy};
-
-use sacnav_shared::{WeightsSubscribeError, WeightsSubscriber};
 
 /// Why a source cannot produce its next frame.
 #[derive(Debug, thiserror::Error)]
@@ -62,7 +60,6 @@ pub enum PolicyKind {
 pub struct SimSource {
     env: Env,
     policy: Box<dyn Policy + Send>,
-    learned: Option<Learned>,
     collector_id: u32,
     episode_id: u64,
     started: bool,
@@ -96,7 +93,6 @@ impl SimSource {
         Self {
             env: Env::new(config, EpisodeMode::Collect),
             policy,
-            learned: None,
             collector_id,
             episode_id: first_episode,
             started: false,
@@ -120,35 +116,35 @@ impl SimSource {
         self
     }
 
-    /// Acts with the learner's published weights: joins run `run`'s weights service and, at
-    /// every episode start, loads the newest blob received; until the first one arrives the
-    /// random policy drives.
-    pub fn with_learned_policy(
-        mut self,
-        run: &sacnav_shared::RunIpc,
-        config: &sacnav_shared::Config,
-    ) -> Result<Self, WeightsSubscribeError> {
-        let spec = NavNetSpec::from_config(config);
-        let weights = WeightsSubscriber::connect(
-            run,
-            &format!("collector-{}-weights", self.collector_id),
-            spec.hash(config),
-        )?;
-        self.learned = Some(Learned {
-            weights,
-            policy: None,
-            spec,
-            config: config.clone(),
-        });
-        Ok(self)
+    /// Starts the next episode if none runs (reporting a failure of the previous
+    /// [`FrameSource::write`] first); true when one started.
+    pub fn begin_episode_if_ended(&mut self) -> Result<bool, SourceError> {
+        if let Some(e) = self.failed.take() {
+            return Err(e.into());
+        }
+        if self.env.running() {
+            return Ok(false);
+        }
+        if self.started {
+            self.episode_id += 1;
+        }
+        self.started = true;
+        self.env
+            .reset(episode_seed(self.collector_id, self.episode_id))?;
+        Ok(true)
     }
 
-    /// Version of the learned weights acting now (0: none yet, or not a learned policy).
-    pub fn policy_version(&self) -> u64 {
-        self.learned
-            .as_ref()
-            .and_then(|l| l.policy.as_ref())
-            .map_or(0, |p| p.policy().version())
+    /// Takes one step with the scripted policy's action.
+    pub fn step_scripted(&mut self) {
+        if let Some(obs) = self.env.observation() {
+            let action = self.policy.act(obs);
+            self.env.step(action);
+        }
+    }
+
+    /// Takes one step with `action` (linear m/s, angular rad/s).
+    pub fn step_with(&mut self, action: [f32; 2]) {
+        self.env.step(action);
     }
 
     /// The environment.
@@ -172,54 +168,6 @@ impl SimSource {
     }
 }
 
-/// The learned policy of a simulated collector: the weights it listens for and the network,
-/// fed with frames, once weights arrived.
-struct Learned {
-    weights: WeightsSubscriber,
-    policy: Option<FramePolicy>,
-    spec: NavNetSpec,
-    config: sacnav_shared::Config,
-}
-
-impl Learned {
-    /// At an episode start: takes the newest weights, if new ones came, and clears the LSTM.
-    fn episode_start(&mut self, collector_id: u32, episode_id: u64) -> Result<(), SourceError> {
-        if let Some((version, bytes)) = self.weights.newest() {
-            let policy = match &mut self.policy {
-                Some(p) => p,
-                None => self.policy.insert(FramePolicy::new(
-                    &self.spec,
-                    &self.config,
-                    episode_seed(collector_id, episode_id),
-                )?),
-            };
-            if let Err(e) = policy.policy_mut().load(&bytes, version) {
-                eprintln!(
-                    "collector {collector_id}: refusing policy weights version {version}: {e}"
-                );
-            }
-        }
-        if let Some(p) = self.policy.as_mut() {
-            if p.policy().version() == 0 {
-                self.policy = None;
-            } else {
-                p.policy_mut().reset();
-            }
-        }
-        Ok(())
-    }
-
-    /// The learned action for the current observation, or `None` before any weights arrived.
-    fn act(&mut self, env: &mut Env) -> Result<Option<[f32; 2]>, SourceError> {
-        match self.policy.as_mut() {
-            Some(policy) => {
-                policy.act_with(|h, b| env.observation_frame(h, b).map_err(SourceError::from))
-            }
-            None => Ok(None),
-        }
-    }
-}
-
 /// The reset seed of episode `episode_id` of collector `collector_id`.
 pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
     let mut rng = sacnav_shared::SplitMix64::new(episode_id ^ (u64::from(collector_id) << 48));
@@ -228,31 +176,8 @@ pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
 
 impl FrameSource for SimSource {
     fn advance(&mut self) -> Result<(), SourceError> {
-        if let Some(e) = self.failed.take() {
-            return Err(e.into());
-        }
-        if !self.env.running() {
-            if self.started {
-                self.episode_id += 1;
-            }
-            self.started = true;
-            self.env
-                .reset(episode_seed(self.collector_id, self.episode_id))?;
-            if let Some(l) = self.learned.as_mut() {
-                l.episode_start(self.collector_id, self.episode_id)?;
-            }
-        }
-        let learned = match self.learned.as_mut() {
-            Some(l) => l.act(&mut self.env)?,
-            None => None,
-        };
-        if let Some(obs) = self.env.observation() {
-            let action = match learned {
-                Some(a) => a,
-                None => self.policy.act(obs),
-            };
-            self.env.step(action);
-        }
+        self.begin_episode_if_ended()?;
+        self.step_scripted();
         Ok(())
     }
 

@@ -24,8 +24,10 @@
 
 mod collect;
 mod frame_source;
+mod learned_lanes;
 mod sim_batch;
 
 pub use collect::{CollectError, CollectOptions, CollectSummary, SourceKind, collect};
 pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+pub use learned_lanes::LearnedLanes;
 pub use sim_batch::SimBatch;

@@ -5,16 +5,20 @@ use std::sync::{Arc, Mutex};
 
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
-use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError};
+use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+use crate::learned_lanes::LearnedLanes;
 use sacnav_sim::render::{RenderError, Renderer, View};
 
 /// `E` simulated environments ("lanes") of one collector process. Lane `k` publishes as
 /// collector `first_id + k` on its own service and is seeded exactly like a single-environment
 /// collector with that id, so the replay sees `E` ordinary collectors. With the camera on, the
 /// lanes share one renderer and their views are drawn as tiles of one target with one readback
-/// per step ([`Renderer::render_batch`]), which is what makes batching faster.
+/// per step ([`Renderer::render_batch`]), which is what makes batching faster. A learned
+/// policy ([`SimBatch::with_learned_policy`]) acts for every lane in one forward pass on the
+/// observations rendered in one pass, and those renders are the frames' images.
 pub struct SimBatch {
     lanes: Vec<SimSource>,
+    learned: Option<Box<LearnedLanes>>,
     renderer: Option<Arc<Mutex<Renderer>>>,
     layout: FrameLayout,
     views: Vec<View>,
@@ -62,6 +66,7 @@ impl SimBatch {
             .collect();
         Ok(Self {
             lanes,
+            learned: None,
             renderer,
             layout: config.layout.clone(),
             views: Vec::new(),
@@ -69,24 +74,29 @@ impl SimBatch {
         })
     }
 
-    /// Makes every lane act with the learner's published weights
-    /// ([`SimSource::with_learned_policy`]).
+    /// Makes every lane act with the learner's published weights: one network steps all
+    /// lanes (see [`LearnedLanes`]); until the first weights arrive the random policy drives.
     pub fn with_learned_policy(
         mut self,
         run: &sacnav_shared::RunIpc,
         config: &Config,
     ) -> Result<Self, sacnav_shared::WeightsSubscribeError> {
-        self.lanes = self
-            .lanes
-            .into_iter()
-            .map(|lane| lane.with_learned_policy(run, config))
-            .collect::<Result<_, _>>()?;
+        let first = &self.lanes[0];
+        let seed = episode_seed(first.collector_id(), first.episode_id()) ^ 0x1EA2_11ED;
+        self.learned = Some(Box::new(LearnedLanes::connect(
+            run,
+            config,
+            first.collector_id(),
+            self.lanes.len(),
+            seed,
+        )?));
         Ok(self)
     }
 
     /// The version of the learned weights each lane acts with (0: none).
     pub fn policy_versions(&self) -> Vec<u64> {
-        self.lanes.iter().map(SimSource::policy_version).collect()
+        let version = self.learned.as_ref().map_or(0, |l| l.version());
+        vec![version; self.lanes.len()]
     }
 
     /// Number of lanes.
@@ -111,9 +121,65 @@ impl SimBatch {
 
     /// Steps every lane once (starting new episodes where one ended).
     pub fn advance(&mut self) -> Result<(), SourceError> {
-        for lane in &mut self.lanes {
-            lane.advance()?;
+        let Some(learned) = self.learned.as_mut() else {
+            for lane in &mut self.lanes {
+                lane.advance()?;
+            }
+            return Ok(());
+        };
+        learned.fresh = false;
+        for (k, lane) in self.lanes.iter_mut().enumerate() {
+            if lane.begin_episode_if_ended()? {
+                learned.episode_started(k);
+            }
         }
+        learned.refresh(self.lanes[0].collector_id())?;
+        if !learned.is_acting() {
+            for lane in &mut self.lanes {
+                lane.step_scripted();
+            }
+            return Ok(());
+        }
+        // Every lane's observation in one render pass, then one forward pass for all.
+        self.views.clear();
+        self.lane_of_view.clear();
+        for (k, (lane, body)) in self.lanes.iter_mut().zip(&mut learned.bodies).enumerate() {
+            body.fill(0);
+            if let Some(view) = lane.env_mut().observation_view() {
+                self.views.push(view);
+                self.lane_of_view.push(k);
+            }
+        }
+        if let Some(renderer) = &self.renderer
+            && !self.views.is_empty()
+        {
+            let mut targets: Vec<&mut [u8]> = Vec::with_capacity(self.views.len());
+            let mut next = self.lane_of_view.iter().peekable();
+            for (k, body) in learned.bodies.iter_mut().enumerate() {
+                if next.peek() == Some(&&k) {
+                    next.next();
+                    targets.push(bytemuck::cast_slice_mut(body));
+                }
+            }
+            renderer
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .render_batch(&self.views, &self.layout, &mut targets)?;
+        }
+        for ((lane, header), body) in self
+            .lanes
+            .iter()
+            .zip(&mut learned.headers)
+            .zip(&mut learned.bodies)
+        {
+            lane.env()
+                .finish_observation(header, bytemuck::cast_slice_mut(body));
+        }
+        let actions = learned.act()?.unwrap_or_default();
+        for (lane, action) in self.lanes.iter_mut().zip(actions) {
+            lane.step_with(action);
+        }
+        learned.fresh = true;
         Ok(())
     }
 
@@ -126,6 +192,24 @@ impl SimBatch {
     ) -> Result<(), RenderError> {
         assert_eq!(bodies.len(), self.lanes.len(), "one body per lane");
         assert_eq!(headers.len(), self.lanes.len(), "one header per lane");
+        if let Some(learned) = self.learned.as_mut().filter(|l| l.fresh) {
+            // The observations the actions were chosen on are these frames' images.
+            for (body, observed) in bodies.iter_mut().zip(&learned.bodies) {
+                body.copy_from_slice(bytemuck::cast_slice(observed));
+            }
+            learned.fresh = false;
+        } else {
+            self.render_frames(bodies)?;
+        }
+        for ((lane, header), body) in self.lanes.iter().zip(headers).zip(bodies.iter_mut()) {
+            lane.env()
+                .finish_frame(lane.collector_id(), lane.episode_id(), header, body);
+        }
+        Ok(())
+    }
+
+    /// Renders every lane's frame images into `bodies` in one pass.
+    fn render_frames(&mut self, bodies: &mut [&mut [u8]]) -> Result<(), RenderError> {
         self.views.clear();
         self.lane_of_view.clear();
         for (k, (lane, body)) in self.lanes.iter_mut().zip(bodies.iter_mut()).enumerate() {
@@ -150,10 +234,6 @@ impl SimBatch {
                 .lock()
                 .unwrap_or_else(std::sync::PoisonError::into_inner)
                 .render_batch(&self.views, &self.layout, &mut targets)?;
-        }
-        for ((lane, header), body) in self.lanes.iter().zip(headers).zip(bodies.iter_mut()) {
-            lane.env()
-                .finish_frame(lane.collector_id(), lane.episode_id(), header, body);
         }
         Ok(())
     }

@@ -35,12 +35,14 @@ mod device;
 mod nav_training;
 pub mod pendulum;
 mod pendulum_trainer;
+mod policy_server;
 mod polyak;
 mod sac;
 mod train_metrics;
 mod train_run;
 mod transitions;
 mod update_bench;
+mod update_bench_args;
 
 pub use crop_prefetcher::CropPrefetcher;
 pub use device::{ChosenDevice, DeviceError, choose_device, select_device};
@@ -48,9 +50,11 @@ pub use nav_training::{NavBatchError, NavTraining};
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };
+pub use policy_server::{PublishArgs, PublishPolicyError, PublishSummary, publish_policy};
 pub use polyak::polyak_update;
 pub use sac::{Sac, SacConfig, SacStats};
 pub use train_metrics::{TrainMetrics, TrainSummary};
 pub use train_run::{TrainError, TrainRun};
 pub use transitions::{TransitionError, Transitions, next_step_features};
 pub use update_bench::{UpdateBenchError, UpdateBenchReport, bench_updates};
+pub use update_bench_args::UpdateBenchArgs;

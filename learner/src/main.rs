@@ -8,7 +8,8 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use sacnav_learner::{
-    PendulumTrainerConfig, SacConfig, TrainRun, bench_updates, choose_device, train_pendulum,
+    PendulumTrainerConfig, PublishArgs, SacConfig, TrainRun, UpdateBenchArgs, bench_updates,
+    choose_device, publish_policy, train_pendulum,
 };
 use sacnav_shared::{Config, RunDir};
 
@@ -51,6 +52,10 @@ enum Command {
     /// renamed; SIGINT/SIGTERM checkpoint and stop). `--resume` continues from the newest
     /// complete checkpoint.
     Run(RunArgs),
+    /// Serve a fixed policy to the collectors of `--dir` without training: the actor of
+    /// `--checkpoint`, or the untrained network; it stays on the weights service until
+    /// SIGINT/SIGTERM, then prints what it served as JSON.
+    Publish(PublishArgs),
     /// The reference check of the SAC implementation: the pendulum swing-up (Gym's
     /// Pendulum-v1 dynamics, reward and 200-step episodes), its frames written into a replay
     /// store in `--dir` and trained on crops from the sampler. Prints the learning curve (mean
@@ -87,75 +92,20 @@ enum Command {
     /// describes (the run directory's `config.toml`, or `--config`), with the flags below
     /// overriding it. Prints JSON: ms per update, updates/s, sampled steps/s and the fraction
     /// of wall time spent waiting for batches.
-    Bench {
-        /// Run directory whose store is sampled.
-        #[arg(long)]
-        dir: PathBuf,
-        /// Config file (TOML); default: the run directory's `config.toml` if there is one,
-        /// else the defaults.
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Network preset: small or paper (default: `learner.preset`).
-        #[arg(long)]
-        preset: Option<String>,
-        /// Observations the policy reads (the paper's ablations drop some): rgb, depth, mask
-        /// (Det), lidar; the previous action, bump bit and goal are always read (default:
-        /// `learner.modalities`).
-        #[arg(long, value_delimiter = ',')]
-        modalities: Option<Vec<String>>,
-        /// Warm-up steps before each crop's trained steps (default: `learner.burn_in`).
-        #[arg(long)]
-        burn_in: Option<u32>,
-        /// Crops per batch (default: `sampler.batch`).
-        #[arg(long)]
-        batch: Option<u32>,
-        /// Trained steps per crop (default: `sampler.crop_len`).
-        #[arg(long)]
-        crop_len: Option<u32>,
-        /// Timed updates (after two untimed ones).
-        #[arg(long, default_value_t = 8)]
-        updates: usize,
-        /// Device (default: `learner.device`).
-        #[arg(long)]
-        device: Option<String>,
-    },
+    Bench(UpdateBenchArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Run(args) => run(args),
-        Command::Bench {
-            dir,
-            config,
-            preset,
-            modalities,
-            burn_in,
-            batch,
-            crop_len,
-            updates,
-            device,
-        } => {
-            let path = RunDir::new(&dir).config_or(config);
-            let mut raw = Config::load(path.as_deref())?.raw;
-            if let Some(p) = preset {
-                raw.learner.preset = p;
-            }
-            if let Some(m) = modalities {
-                raw.learner.modalities = m.into_iter().filter(|m| !m.is_empty()).collect();
-            }
-            if let Some(b) = burn_in {
-                raw.learner.burn_in = b;
-            }
-            if let Some(d) = device {
-                raw.learner.device = d;
-            }
-            if let Some(b) = batch {
-                raw.sampler.batch = b;
-            }
-            if let Some(c) = crop_len {
-                raw.sampler.crop_len = c;
-            }
-            let report = bench_updates(&dir, &Config::from_raw(raw)?, updates)?;
+        Command::Publish(args) => {
+            let stop = stop_flag()?;
+            let summary = publish_policy(&args, &stop)?;
+            println!("{}", serde_json::to_string(&summary)?);
+            Ok(())
+        }
+        Command::Bench(args) => {
+            let report = bench_updates(&args.dir, &args.config()?, args.updates)?;
             println!("{}", serde_json::to_string(&report)?);
             Ok(())
         }
@@ -242,12 +192,18 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         seconds: args.seconds,
     };
     let config = Config::load(run.dir.config_or(args.config).as_deref())?;
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
-        signal_hook::flag::register(signal, Arc::clone(&stop))?;
-    }
+    let stop = stop_flag()?;
     if let Some(summary) = run.train(&config, &stop)? {
         println!("{}", serde_json::to_string(&summary)?);
     }
     Ok(())
+}
+
+/// A flag that SIGINT and SIGTERM set.
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
+    }
+    Ok(stop)
 }

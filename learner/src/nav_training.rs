@@ -3,7 +3,7 @@
 
 use burn::tensor::Device;
 use sacnav_policy::{NavEncoder, NavInput, NavInputError, NavNetSpec};
-use sacnav_shared::FrameLayout;
+use sacnav_shared::{FrameLayout, LearnerConfig};
 use sacnav_store::CropBatch;
 
 use crate::sac::{Sac, SacConfig};
@@ -22,8 +22,9 @@ pub enum NavBatchError {
 
 /// Training a navigation network of a [`NavNetSpec`].
 pub trait NavTraining {
-    /// A learner of this network on `device`, every weight drawn from `seed`.
-    fn sac(&self, device: &Device, seed: u64) -> Sac<NavEncoder>;
+    /// A learner of this network with the hyper-parameters of `learner`, on `device`, every
+    /// weight drawn from `seed`.
+    fn sac(&self, learner: &LearnerConfig, device: &Device, seed: u64) -> Sac<NavEncoder>;
 
     /// The transitions of `crops` (frames of `layout`) on `device`, the burn-in steps only
     /// warming up the LSTM.
@@ -36,11 +37,8 @@ pub trait NavTraining {
 }
 
 impl NavTraining for NavNetSpec {
-    fn sac(&self, device: &Device, seed: u64) -> Sac<NavEncoder> {
-        let config = SacConfig {
-            hidden: self.hidden.clone(),
-            ..SacConfig::default()
-        };
+    fn sac(&self, learner: &LearnerConfig, device: &Device, seed: u64) -> Sac<NavEncoder> {
+        let config = SacConfig::from_learner(learner, self.hidden.clone());
         Sac::new(config, 2, device, seed, |d, s| {
             self.encoder.init_seeded(d, s)
         })

@@ -6,7 +6,7 @@ use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::{Path, PathBuf};
 
-use sacnav_shared::{SplitMix64, mix64};
+use sacnav_shared::{LearnerConfig, SplitMix64, mix64};
 
 use sacnav_policy::{
     Encoder, EncoderInput, GaussianActor, GaussianActorConfig, SacActor, SacCritic, StateEncoder,
@@ -33,6 +33,20 @@ pub struct SacConfig {
     pub target_entropy: Option<f32>,
     /// Hidden layer widths of the actor and of each critic.
     pub hidden: Vec<usize>,
+}
+
+impl SacConfig {
+    /// The hyper-parameters of a `[learner]` table, with heads of `hidden` widths.
+    pub fn from_learner(lc: &LearnerConfig, hidden: Vec<usize>) -> Self {
+        Self {
+            gamma: lc.gamma,
+            tau: lc.tau,
+            lr: lc.lr,
+            initial_alpha: lc.initial_alpha,
+            target_entropy: Some(lc.target_entropy),
+            hidden,
+        }
+    }
 }
 
 impl Default for SacConfig {

@@ -142,7 +142,7 @@ impl TrainRun {
         let spec = NavNetSpec::from_config(config);
         let run_ipc = RunIpc::for_dir(root)?;
         let mut weights = WeightsPublisher::connect(&run_ipc, spec.hash(config))?;
-        let mut sac: Sac<NavEncoder> = spec.sac(&chosen.device, lc.seed);
+        let mut sac: Sac<NavEncoder> = spec.sac(lc, &chosen.device, lc.seed);
         eprintln!(
             "learner: preset {} ({} parameters), crops of {} steps ({} burn-in)",
             lc.preset.name(),

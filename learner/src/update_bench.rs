@@ -103,7 +103,7 @@ pub fn bench_updates(
     }
     let spec = NavNetSpec::from_config(config);
     let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
-    let mut sac = spec.sac(&chosen.device, lc.seed);
+    let mut sac = spec.sac(lc, &chosen.device, lc.seed);
     eprintln!(
         "learner: preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
         lc.preset.name(),

@@ -221,7 +221,7 @@ fn the_paper_preset_is_a_quarter_width_resnet50_with_an_lstm_of_512() {
         NavNetSpec::from_config(&Config::load(None).unwrap()).hash(&config)
     );
     let (layout_config, c) = crops(2, 3);
-    let mut sac = spec.sac(&device, 3);
+    let mut sac = spec.sac(&config.learner, &device, 3);
     let batch = spec
         .transitions(&c, &layout_config.layout, sac.device())
         .unwrap();
@@ -281,4 +281,76 @@ fn burn_in_steps_warm_up_the_state_without_gradients_or_loss() {
         assert_eq!(ww[row], expected, "row {row}");
     }
     assert!(Transitions::with_burn_in(&c, &cfg.input.act_scale, (), &device, 5).is_err());
+}
+
+/// Lane `k`'s body of a recognisable observation: images and LiDAR that differ per lane.
+fn lane_frame(config: &Config, k: usize, step: usize) -> (sacnav_shared::FrameHeader, Vec<u64>) {
+    let layout = &config.layout;
+    let mut words = vec![0u64; layout.body_bytes() / 8];
+    let body: &mut [u8] = bytemuck::cast_slice_mut(&mut words);
+    let mut view = layout.body_mut(body);
+    for (i, v) in view.rgb_mut().unwrap().iter_mut().enumerate() {
+        *v = ((i * (k + 3) + step * 7) % 251) as u8;
+    }
+    for (i, v) in view.depth_mut().unwrap().iter_mut().enumerate() {
+        *v = ((i + k * 13 + step) % 97) as f32 / 10.0;
+    }
+    for (i, v) in view.mask_mut().unwrap().iter_mut().enumerate() {
+        *v = u8::from((i + k + step).is_multiple_of(5));
+    }
+    for (i, point) in view.lidar_mut().unwrap().iter_mut().enumerate() {
+        *point = [((i + 2 * k + step) % 80) as f32 / 10.0, 0.5, 0.2];
+    }
+    let mut header = sacnav_shared::FrameHeader::new(layout);
+    header.goal_class = (k % 9) as u32;
+    header.prev_action = [0.1 * k as f32, -0.2];
+    (header, words)
+}
+
+#[test]
+fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
+    use sacnav_policy::{NavPolicy, policy_to_bytes};
+    let config = Config::load(None).unwrap();
+    let spec = NavNetSpec::from_config(&config);
+    let device = select_device("flex").unwrap();
+    let sac = spec.sac(&config.learner, &device, 11);
+    let blob = policy_to_bytes(&sac.policy()).unwrap();
+    let lanes = 3;
+    let mut batched = NavPolicy::with_lanes(&spec, &config, &device, 5, lanes);
+    batched.load(&blob, 1).unwrap();
+    batched.set_deterministic(true);
+    let mut single: Vec<NavPolicy> = (0..lanes)
+        .map(|_| {
+            let mut p = NavPolicy::new(&spec, &config, &device, 5);
+            p.load(&blob, 1).unwrap();
+            p.set_deterministic(true);
+            p
+        })
+        .collect();
+    let mut max_diff = 0f32;
+    let mut spread = 0f32;
+    for step in 0..4 {
+        if step == 2 {
+            // Lane 1 starts a new episode: only its state starts from zero.
+            batched.reset_lane(1);
+            single[1].reset();
+        }
+        let frames: Vec<_> = (0..lanes).map(|k| lane_frame(&config, k, step)).collect();
+        let views: Vec<(&sacnav_shared::FrameHeader, &[u8])> = frames
+            .iter()
+            .map(|(h, b)| (h, bytemuck::cast_slice::<u64, u8>(b)))
+            .collect();
+        let together = batched.act_lanes(&views).unwrap();
+        for (k, (h, b)) in views.iter().enumerate() {
+            let alone = single[k].act(h, b).unwrap();
+            for d in 0..2 {
+                max_diff = max_diff.max((together[k][d] - alone[d]).abs());
+            }
+        }
+        spread = spread.max((together[0][1] - together[2][1]).abs());
+    }
+    assert!(max_diff < 1e-4, "lanes differ from single policies by {max_diff}");
+    assert!(spread > 1e-4, "different observations should give different actions");
+    let e = batched.act_lanes(&[]).unwrap_err();
+    assert!(e.to_string().contains("3 lanes"), "{e}");
 }

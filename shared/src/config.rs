@@ -424,6 +424,18 @@ mod tests {
         assert!(e.to_string().starts_with("learner.burn_in"), "{e}");
         let e = Config::from_toml("[learner]\npreset = \"huge\"\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("learner.preset"), "{e}");
+        for (toml, field) in [
+            ("lr = 0.0", "learner.lr = 0"),
+            ("gamma = 1.5", "learner.gamma = 1.5"),
+            ("tau = -0.1", "learner.tau = -0.1"),
+            ("initial_alpha = 0.0", "learner.initial_alpha = 0"),
+            ("target_entropy = nan", "learner.target_entropy = NaN"),
+        ] {
+            let e = Config::from_toml(&format!("[learner]\n{toml}\n"), "t").unwrap_err();
+            assert!(e.to_string().starts_with(field), "{toml}: {e}");
+        }
+        let tuned = Config::from_toml("[learner]\ninitial_alpha = 0.01\nlr = 1e-3\n", "t").unwrap();
+        assert_eq!((tuned.learner.initial_alpha, tuned.learner.lr), (0.01, 1e-3));
         let paper =
             Config::from_toml("[learner]\npreset = \"paper\"\nburn_in = 40\n", "t").unwrap();
         assert_eq!(paper.learner.preset, crate::NetPreset::Paper);

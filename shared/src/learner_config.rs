@@ -39,6 +39,19 @@ pub struct RawLearnerConfig {
     pub publish_every: u64,
     /// Seed of the networks, the noise and the sampler (default 0).
     pub seed: u64,
+    /// Adam learning rate of the actor, the critics and the temperature (default 3.16e-4, the
+    /// paper's).
+    pub lr: f64,
+    /// Discount γ (default 0.99).
+    pub gamma: f32,
+    /// Polyak step of the target critics, every update (default 0.005).
+    pub tau: f32,
+    /// Entropy temperature α when training starts; it is learned from there (default 1.0).
+    /// Against rewards of a few hundredths per step, a large α keeps the policy uniformly
+    /// random for thousands of updates.
+    pub initial_alpha: f32,
+    /// Entropy, in nats, the temperature steers the policy towards (default −2, i.e. −|A|).
+    pub target_entropy: f32,
 }
 
 impl Default for RawLearnerConfig {
@@ -56,6 +69,11 @@ impl Default for RawLearnerConfig {
             metrics_every: 10,
             publish_every: 50,
             seed: 0,
+            lr: 3.16e-4,
+            gamma: 0.99,
+            tau: 0.005,
+            initial_alpha: 1.0,
+            target_entropy: -2.0,
         }
     }
 }
@@ -121,6 +139,16 @@ pub struct LearnerConfig {
     pub publish_every: u64,
     /// Seed.
     pub seed: u64,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Discount.
+    pub gamma: f32,
+    /// Polyak step.
+    pub tau: f32,
+    /// Initial entropy temperature.
+    pub initial_alpha: f32,
+    /// Target entropy, nats.
+    pub target_entropy: f32,
 }
 
 impl LearnerConfig {
@@ -190,6 +218,28 @@ impl LearnerConfig {
                 return Err(err(field, v.to_string(), "must be positive"));
             }
         }
+        if !(r.lr.is_finite() && r.lr > 0.0 && r.lr < 1.0) {
+            return Err(err("learner.lr", r.lr.to_string(), "must be within (0, 1)"));
+        }
+        for (field, v) in [("learner.gamma", r.gamma), ("learner.tau", r.tau)] {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                return Err(err(field, v.to_string(), "must be within (0, 1]"));
+            }
+        }
+        if !(r.initial_alpha.is_finite() && r.initial_alpha > 0.0) {
+            return Err(err(
+                "learner.initial_alpha",
+                r.initial_alpha.to_string(),
+                "must be a positive number",
+            ));
+        }
+        if !r.target_entropy.is_finite() {
+            return Err(err(
+                "learner.target_entropy",
+                r.target_entropy.to_string(),
+                "must be a finite number",
+            ));
+        }
         Ok(Self {
             device: r.device.clone(),
             preset,
@@ -206,6 +256,11 @@ impl LearnerConfig {
             metrics_every: r.metrics_every,
             publish_every: r.publish_every,
             seed: r.seed,
+            lr: r.lr,
+            gamma: r.gamma,
+            tau: r.tau,
+            initial_alpha: r.initial_alpha,
+            target_entropy: r.target_entropy,
         })
     }
 }

@@ -56,6 +56,13 @@ impl WeightsPublisher {
         })
     }
 
+    /// Hands the newest published blob to collectors that attached since (iceoryx2 delivers a
+    /// service's history when the publisher updates its connections); call it now and then
+    /// while no new weights are published.
+    pub fn serve_late_subscribers(&self) {
+        let _ = self.publisher.update_connections();
+    }
+
     /// Publishes `record` (the actor's burn record) as `version`; returns how many collectors
     /// received it now (the newest also waits for those that attach later).
     pub fn publish(&mut self, version: u64, record: &[u8]) -> Result<usize, WeightsPublishError> {

@@ -1,5 +1,6 @@
 //! A learned navigation policy fed with the frame of each observation, as the learner trains
-//! on them, its network on a thread of its own.
+//! on them, its network on a thread of its own: one lane (evaluation) or a collector's lanes
+//! in one batched pass.
 
 use sacnav_shared::{Config, FrameHeader};
 
@@ -37,13 +38,23 @@ impl std::fmt::Debug for FramePolicy {
 }
 
 impl FramePolicy {
-    /// A freshly initialised network of `spec` on burn's CPU backend, reading frames of
-    /// `config`'s layout, its sampling noise seeded by `seed`; load weights through
+    /// A freshly initialised one-lane network of `spec` on burn's CPU backend, reading frames
+    /// of `config`'s layout, its sampling noise seeded by `seed`; load weights through
     /// [`FramePolicy::policy_mut`].
     pub fn new(spec: &NavNetSpec, config: &Config, seed: u64) -> Result<Self, FramePolicyError> {
+        Self::with_lanes(spec, config, seed, 1)
+    }
+
+    /// The same for `lanes` episodes stepped together ([`FramePolicy::act_frames`]).
+    pub fn with_lanes(
+        spec: &NavNetSpec,
+        config: &Config,
+        seed: u64,
+        lanes: usize,
+    ) -> Result<Self, FramePolicyError> {
         let device = burn::tensor::Device::flex();
         Ok(Self {
-            policy: NavPolicy::new(spec, config, &device, seed),
+            policy: NavPolicy::with_lanes(spec, config, &device, seed, lanes),
             header: bytemuck::Zeroable::zeroed(),
             // Frame bodies are whole 8-byte words (the layout aligns every modality).
             body: vec![0; config.layout.body_bytes() / 8],
@@ -65,8 +76,18 @@ impl FramePolicy {
         &mut self.policy
     }
 
-    /// The action for the observation that `observe` writes as a frame into the scratch
-    /// header and body (it returns false when there is none: then `None`).
+    /// Every lane's action for its observation frame, `frames[k]` for lane `k`, in one
+    /// forward pass on the policy's thread.
+    pub fn act_frames(
+        &mut self,
+        frames: &[(&FrameHeader, &[u8])],
+    ) -> Result<Vec<[f32; 2]>, NavPolicyError> {
+        let policy = &mut self.policy;
+        self.pool.install(|| policy.act_lanes(frames))
+    }
+
+    /// The action of a one-lane policy for the observation that `observe` writes as a frame
+    /// into the scratch header and body (it returns false when there is none: then `None`).
     pub fn act_with<E: From<NavPolicyError>>(
         &mut self,
         observe: impl FnOnce(&mut FrameHeader, &mut [u8]) -> Result<bool, E>,

@@ -1,5 +1,6 @@
-//! The learned navigation policy as collectors run it: one step at a time on burn's CPU
-//! backend, the LSTM state carried through the episode, weights loaded from published blobs.
+//! The learned navigation policy as collectors run it: one step at a time for each of a
+//! collector's environments ("lanes") in one batched pass on burn's CPU backend, an LSTM state
+//! per lane carried through its episode, weights loaded from published blobs.
 
 use burn::module::Module;
 use burn::nn::LstmState;
@@ -24,6 +25,14 @@ pub enum NavPolicyError {
     /// The observation cannot be read.
     #[error(transparent)]
     Input(#[from] NavInputError),
+    /// A step brought observations for another number of lanes than the policy has.
+    #[error("the policy steps {lanes} lanes, it was given {given} observations")]
+    Lanes {
+        /// The policy's lanes.
+        lanes: usize,
+        /// Observations given.
+        given: usize,
+    },
 }
 
 /// The bytes of an actor's weights (a burn record), for publishing.
@@ -36,14 +45,18 @@ pub fn policy_to_bytes(actor: &SacActor<NavEncoder>) -> Result<Vec<u8>, NavPolic
         .map_err(|e| NavPolicyError::Record(e.to_string()))
 }
 
-/// A stochastic policy stepping through episodes.
+/// A stochastic policy stepping `lanes` episodes at once, each with its own LSTM state.
 #[derive(Debug)]
 pub struct NavPolicy {
     actor: SacActor<NavEncoder>,
     input: NavInputConfig,
     layout: sacnav_shared::FrameLayout,
     device: Device,
+    /// `[lanes, lstm]` cell and hidden state after the last step (`None`: all zero).
     state: Option<LstmState<2>>,
+    /// Per lane: 1 to carry its state into the next step, 0 to start it from zero.
+    keep: Vec<f32>,
+    /// One step of every lane: `lanes` crops of one step.
     crop: CropBatch,
     rng: SplitMix64,
     version: u64,
@@ -51,16 +64,30 @@ pub struct NavPolicy {
 }
 
 impl NavPolicy {
-    /// A policy of `spec` for frames of `config`'s layout, on `device`, its sampling noise
-    /// seeded by `seed`; its weights stay at their initial values until [`NavPolicy::load`].
+    /// A one-lane policy of `spec` for frames of `config`'s layout, on `device`, its sampling
+    /// noise seeded by `seed`; its weights stay at their initial values until
+    /// [`NavPolicy::load`].
     pub fn new(spec: &NavNetSpec, config: &Config, device: &Device, seed: u64) -> Self {
+        Self::with_lanes(spec, config, device, seed, 1)
+    }
+
+    /// A policy that steps `lanes` (at least 1) episodes together.
+    pub fn with_lanes(
+        spec: &NavNetSpec,
+        config: &Config,
+        device: &Device,
+        seed: u64,
+        lanes: usize,
+    ) -> Self {
+        let lanes = lanes.max(1);
         Self {
             actor: spec.actor(device),
             input: spec.encoder.input.clone(),
             layout: config.layout.clone(),
             device: device.clone(),
             state: None,
-            crop: CropBatch::new(&config.layout, 1, 1),
+            keep: vec![1.0; lanes],
+            crop: CropBatch::new(&config.layout, lanes, 1),
             rng: SplitMix64::new(seed),
             version: 0,
             deterministic: false,
@@ -92,47 +119,104 @@ impl NavPolicy {
         self.version
     }
 
-    /// Forgets the LSTM state: call at every episode start.
-    pub fn reset(&mut self) {
-        self.state = None;
+    /// Lanes stepped together.
+    pub fn lanes(&self) -> usize {
+        self.keep.len()
     }
 
-    /// The action (linear m/s, angular rad/s) for the observation written as a frame:
-    /// `header` (previous action, bump flag, goal) and `body` (images, LiDAR).
+    /// Forgets every lane's LSTM state.
+    pub fn reset(&mut self) {
+        self.state = None;
+        self.keep.fill(1.0);
+    }
+
+    /// Forgets lane `lane`'s LSTM state before its next step: call when its episode starts.
+    /// Out-of-range lanes are ignored.
+    pub fn reset_lane(&mut self, lane: usize) {
+        if let Some(k) = self.keep.get_mut(lane) {
+            *k = 0.0;
+        }
+    }
+
+    /// The action (linear m/s, angular rad/s) of a one-lane policy for the observation written
+    /// as a frame: `header` (previous action, bump flag, goal) and `body` (images, LiDAR).
     pub fn act(&mut self, header: &FrameHeader, body: &[u8]) -> Result<[f32; 2], NavPolicyError> {
-        self.crop.headers[0] = *header;
-        self.crop.valid[0] = 1;
-        let view = self.layout.body(body);
-        if let Some(rgb) = view.rgb() {
-            self.crop.rgb.copy_from_slice(rgb);
+        let actions = self.act_lanes(&[(header, body)])?;
+        Ok(actions.first().copied().unwrap_or([0.0; 2]))
+    }
+
+    /// One step of every lane in one forward pass: `frames[k]` is lane `k`'s observation
+    /// (header and body, as for [`NavPolicy::act`]); gives lane `k`'s action at `[k]`.
+    pub fn act_lanes(
+        &mut self,
+        frames: &[(&FrameHeader, &[u8])],
+    ) -> Result<Vec<[f32; 2]>, NavPolicyError> {
+        let lanes = self.lanes();
+        if frames.len() != lanes {
+            return Err(NavPolicyError::Lanes {
+                lanes,
+                given: frames.len(),
+            });
         }
-        if let Some(depth) = view.depth() {
-            self.crop.depth.copy_from_slice(depth);
-        }
-        if let Some(mask) = view.mask() {
-            self.crop.mask.copy_from_slice(mask);
-        }
-        if let Some(lidar) = view.lidar() {
-            self.crop.lidar.copy_from_slice(bytemuck::cast_slice(lidar));
+        let (w, h) = self.layout.image_size();
+        let (px, rays) = (w * h, sacnav_shared::LIDAR_RAYS * 3);
+        for (k, (header, body)) in frames.iter().enumerate() {
+            self.crop.headers[k] = **header;
+            self.crop.valid[k] = 1;
+            let view = self.layout.body(body);
+            if let Some(rgb) = view.rgb() {
+                self.crop.rgb[k * px * 3..(k + 1) * px * 3].copy_from_slice(rgb);
+            }
+            if let Some(depth) = view.depth() {
+                self.crop.depth[k * px..(k + 1) * px].copy_from_slice(depth);
+            }
+            if let Some(mask) = view.mask() {
+                self.crop.mask[k * px..(k + 1) * px].copy_from_slice(mask);
+            }
+            if let Some(lidar) = view.lidar() {
+                self.crop.lidar[k * rays..(k + 1) * rays]
+                    .copy_from_slice(bytemuck::cast_slice(lidar));
+            }
         }
         let input = NavInput::from_crops(&self.crop, &self.layout, &self.input, &self.device)?;
-        let (features, state) = self.actor.enc.forward_with_state(&input, self.state.take());
+        let state = self.state.take().map(|s| self.restart_lanes(s));
+        self.keep.fill(1.0);
+        let (features, state) = self.actor.enc.forward_with_state(&input, state);
         self.state = Some(state);
         let a = if self.deterministic {
             self.actor.head.mode(features)
         } else {
-            let noise = standard_normals(&mut self.rng, 2);
-            let noise = Tensor::<2>::from_data(TensorData::new(noise, [1, 2]), &self.device);
+            let noise = standard_normals(&mut self.rng, 2 * lanes);
+            let noise = Tensor::<2>::from_data(TensorData::new(noise, [lanes, 2]), &self.device);
             self.actor.head.sample(features, noise).0
         };
         let a = a
             .into_data()
             .try_into_vec::<f32>()
             .map_err(|e| NavPolicyError::Record(format!("{e:?}")))?;
-        Ok([
-            a.first().copied().unwrap_or(0.0) * self.input.act_scale[0],
-            a.get(1).copied().unwrap_or(0.0) * self.input.act_scale[1],
-        ])
+        Ok((0..lanes)
+            .map(|k| {
+                [
+                    a.get(2 * k).copied().unwrap_or(0.0) * self.input.act_scale[0],
+                    a.get(2 * k + 1).copied().unwrap_or(0.0) * self.input.act_scale[1],
+                ]
+            })
+            .collect())
+    }
+
+    /// `state` with the rows of the lanes marked for a restart set to zero.
+    fn restart_lanes(&self, state: LstmState<2>) -> LstmState<2> {
+        if self.keep.iter().all(|&k| k == 1.0) {
+            return state;
+        }
+        let [lanes, width] = state.cell.dims();
+        let mask: Vec<f32> = self
+            .keep
+            .iter()
+            .flat_map(|&k| std::iter::repeat_n(k, width))
+            .collect();
+        let mask = Tensor::<2>::from_data(TensorData::new(mask, [lanes, width]), &self.device);
+        LstmState::new(state.cell * mask.clone(), state.hidden * mask)
     }
 }
 

@@ -34,6 +34,9 @@ pub(super) struct CollectorOutput {
     pub frames: u64,
     /// Frames delivered per second.
     pub frames_per_s: f64,
+    /// The weights version each environment acted with at the end (learned policies).
+    #[serde(default)]
+    pub policy_versions: Vec<u64>,
 }
 
 /// Removes the shards and shared memory of run directory `dir`.

@@ -132,8 +132,8 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
 
     let home = home_generation(&config.home);
     eprintln!("home generation: {home:?}");
-    let (render, collector) = render_throughput(base)?;
-    eprintln!("render: {render:?}, collector: {collector:?}");
+    let (render, collector, collector_learned) = render_throughput(base)?;
+    eprintln!("render: {render:?}, collector: {collector:?}, learned: {collector_learned:?}");
     let sim = sim_throughput(&config, &home);
     eprintln!("simulator: {sim:?}");
     let socket = socket_baseline(base, &layout, opts.frames)?;
@@ -163,6 +163,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         zero_copy_at_least_3x_socket: ratios.zero_copy_vs_socket_frames >= 3.0,
         render_at_least_1500_steps_one_core: render.batched_steps_per_s_one_thread >= 1500.0,
         collector_at_least_1134_steps_one_core: collector.steps_per_s >= 1134.0,
+        collector_learned_at_least_0_5_random: collector_learned.vs_random >= 0.5,
         learner_small_update_under_0_3_s: learner.ms_per_update < 300.0,
         learner_wait_under_5_percent: learner.wait_fraction < 0.05,
         // The paper preset's goal is for a GPU: more experience steps consumed per second
@@ -193,6 +194,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         learner_paper,
         render,
         collector,
+        collector_learned,
         ratios,
         targets_met: targets,
     })

@@ -11,7 +11,9 @@ use sacnav_sim::render::{Renderer, View};
 use sacnav_sim::{Env, EpisodeMode, Pose2};
 
 use super::ingest::CollectorOutput;
-use super::report::{CollectorFigures, RenderFigures, RenderWorkerFigures};
+use super::report::{
+    CollectorFigures, CollectorLearnedFigures, RenderFigures, RenderWorkerFigures,
+};
 use crate::{Proc, bin, wait_for_status};
 
 /// Environments a collector steps together in the batched collector measurement (`--envs`).
@@ -20,7 +22,9 @@ const COLLECTOR_BATCH: u32 = 16;
 /// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
 /// separate process, with lavapipe on one thread and on all; and the full simulated collector
 /// step (physics, LiDAR, render, publish) against a replay.
-pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, CollectorFigures)> {
+pub fn render_throughput(
+    base: &Path,
+) -> anyhow::Result<(RenderFigures, CollectorFigures, CollectorLearnedFigures)> {
     let exe = std::env::current_exe()?;
     let run = |threads: Option<&str>, tiles: u32| -> anyhow::Result<RenderWorkerFigures> {
         let mut cmd = Process::new(&exe);
@@ -64,7 +68,7 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
     };
     let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
     wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
-    let collector_fps = |envs: u32| -> anyhow::Result<f64> {
+    let collector_fps = |envs: u32, policy: &str| -> anyhow::Result<CollectorOutput> {
         let mut c = if pinned {
             let mut c = Process::new("taskset");
             c.args(["-c", "0"]).arg(bin("sacnav-collector"));
@@ -72,7 +76,7 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
         } else {
             Process::new(bin("sacnav-collector"))
         };
-        c.args(["--source", "sim", "--id", "100", "--envs"])
+        c.args(["--source", "sim", "--policy", policy, "--id", "100", "--envs"])
             .arg(envs.to_string())
             .arg("--frames")
             .arg((6000 / envs).to_string())
@@ -84,11 +88,26 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
             .wait_timeout(Duration::from_secs(300))
             .context("collector hung")?;
         ensure!(status.success(), "sim collector failed: {out}");
-        let summary: CollectorOutput = serde_json::from_str(out.trim())?;
-        Ok(summary.frames_per_s)
+        Ok(serde_json::from_str(out.trim())?)
     };
-    let single = collector_fps(1)?;
-    let batched = collector_fps(COLLECTOR_BATCH)?;
+    let single = collector_fps(1, "random")?.frames_per_s;
+    let batched = collector_fps(COLLECTOR_BATCH, "random")?.frames_per_s;
+    // The learned policy: an untrained network of the default `small` preset, served as the
+    // learner would serve its weights.
+    let mut server = Proc::spawn(
+        "policy server",
+        Process::new(bin("sacnav-learner"))
+            .args(["publish", "--dir"])
+            .arg(&dir),
+    )?;
+    let learned = collector_fps(COLLECTOR_BATCH, "learned");
+    server.stop(Duration::from_secs(10));
+    let learned = learned?;
+    ensure!(
+        !learned.policy_versions.is_empty() && learned.policy_versions.iter().all(|&v| v == 1),
+        "the learned collector did not act with the served weights: versions {:?}",
+        learned.policy_versions
+    );
     replay.stop(Duration::from_secs(20));
     let render = RenderFigures {
         adapter: one.adapter.clone(),
@@ -99,6 +118,12 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
         tiled_16_views_per_s_one_thread: tiled.renders_per_s,
         batched_steps_per_s_one_thread: tiled.renders_per_s,
     };
+    let collector_learned = CollectorLearnedFigures {
+        steps_per_s: learned.frames_per_s,
+        envs: COLLECTOR_BATCH,
+        vs_random: learned.frames_per_s / batched,
+        pinned_to_one_core: pinned,
+    };
     let collector = CollectorFigures {
         steps_per_s: batched,
         envs: COLLECTOR_BATCH,
@@ -106,7 +131,7 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
         lavapipe_threads: 1,
         pinned_to_one_core: pinned,
     };
-    Ok((render, collector))
+    Ok((render, collector, collector_learned))
 }
 
 /// The worker: renders `tiles` views at a time into frames for `seconds`.

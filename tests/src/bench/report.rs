@@ -167,6 +167,20 @@ pub struct CollectorFigures {
     pub pinned_to_one_core: bool,
 }
 
+/// The full simulated collector step with the learned policy: one batched forward pass of the
+/// `small` preset's actor for every environment per step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CollectorLearnedFigures {
+    /// Steps per second of every environment, batched.
+    pub steps_per_s: f64,
+    /// Environments batched.
+    pub envs: u32,
+    /// Over the random policy's `collector.steps_per_s`, measured in the same run.
+    pub vs_random: f64,
+    /// Whether the collector was pinned to one core.
+    pub pinned_to_one_core: bool,
+}
+
 /// What `sacnav-learner bench` printed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LearnerFigures {
@@ -241,6 +255,8 @@ pub struct Targets {
     pub render_at_least_1500_steps_one_core: bool,
     /// The full collector step at least 1,134 steps/s on one core.
     pub collector_at_least_1134_steps_one_core: bool,
+    /// With the learned policy at least half the random policy's steps/s.
+    pub collector_learned_at_least_0_5_random: bool,
     /// A small-preset update under 0.3 s.
     pub learner_small_update_under_0_3_s: bool,
     /// The learner waits for batches less than 5 % of the time.
@@ -283,6 +299,8 @@ pub struct BenchReport {
     pub render: RenderFigures,
     /// The full collector step.
     pub collector: CollectorFigures,
+    /// The full collector step with the learned policy.
+    pub collector_learned: CollectorLearnedFigures,
     /// Ratios.
     pub ratios: Ratios,
     /// Targets.

@@ -68,6 +68,21 @@ impl Env {
         })
     }
 
+    /// The camera view of the current observation (the one the next action is chosen on),
+    /// with this environment's floor loaded into its slot; `None` when the camera is off or no
+    /// episode runs. For rendering several environments' observations in one batch, then
+    /// [`Env::finish_observation`].
+    pub fn observation_view(&mut self) -> Option<View> {
+        self.sync_camera();
+        let slot = self.camera.as_ref()?.slot;
+        let obs = &self.episode.as_ref()?.obs;
+        Some(View {
+            pose: obs.pose,
+            goal_class: obs.goal_class,
+            slot,
+        })
+    }
+
     /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
     pub(super) fn mask_success(&mut self, pose: Pose2, goal: u32) -> Result<bool, RenderError> {
         let Some(mut scratch) = self.camera.as_mut().map(|c| std::mem::take(&mut c.scratch)) else {

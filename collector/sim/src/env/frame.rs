@@ -48,11 +48,19 @@ impl Env {
         };
         body.fill(0);
         self.render_view(pose, goal, body)?;
+        Ok(self.finish_observation(header, body))
+    }
+
+    /// Writes everything of the current observation's frame but the images, which `body`
+    /// already holds (rendered from [`Env::observation_view`] into a zeroed body): the LiDAR
+    /// scan, and in the header the goal, the previous action and the bump flag. False if no
+    /// episode runs.
+    pub fn finish_observation(&self, header: &mut FrameHeader, body: &mut [u8]) -> bool {
         let Some(e) = self.episode.as_ref() else {
-            return Ok(false);
+            return false;
         };
         *header = observation_header(&self.config.layout, &e.obs, body);
-        Ok(true)
+        true
     }
 
     /// Writes everything of the last step's frame but the images, which `body` already holds
