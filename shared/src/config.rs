@@ -413,6 +413,24 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_configs_are_valid() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let c = Config::load(Some(&path)).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+                assert_eq!(c.layout.frame_bytes(), 35584, "{path:?} keeps the default layout");
+                checked += 1;
+            }
+        }
+        assert!(checked >= 1, "no config in {dir:?}");
+        let easy = Config::load(Some(&dir.join("easy.toml"))).unwrap();
+        assert_eq!(easy.sim.progress_weight, 1.0);
+        assert!(easy.sim.max_start_distance <= 4.0);
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let e = Config::from_toml("[replay]\nmax_unroll = 500\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("replay.max_unroll = 500"), "{e}");

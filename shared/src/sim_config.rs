@@ -38,6 +38,14 @@ pub struct RawSimConfig {
     pub min_start_distance: f32,
     /// Farthest a start may be from it (default 15.0).
     pub max_start_distance: f32,
+    /// Reward per metre of geodesic progress towards the goal (default 0.1, the paper's).
+    pub progress_weight: f32,
+    /// Reward of a step whose motion was blocked (default −0.05).
+    pub collision_penalty: f32,
+    /// Reward of every step (default −0.01).
+    pub step_penalty: f32,
+    /// Reward of the step that reaches the goal (default 1.0).
+    pub success_bonus: f32,
 }
 
 impl Default for RawSimConfig {
@@ -53,6 +61,10 @@ impl Default for RawSimConfig {
             eval_steps: 500,
             min_start_distance: 1.0,
             max_start_distance: 15.0,
+            progress_weight: 0.1,
+            collision_penalty: -0.05,
+            step_penalty: -0.01,
+            success_bonus: 1.0,
         }
     }
 }
@@ -80,6 +92,14 @@ pub struct SimConfig {
     pub min_start_distance: f32,
     /// Farthest start.
     pub max_start_distance: f32,
+    /// Reward per metre of progress.
+    pub progress_weight: f32,
+    /// Reward of a blocked step (≤ 0).
+    pub collision_penalty: f32,
+    /// Reward of every step (≤ 0).
+    pub step_penalty: f32,
+    /// Reward of reaching the goal.
+    pub success_bonus: f32,
 }
 
 impl SimConfig {
@@ -123,6 +143,10 @@ impl SimConfig {
                 r.max_start_distance,
             )?,
             max_start_distance: check("sim.max_start_distance", r.max_start_distance, 0.5, 100.0)?,
+            progress_weight: check("sim.progress_weight", r.progress_weight, 0.0, 100.0)?,
+            collision_penalty: check("sim.collision_penalty", r.collision_penalty, -100.0, 0.0)?,
+            step_penalty: check("sim.step_penalty", r.step_penalty, -10.0, 0.0)?,
+            success_bonus: check("sim.success_bonus", r.success_bonus, 0.0, 1000.0)?,
         })
     }
 }

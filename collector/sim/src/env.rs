@@ -348,7 +348,7 @@ impl Env {
                 false => geometric(),
             };
         let e = self.episode.as_mut()?;
-        let parts = RewardParts::new(out.collided, before, after, success);
+        let parts = RewardParts::new(&self.config.sim, out.collided, before, after, success);
         let info = StepInfo {
             step: e.steps,
             pose: out.pose,

@@ -31,7 +31,7 @@ mod world;
 pub use env::Env;
 pub use observation::{EpisodeMode, EpisodeStart, Observation, ResetError, StepInfo};
 pub use policy::{Policy, RandomPolicy, RoombaPolicy};
-pub use reward::{COLLISION_PENALTY, PROGRESS_WEIGHT, RewardParts, STEP_PENALTY, SUCCESS_BONUS};
+pub use reward::RewardParts;
 pub use world::{
     BASE_HEIGHT, CAMERA_FOV, CAMERA_HEIGHT, LIDAR_FOV, LIDAR_HEIGHT, MoveOutcome, Pose2, World,
     wrap_angle,

@@ -83,6 +83,31 @@ fn reward_terms_follow_the_paper_on_scripted_moves() {
 }
 
 #[test]
+fn reward_weights_come_from_the_config() {
+    let text = "[sim]\nprogress_weight = 1.0\ncollision_penalty = -0.5\nstep_penalty = 0.0\nsuccess_bonus = 10.0\n";
+    let mut env = Env::new(&Config::from_toml(text, "t").unwrap(), EpisodeMode::Eval);
+    env.reset(3).unwrap();
+    assert_eq!(env.step([0.0, 0.0]).unwrap().reward, 0.0, "no step penalty");
+    let mut prev = env.observation().unwrap().distance;
+    let mut moved = false;
+    for _ in 0..200 {
+        let info = env.step([0.5, 0.0]).unwrap();
+        let p = info.reward_parts;
+        assert!((p.progress - (prev - info.distance)).abs() < 1e-6);
+        assert_eq!(p.collision, if info.collision { -0.5 } else { 0.0 });
+        assert_eq!(p.success, if info.success { 10.0 } else { 0.0 });
+        moved |= p.progress != 0.0;
+        prev = info.distance;
+        if info.done() {
+            break;
+        }
+    }
+    assert!(moved, "driving straight never changed the distance");
+    let e = Config::from_toml("[sim]\ncollision_penalty = 0.5\n", "t").unwrap_err();
+    assert!(e.to_string().starts_with("sim.collision_penalty = 0.5"), "{e}");
+}
+
+#[test]
 fn following_the_distance_field_reaches_the_goal_and_ends_the_episode() {
     let mut env = env();
     let mut successes = 0;
