@@ -97,7 +97,10 @@ pub fn publish_policy(
     };
     eprintln!(
         "learner: serving {} ({} bytes) as version {version} until SIGINT/SIGTERM",
-        summary.checkpoint.as_deref().unwrap_or("the untrained network"),
+        summary
+            .checkpoint
+            .as_deref()
+            .unwrap_or("the untrained network"),
         summary.bytes
     );
     while !stop.load(Ordering::Relaxed) {

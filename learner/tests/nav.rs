@@ -349,8 +349,14 @@ fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
         }
         spread = spread.max((together[0][1] - together[2][1]).abs());
     }
-    assert!(max_diff < 1e-4, "lanes differ from single policies by {max_diff}");
-    assert!(spread > 1e-4, "different observations should give different actions");
+    assert!(
+        max_diff < 1e-4,
+        "lanes differ from single policies by {max_diff}"
+    );
+    assert!(
+        spread > 1e-4,
+        "different observations should give different actions"
+    );
     let e = batched.act_lanes(&[]).unwrap_err();
     assert!(e.to_string().contains("3 lanes"), "{e}");
 }

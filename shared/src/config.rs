@@ -420,7 +420,11 @@ mod tests {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "toml") {
                 let c = Config::load(Some(&path)).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-                assert_eq!(c.layout.frame_bytes(), 35584, "{path:?} keeps the default layout");
+                assert_eq!(
+                    c.layout.frame_bytes(),
+                    35584,
+                    "{path:?} keeps the default layout"
+                );
                 checked += 1;
             }
         }
@@ -453,7 +457,10 @@ mod tests {
             assert!(e.to_string().starts_with(field), "{toml}: {e}");
         }
         let tuned = Config::from_toml("[learner]\ninitial_alpha = 0.01\nlr = 1e-3\n", "t").unwrap();
-        assert_eq!((tuned.learner.initial_alpha, tuned.learner.lr), (0.01, 1e-3));
+        assert_eq!(
+            (tuned.learner.initial_alpha, tuned.learner.lr),
+            (0.01, 1e-3)
+        );
         let paper =
             Config::from_toml("[learner]\npreset = \"paper\"\nburn_in = 40\n", "t").unwrap();
         assert_eq!(paper.learner.preset, crate::NetPreset::Paper);

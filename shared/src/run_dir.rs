@@ -204,9 +204,7 @@ mod tests {
     #[test]
     fn shell_assignments_give_the_same_paths_to_bash() {
         let dir = RunDir::new("/tmp/a run's \"dir\" $HOME `x`");
-        let script = dir
-            .shell_assignments(&["collector-0".to_string()])
-            .unwrap();
+        let script = dir.shell_assignments(&["collector-0".to_string()]).unwrap();
         let out = std::process::Command::new("bash")
             .args([
                 "-c",
@@ -216,7 +214,11 @@ mod tests {
             ])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let got: Vec<PathBuf> = String::from_utf8(out.stdout)
             .unwrap()
             .lines()

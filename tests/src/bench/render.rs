@@ -76,13 +76,15 @@ pub fn render_throughput(
         } else {
             Process::new(bin("sacnav-collector"))
         };
-        c.args(["--source", "sim", "--policy", policy, "--id", "100", "--envs"])
-            .arg(envs.to_string())
-            .arg("--frames")
-            .arg((6000 / envs).to_string())
-            .arg("--dir")
-            .arg(&dir)
-            .env("LP_NUM_THREADS", "1");
+        c.args([
+            "--source", "sim", "--policy", policy, "--id", "100", "--envs",
+        ])
+        .arg(envs.to_string())
+        .arg("--frames")
+        .arg((6000 / envs).to_string())
+        .arg("--dir")
+        .arg(&dir)
+        .env("LP_NUM_THREADS", "1");
         let mut p = Proc::spawn("collector", &mut c)?;
         let (status, out) = p
             .wait_timeout(Duration::from_secs(300))

@@ -150,3 +150,54 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
         "{learned}"
     );
 }
+
+#[test]
+fn a_served_policy_drives_rendering_collectors_in_one_batch_and_every_frame_verifies() {
+    let run = LearnerRun::start(LEARNER_CONFIG);
+    // The untrained network, served as the learner serves its weights.
+    let mut server = run.spawn("sacnav-learner", &["publish"]);
+    let mut collector = run.spawn(
+        "sacnav-collector",
+        &[
+            "--source", "sim", "--policy", "learned", "--envs", "3", "--frames", "250",
+        ],
+    );
+    let (status, out) = collector
+        .wait_timeout(Duration::from_secs(240))
+        .expect("collector finishes");
+    assert!(status.success(), "{out}");
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    assert_eq!(summary["frames"], 750, "{summary}");
+    assert_eq!(
+        summary["policy_versions"],
+        serde_json::json!([1, 1, 1]),
+        "every environment acted with the served weights: {summary}"
+    );
+    let (status, out) = server.stop(Duration::from_secs(20)).expect("server stops");
+    assert!(status.success(), "{out}");
+    let served: serde_json::Value = serde_json::from_str(out.trim()).expect("server summary");
+    assert_eq!(served["version"], 1, "{served}");
+    assert!(served["checkpoint"].is_null(), "{served}");
+    // The frames' images are the observations the batch rendered for the policy; their
+    // checksums and the index must hold.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let report = loop {
+        let out = std::process::Command::new(sacnav_tests::bin("sacnav-replay"))
+            .args(["verify", "--dir"])
+            .arg(&run.run_dir)
+            .output()
+            .expect("verify");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("verify report");
+        if report["frames"].as_u64() >= Some(750) || Instant::now() > deadline {
+            break report;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(report["bad_frames"], 0, "{report}");
+    assert_eq!(report["frames"], 750, "every frame committed: {report}");
+}

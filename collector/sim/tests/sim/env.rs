@@ -104,7 +104,10 @@ fn reward_weights_come_from_the_config() {
     }
     assert!(moved, "driving straight never changed the distance");
     let e = Config::from_toml("[sim]\ncollision_penalty = 0.5\n", "t").unwrap_err();
-    assert!(e.to_string().starts_with("sim.collision_penalty = 0.5"), "{e}");
+    assert!(
+        e.to_string().starts_with("sim.collision_penalty = 0.5"),
+        "{e}"
+    );
 }
 
 #[test]
