@@ -50,8 +50,8 @@ pub enum PolicyKind {
     Random,
     /// Straight until a collision, then turn a random way until free.
     Roomba,
-    /// The learner's newest published actor, loaded at episode starts (random twists until
-    /// the first weights arrive).
+    /// The learner's newest published actor, swapped in between steps as new weights arrive
+    /// (random twists until the first arrive).
     Learned,
 }
 

@@ -7,6 +7,7 @@ use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
 use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
 use crate::learned_lanes::LearnedLanes;
+use sacnav_sim::Env;
 use sacnav_sim::render::{RenderError, Renderer, View};
 
 /// `E` simulated environments ("lanes") of one collector process. Lane `k` publishes as
@@ -141,31 +142,19 @@ impl SimBatch {
             return Ok(());
         }
         // Every lane's observation in one render pass, then one forward pass for all.
-        self.views.clear();
-        self.lane_of_view.clear();
-        for (k, (lane, body)) in self.lanes.iter_mut().zip(&mut learned.bodies).enumerate() {
-            body.fill(0);
-            if let Some(view) = lane.env_mut().observation_view() {
-                self.views.push(view);
-                self.lane_of_view.push(k);
-            }
-        }
-        if let Some(renderer) = &self.renderer
-            && !self.views.is_empty()
-        {
-            let mut targets: Vec<&mut [u8]> = Vec::with_capacity(self.views.len());
-            let mut next = self.lane_of_view.iter().peekable();
-            for (k, body) in learned.bodies.iter_mut().enumerate() {
-                if next.peek() == Some(&&k) {
-                    next.next();
-                    targets.push(bytemuck::cast_slice_mut(body));
-                }
-            }
-            renderer
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .render_batch(&self.views, &self.layout, &mut targets)?;
-        }
+        let mut targets: Vec<&mut [u8]> = learned
+            .bodies
+            .iter_mut()
+            .map(|b| bytemuck::cast_slice_mut(b))
+            .collect();
+        render_lanes(
+            &mut self.lanes,
+            self.renderer.as_deref(),
+            &self.layout,
+            (&mut self.views, &mut self.lane_of_view),
+            &mut targets,
+            Env::observation_view,
+        )?;
         for ((lane, header), body) in self
             .lanes
             .iter()
@@ -210,31 +199,51 @@ impl SimBatch {
 
     /// Renders every lane's frame images into `bodies` in one pass.
     fn render_frames(&mut self, bodies: &mut [&mut [u8]]) -> Result<(), RenderError> {
-        self.views.clear();
-        self.lane_of_view.clear();
-        for (k, (lane, body)) in self.lanes.iter_mut().zip(bodies.iter_mut()).enumerate() {
-            body.fill(0);
-            if let Some(view) = lane.env_mut().frame_view() {
-                self.views.push(view);
-                self.lane_of_view.push(k);
-            }
-        }
-        if let Some(renderer) = &self.renderer
-            && !self.views.is_empty()
-        {
-            let mut targets: Vec<&mut [u8]> = Vec::with_capacity(self.views.len());
-            let mut next = self.lane_of_view.iter().peekable();
-            for (k, body) in bodies.iter_mut().enumerate() {
-                if next.peek() == Some(&&k) {
-                    next.next();
-                    targets.push(&mut **body);
-                }
-            }
-            renderer
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .render_batch(&self.views, &self.layout, &mut targets)?;
-        }
-        Ok(())
+        render_lanes(
+            &mut self.lanes,
+            self.renderer.as_deref(),
+            &self.layout,
+            (&mut self.views, &mut self.lane_of_view),
+            bodies,
+            Env::frame_view,
+        )
     }
+}
+
+/// Zeroes every `bodies[k]` and renders lane `k`'s `view_of` view into it, all lanes in one
+/// pass of `renderer` (none: the camera is off and the bodies stay zero); `scratch` holds the
+/// views and the lane of each between calls.
+fn render_lanes(
+    lanes: &mut [SimSource],
+    renderer: Option<&Mutex<Renderer>>,
+    layout: &FrameLayout,
+    scratch: (&mut Vec<View>, &mut Vec<usize>),
+    bodies: &mut [&mut [u8]],
+    view_of: fn(&mut Env) -> Option<View>,
+) -> Result<(), RenderError> {
+    let (views, lane_of_view) = scratch;
+    views.clear();
+    lane_of_view.clear();
+    for (k, (lane, body)) in lanes.iter_mut().zip(bodies.iter_mut()).enumerate() {
+        body.fill(0);
+        if let Some(view) = view_of(lane.env_mut()) {
+            views.push(view);
+            lane_of_view.push(k);
+        }
+    }
+    let Some(renderer) = renderer.filter(|_| !views.is_empty()) else {
+        return Ok(());
+    };
+    let mut targets: Vec<&mut [u8]> = Vec::with_capacity(views.len());
+    let mut next = lane_of_view.iter().peekable();
+    for (k, body) in bodies.iter_mut().enumerate() {
+        if next.peek() == Some(&&k) {
+            next.next();
+            targets.push(&mut **body);
+        }
+    }
+    renderer
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .render_batch(views, layout, &mut targets)
 }
