@@ -122,6 +122,18 @@ learner_status() {
   printf 'learner: %s updates, %.2f/s, waiting %.0f %%' "${u:-0}" "${ups:-0}" "$(awk "BEGIN{print 100*${wait:-0}}")"
 }
 
+# The newest held-out evaluation (scripts/train.sh writes them), if any.
+heldout_status() {
+  local m
+  m=$(tail -n 1 "$heldout_file" 2>/dev/null) || return 0
+  [[ -n $m ]] || return 0
+  local sr spl u
+  sr=$(grep -o '"sr":[0-9.e+-]*' <<<"$m" | head -n 1 | cut -d: -f2)
+  spl=$(grep -o '"spl":[0-9.e+-]*' <<<"$m" | head -n 1 | cut -d: -f2)
+  u=$(grep -o '"updates":[0-9]*' <<<"$m" | head -n 1 | cut -d: -f2)
+  printf ' | held-out SR %.2f SPL %.2f (update %s)' "${sr:-0}" "${spl:-0}" "${u:-0}"
+}
+
 alive() { kill -0 "$1" 2>/dev/null; }
 
 stop_pid() {  # stop_pid PID GRACE_SECONDS
@@ -181,7 +193,7 @@ while (( stop == 0 )); do
   fi
   line=$(cat "$status_txt" 2>/dev/null || echo "no status yet")
   extra=""
-  (( with_learner )) && extra=" | $(learner_status)"
+  (( with_learner )) && extra=" | $(learner_status)$(heldout_status)"
   printf '[%4ds] %s%s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$extra" "$restarts"
   if (( seconds > 0 && SECONDS - start >= seconds )); then break; fi
 done

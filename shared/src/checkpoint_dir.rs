@@ -32,6 +32,16 @@ impl CheckpointDir {
         &self.root
     }
 
+    /// The update count in the directory's name (`ckpt-<updates>`), if it has that form.
+    pub fn updates(&self) -> Option<u64> {
+        self.root
+            .file_name()?
+            .to_str()?
+            .strip_prefix(Self::PREFIX)?
+            .parse()
+            .ok()
+    }
+
     /// The marker written last: a checkpoint without it is incomplete.
     pub fn complete_marker(&self) -> PathBuf {
         self.root.join("COMPLETE")
@@ -149,6 +159,34 @@ pub fn write_checkpoint(
     Ok(dst)
 }
 
+/// Copies the complete checkpoint `src` into `root` under its own name, as
+/// [`write_checkpoint`] writes (whole under a temporary name, then renamed), keeping `keep`
+/// checkpoints there. Returns the copy.
+pub fn copy_checkpoint(src: &Path, root: &Path, keep: usize) -> Result<PathBuf, CheckpointError> {
+    let from = CheckpointDir::new(src);
+    let updates = from
+        .updates()
+        .filter(|_| from.is_complete())
+        .ok_or_else(|| CheckpointError::State {
+            path: src.to_path_buf(),
+            message: "not a complete checkpoint named ckpt-<updates>".into(),
+        })?;
+    let marker = from.complete_marker();
+    write_checkpoint(root, updates, keep, |tmp| {
+        for entry in std::fs::read_dir(src).map_err(io(src))? {
+            let path = entry.map_err(io(src))?.path();
+            if path == marker || !path.is_file() {
+                continue;
+            }
+            let Some(name) = path.file_name() else {
+                continue;
+            };
+            std::fs::copy(&path, tmp.join(name)).map_err(io(&path))?;
+        }
+        Ok(())
+    })
+}
+
 /// The complete checkpoints in `root`, oldest first. Half-written ones (no marker, or still
 /// under a temporary name) are never listed.
 pub fn complete_checkpoints(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
@@ -196,4 +234,52 @@ pub fn remove_incomplete(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
         }
     }
     Ok(removed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_copy_is_a_complete_checkpoint_of_the_same_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = write_checkpoint(&dir.path().join("a"), 7, 2, |tmp| {
+            std::fs::write(tmp.join("actor.bpk"), b"weights").map_err(|e| CheckpointError::Io {
+                path: tmp.to_path_buf(),
+                source: e,
+            })
+        })
+        .unwrap();
+        let best = dir.path().join("best");
+        let copy = copy_checkpoint(&src, &best, 1).unwrap();
+        assert_eq!(copy, best.join("ckpt-000000000007"));
+        assert!(CheckpointDir::new(&copy).is_complete());
+        assert_eq!(std::fs::read(copy.join("actor.bpk")).unwrap(), b"weights");
+        // Keeping one: a newer copy replaces it.
+        let newer = write_checkpoint(&dir.path().join("a"), 9, 2, |_| Ok(())).unwrap();
+        copy_checkpoint(&newer, &best, 1).unwrap();
+        assert_eq!(
+            complete_checkpoints(&best).unwrap(),
+            [best.join("ckpt-000000000009")]
+        );
+        // An incomplete checkpoint is refused.
+        std::fs::remove_file(CheckpointDir::new(&src).complete_marker()).unwrap();
+        assert!(copy_checkpoint(&src, &best, 1).is_err());
+    }
+
+    #[test]
+    fn the_update_count_comes_from_the_name() {
+        let named = |updates| {
+            CheckpointDir::new(
+                Path::new("/run/learner/checkpoints").join(CheckpointDir::name(updates)),
+            )
+        };
+        assert_eq!(named(0).updates(), Some(0));
+        assert_eq!(named(3279).updates(), Some(3279));
+        assert_eq!(
+            CheckpointDir::new("/run/.tmp-ckpt-000000000001").updates(),
+            None
+        );
+        assert_eq!(CheckpointDir::new("/run/ckpt-12x").updates(), None);
+    }
 }

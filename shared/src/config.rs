@@ -432,6 +432,16 @@ mod tests {
         let easy = Config::load(Some(&dir.join("easy.toml"))).unwrap();
         assert_eq!(easy.sim.progress_weight, 1.0);
         assert!(easy.sim.max_start_distance <= 4.0);
+        let paper = Config::load(Some(&dir.join("paper.toml"))).unwrap();
+        let defaults = Config::load(None).unwrap();
+        assert_eq!(
+            paper.home, defaults.home,
+            "paper.toml keeps the paper's homes"
+        );
+        assert_eq!(
+            paper.sim, defaults.sim,
+            "paper.toml keeps the paper's episodes and reward"
+        );
     }
 
     #[test]

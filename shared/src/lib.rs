@@ -47,8 +47,8 @@ mod weights_publisher;
 mod weights_subscriber;
 
 pub use checkpoint_dir::{
-    CheckpointDir, CheckpointError, complete_checkpoints, latest_checkpoint, remove_incomplete,
-    write_checkpoint,
+    CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
+    remove_incomplete, write_checkpoint,
 };
 pub use checksum::body_checksum;
 pub use config::{

@@ -12,6 +12,13 @@
 //!   logs/NAME.log          what the launcher's process NAME wrote (launch.log: the launcher)
 //!   logs/NAME.out          a process's standard output, where it is kept apart
 //!   pids/NAME.pid          the pid of the launcher's process NAME while it runs
+//!   report/                what `scripts/train.sh` leaves (see RunDir::report):
+//!     progress.jsonl       the collectors' and the learner's progress, sampled while it trains
+//!     heldout.jsonl        the held-out evaluations of checkpoints while it trains
+//!     best/ckpt-<updates>  a copy of the checkpoint that scored best on them
+//!     final.json, final.md the final evaluation of the learned policy and the baselines
+//!     curve.png, index.md  the learning curve and the page that shows everything
+//!     episodes/            pictures of the learned policy's final episodes
 //! ```
 //!
 //! Scripts get these paths from `sacnav-replay paths --dir DIR` ([`RunDir::shell_assignments`]),
@@ -136,9 +143,61 @@ impl RunDir {
         self.pids().join(format!("{name}.pid"))
     }
 
+    /// The training report's directory.
+    pub fn report(&self) -> PathBuf {
+        self.root.join("report")
+    }
+
+    /// Progress samples taken while training, one JSON object a line.
+    pub fn progress_file(&self) -> PathBuf {
+        self.report().join("progress.jsonl")
+    }
+
+    /// Held-out evaluations of checkpoints while training, one JSON object a line.
+    pub fn heldout_file(&self) -> PathBuf {
+        self.report().join("heldout.jsonl")
+    }
+
+    /// The checkpoint with the best held-out evaluation so far (one `ckpt-<updates>` copy).
+    pub fn best_checkpoints(&self) -> PathBuf {
+        self.report().join("best")
+    }
+
+    /// A copy of the checkpoint being evaluated on the held-out episodes, kept as the best
+    /// if it scores best (the learner may delete the original meanwhile).
+    pub fn candidate_checkpoints(&self) -> PathBuf {
+        self.report().join(".candidate")
+    }
+
+    /// The final evaluation: one report per policy, as JSON.
+    pub fn final_json(&self) -> PathBuf {
+        self.report().join("final.json")
+    }
+
+    /// The final evaluation as Markdown tables.
+    pub fn final_md(&self) -> PathBuf {
+        self.report().join("final.md")
+    }
+
+    /// The learning curve.
+    pub fn curve_png(&self) -> PathBuf {
+        self.report().join("curve.png")
+    }
+
+    /// The report's page.
+    pub fn report_index(&self) -> PathBuf {
+        self.report().join("index.md")
+    }
+
+    /// Pictures of the learned policy's final episodes (with their own `index.md`).
+    pub fn report_episodes(&self) -> PathBuf {
+        self.report().join("episodes")
+    }
+
     /// The directory's paths as POSIX shell assignments, one a line, each value single-quoted:
     /// `run_dir`, `config_file`, `layout_file`, `status_json`, `status_txt`, `shards`,
-    /// `learner`, `metrics_file`, `checkpoints`, `logs`, `launch_log` and `pids`; then, for each
+    /// `learner`, `metrics_file`, `checkpoints`, `logs`, `launch_log`, `pids`, `report_dir`,
+    /// `progress_file`, `heldout_file` and `report_index`; then, for each
     /// of `processes`, the associative-array entries `log[NAME]`, `out[NAME]` and
     /// `pid_file[NAME]`. Fails on a path that is not UTF-8 (a shell script could not spell it).
     pub fn shell_assignments(&self, processes: &[String]) -> Result<String, NotUtf8Path> {
@@ -156,6 +215,10 @@ impl RunDir {
             ("logs", self.logs()),
             ("launch_log", self.launch_log()),
             ("pids", self.pids()),
+            ("report_dir", self.report()),
+            ("progress_file", self.progress_file()),
+            ("heldout_file", self.heldout_file()),
+            ("report_index", self.report_index()),
         ];
         for (key, path) in named {
             out.push_str(&format!("{key}={}\n", shell_quote(&path)?));
@@ -208,7 +271,7 @@ mod tests {
         let out = std::process::Command::new("bash")
             .args([
                 "-c",
-                r#"declare -A log out pid_file; eval "$1"; printf '%s\n' "$run_dir" "$status_json" "$launch_log" "$metrics_file" "${log[collector-0]}" "${out[collector-0]}" "${pid_file[collector-0]}""#,
+                r#"declare -A log out pid_file; eval "$1"; printf '%s\n' "$run_dir" "$status_json" "$launch_log" "$metrics_file" "$heldout_file" "${log[collector-0]}" "${out[collector-0]}" "${pid_file[collector-0]}""#,
                 "bash",
                 &script,
             ])
@@ -229,6 +292,7 @@ mod tests {
             dir.status_json(),
             dir.launch_log(),
             dir.metrics_file(),
+            dir.heldout_file(),
             dir.process_log("collector-0"),
             dir.process_out("collector-0"),
             dir.pid_file("collector-0"),

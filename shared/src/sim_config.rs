@@ -14,6 +14,16 @@ pub enum CollisionMode {
     Slide,
 }
 
+impl CollisionMode {
+    /// Its name in the config and in reports: `stuck` or `slide`.
+    pub fn name(self) -> &'static str {
+        match self {
+            CollisionMode::Stuck => "stuck",
+            CollisionMode::Slide => "slide",
+        }
+    }
+}
+
 /// `[sim]` as written. Defaults are LoCoBot-like.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

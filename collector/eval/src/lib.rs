@@ -3,7 +3,10 @@
 //! [`run_eval_learned`]) with the paper's scripted baselines (random, Roomba, topological
 //! graph traversal), a geodesic oracle or a learner checkpoint's actor, scored by success
 //! rate, SPL and soft SPL by goal class and start distance ([`EvalReport`]), with pictures of
-//! what the robot did ([`write_episode_pages`]).
+//! what the robot did ([`write_episode_pages`]); and the report of a training run: progress
+//! samples and held-out evaluations while it trains ([`ProgressSample`], [`HeldOutPoint`]),
+//! the final table of the learned policy next to the baselines ([`final_evaluation`]), and the
+//! learning curve with the page that shows it all ([`write_report`]).
 //!
 //! ```no_run
 //! use sacnav_eval::{EvalPolicyName, EvalReport, episode_set, run_eval};
@@ -18,16 +21,37 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod curve_png;
 mod episode_pages;
 mod episode_png;
 mod episode_set;
 mod eval_policy;
+mod final_evaluation;
+mod held_out;
+mod json_lines;
 mod metrics;
+mod plot_font;
+mod report_index;
 mod runner;
+mod split_arg;
+mod train_progress;
 
+pub use curve_png::{
+    COLLECTORS_COLOR, CURVE_SIZE, CurvePngError, HELD_OUT_SPL_COLOR, HELD_OUT_SR_COLOR,
+    write_curve_png,
+};
 pub use episode_pages::{EpisodePagesError, write_episode_pages};
 pub use episode_png::write_episode_png;
 pub use episode_set::{EpisodeSpec, episode_set};
 pub use eval_policy::{BeelineWhenSeen, EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy};
-pub use metrics::{EpisodeResult, EvalReport, Group, soft_spl, spl};
+pub use final_evaluation::{
+    FINAL_POLICIES, FinalEvaluationError, final_evaluation, final_markdown,
+};
+pub use held_out::{HeldOutError, HeldOutPoint};
+pub use json_lines::{JsonLinesError, append_json_line, read_json_lines};
+pub use metrics::{DistanceGroup, EpisodeResult, EvalReport, Group, soft_spl, spl};
+pub use plot_font::{PlotFontError, register_plot_font};
+pub use report_index::{ReportError, ReportSummary, write_report};
 pub use runner::{EvalError, EvalPolicyName, run_episode, run_eval, run_eval_learned};
+pub use split_arg::SplitArg;
+pub use train_progress::{ProgressError, ProgressSample, now_unix_s};

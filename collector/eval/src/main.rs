@@ -6,7 +6,8 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use clap::{Parser, ValueEnum};
 use sacnav_eval::{
-    EvalPolicyName, EvalReport, episode_set, run_eval, run_eval_learned, write_episode_pages,
+    EvalPolicyName, EvalReport, SplitArg, episode_set, run_eval, run_eval_learned,
+    write_episode_pages,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
 use sacnav_shared::{CollisionMode, Config};
@@ -54,16 +55,6 @@ struct Args {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum SplitArg {
-    /// The fixed test homes.
-    Test,
-    /// Validation homes.
-    Validation,
-    /// Training homes.
-    Train,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ModeArg {
     /// Motion into an obstacle stops at contact.
     Stuck,
@@ -96,17 +87,14 @@ fn parse_mode(value: &str) -> Result<ModeArg, String> {
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
-    let (split, split_name) = match a.split {
-        SplitArg::Test => (Split::Test, "test"),
-        SplitArg::Validation => (Split::Validation, "validation"),
-        SplitArg::Train => (Split::Train, "train"),
-    };
+    let split = Split::from(a.split);
+    let split_name = split.name();
     let mut config = Config::load(a.config.as_deref())?;
-    let (collision, mode_name) = match a.mode {
-        ModeArg::Stuck => (CollisionMode::Stuck, "stuck"),
-        ModeArg::Slide => (CollisionMode::Slide, "slide"),
+    config.sim.collision = match a.mode {
+        ModeArg::Stuck => CollisionMode::Stuck,
+        ModeArg::Slide => CollisionMode::Slide,
     };
-    config.sim.collision = collision;
+    let mode_name = config.sim.collision.name();
     let specs = episode_set(split, a.episodes_per_floor, &config.home);
     if specs.is_empty() {
         bail!(

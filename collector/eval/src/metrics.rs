@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use sacnav_shared::GOAL_CLASSES;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::episode_set::EpisodeSpec;
 
@@ -53,7 +53,7 @@ pub fn soft_spl(shortest: f32, final_distance: f32, path: f32) -> f32 {
 }
 
 /// Aggregates of a group of episodes.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Group {
     /// Episodes.
     pub episodes: usize,
@@ -81,8 +81,18 @@ fn group<'a>(results: impl Iterator<Item = &'a EpisodeResult>) -> Group {
     }
 }
 
+/// The episodes of one start-distance range.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DistanceGroup {
+    /// The range in metres: "0-5", "5-10" or "10-15" (the last one open above).
+    pub range: String,
+    /// Its episodes' aggregates.
+    #[serde(flatten)]
+    pub group: Group,
+}
+
 /// The report of an evaluation run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     /// Policy name.
     pub policy: String,
@@ -102,8 +112,8 @@ pub struct EvalReport {
     pub collisions_per_episode: f64,
     /// By goal class.
     pub by_class: BTreeMap<String, Group>,
-    /// By start distance bucket: "0-5", "5-10", "10-15" metres.
-    pub by_distance: BTreeMap<String, Group>,
+    /// By start distance, nearest range first: "0-5", "5-10", "10-15" metres.
+    pub by_distance: Vec<DistanceGroup>,
 }
 
 /// Start-distance buckets.
@@ -125,17 +135,17 @@ impl EvalReport {
                 by_class.insert((*name).to_string(), g);
             }
         }
-        let mut by_distance = BTreeMap::new();
-        for (name, lo, hi) in BUCKETS {
-            by_distance.insert(
-                name.to_string(),
-                group(
+        let by_distance = BUCKETS
+            .iter()
+            .map(|&(name, lo, hi)| DistanceGroup {
+                range: name.to_string(),
+                group: group(
                     results
                         .iter()
                         .filter(|r| r.start_distance >= lo && r.start_distance < hi),
                 ),
-            );
-        }
+            })
+            .collect();
         Self {
             policy: policy.to_string(),
             split: split.to_string(),
@@ -176,10 +186,11 @@ impl EvalReport {
             ));
         }
         t.push_str("\n| by start distance (m) | episodes | SR | SPL |\n|---|---|---|---|\n");
-        for (k, g) in &self.by_distance {
+        for d in &self.by_distance {
+            let g = &d.group;
             t.push_str(&format!(
-                "| {k} | {} | {:.3} | {:.3} |\n",
-                g.episodes, g.sr, g.spl
+                "| {} | {} | {:.3} | {:.3} |\n",
+                d.range, g.episodes, g.sr, g.spl
             ));
         }
         t

@@ -76,8 +76,8 @@ fn the_oracle_solves_the_test_split_and_tgt_beats_roomba() {
     assert_eq!(
         roomba
             .by_distance
-            .values()
-            .map(|g| g.episodes)
+            .iter()
+            .map(|d| d.group.episodes)
             .sum::<usize>(),
         120
     );
@@ -172,18 +172,12 @@ fn bad_arguments_are_refused_clearly() {
     );
 }
 
-#[test]
-fn a_learner_checkpoint_is_evaluated_deterministically() {
+/// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
+/// `sacnav-learner run` writes its checkpoints.
+fn write_untrained_checkpoint(config: &Config, root: &std::path::Path, updates: u64) {
     use sacnav_learner::{Sac, SacConfig, select_device};
     use sacnav_policy::NavNetSpec;
-    use sacnav_shared::write_checkpoint;
-    let dir = tempfile::tempdir().unwrap();
-    let text = "[sim]\neval_steps = 15\n";
-    let config_path = dir.path().join("eval.toml");
-    std::fs::write(&config_path, text).unwrap();
-    let config = Config::from_toml(text, "test").unwrap();
-    // A checkpoint as `sacnav-learner run` writes it, of an untrained network.
-    let spec = NavNetSpec::from_config(&config);
+    let spec = NavNetSpec::from_config(config);
     let device = select_device("flex").unwrap();
     let sac_config = SacConfig {
         hidden: spec.hidden.clone(),
@@ -191,8 +185,19 @@ fn a_learner_checkpoint_is_evaluated_deterministically() {
     };
     let encoder = spec.encoder.clone();
     let sac = Sac::new(sac_config, 2, &device, 3, |d, _| encoder.init(d));
+    sacnav_shared::write_checkpoint(root, updates, 2, |d| sac.save(d)).unwrap();
+}
+
+#[test]
+fn a_learner_checkpoint_is_evaluated_deterministically() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[sim]\neval_steps = 15\n";
+    let config_path = dir.path().join("eval.toml");
+    std::fs::write(&config_path, text).unwrap();
+    let config = Config::from_toml(text, "test").unwrap();
+    // A checkpoint as `sacnav-learner run` writes it, of an untrained network.
     let root = dir.path().join("run").join("learner").join("checkpoints");
-    write_checkpoint(&root, 0, 1, |d| sac.save(d)).unwrap();
+    write_untrained_checkpoint(&config, &root, 0);
     let eval = |threads: &str, json: &std::path::Path| {
         eval_command()
             .args(["--policy", "learned", "--episodes-per-floor", "1"])
@@ -224,4 +229,185 @@ fn a_learner_checkpoint_is_evaluated_deterministically() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no complete checkpoint"));
+}
+
+/// A command for this crate's `sacnav-report` binary on the run directory `run`.
+fn report_command(subcommand: &str, run: &std::path::Path) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_sacnav-report"));
+    c.arg(subcommand).arg("--dir").arg(run);
+    c
+}
+
+/// Writes the fields of the replay's status that a progress sample reads.
+fn write_status(run: &sacnav_shared::RunDir, frames: u64, success: f64, ret: f64) {
+    let status = serde_json::json!({
+        "state": "running",
+        "frames": frames,
+        "episodes": frames / 100,
+        "recent_success_rate": success,
+        "recent_mean_return": ret,
+    });
+    std::fs::write(run.status_json(), status.to_string()).unwrap();
+}
+
+/// Whether the RGB picture holds a pixel of `color`.
+fn has_color(rgb: &[u8], color: [u8; 3]) -> bool {
+    rgb.chunks_exact(3).any(|p| p == color)
+}
+
+#[test]
+fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
+    use sacnav_eval::{CURVE_SIZE, HeldOutPoint};
+    use sacnav_shared::RunDir;
+    let dir = tempfile::tempdir().unwrap();
+    let run = RunDir::new(dir.path().join("run"));
+    run.create().unwrap();
+    // The run's config, as the replay writes it: short evaluation episodes.
+    let text = "[sim]\neval_steps = 15\n";
+    std::fs::write(run.config_file(), text).unwrap();
+    let config = Config::from_toml(text, "test").unwrap();
+    let run_ok = |c: &mut std::process::Command| {
+        let out = c.output().unwrap();
+        assert_success(&out);
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+
+    // Held-out evaluations need a checkpoint.
+    write_status(&run, 1000, 0.0, -1.5);
+    let out = report_command("heldout", run.root()).output().unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("no complete checkpoint"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // Training: progress samples and two held-out evaluations, of checkpoints 250 and 500.
+    for (frames, updates, success, ret) in [(1000, 250, 0.1, -1.2), (2000, 500, 0.3, -0.4)] {
+        write_status(&run, frames, success, ret);
+        run_ok(&mut report_command("sample", run.root()));
+        write_untrained_checkpoint(&config, &run.checkpoints(), updates);
+        let said = run_ok(report_command("heldout", run.root()).args([
+            "--episodes-per-floor",
+            "1",
+            "--threads",
+            "2",
+        ]));
+        assert!(said.contains(&format!("update {updates}")), "{said}");
+    }
+    write_status(&run, 3000, 0.5, 0.6);
+    run_ok(&mut report_command("sample", run.root()));
+    let points: Vec<HeldOutPoint> = sacnav_eval::read_json_lines(&run.heldout_file()).unwrap();
+    assert_eq!(
+        points
+            .iter()
+            .map(|p| (p.updates, p.frames))
+            .collect::<Vec<_>>(),
+        [(250, 1000), (500, 2000)]
+    );
+    assert_eq!(points[0].report.split, "validation");
+    assert_eq!(points[0].report.episodes, 12);
+    // The same checkpoint on the same episodes gives the same report.
+    let again = run_ok(report_command("heldout", run.root()).args([
+        "--episodes-per-floor",
+        "1",
+        "--threads",
+        "1",
+    ]));
+    assert!(again.contains("update 500"), "{again}");
+    let points: Vec<HeldOutPoint> = sacnav_eval::read_json_lines(&run.heldout_file()).unwrap();
+    assert_eq!(points[2].report, points[1].report);
+
+    // The final table: the learned policy and every baseline on the same test episodes.
+    run_ok(report_command("final", run.root()).args([
+        "--episodes-per-floor",
+        "1",
+        "--pictures",
+        "2",
+    ]));
+    let finals: Vec<EvalReport> =
+        serde_json::from_slice(&std::fs::read(run.final_json()).unwrap()).unwrap();
+    // The untrained checkpoints score alike, so the first one stays the best; the newest is
+    // evaluated beside it.
+    assert_eq!(
+        finals.iter().map(|r| r.policy.as_str()).collect::<Vec<_>>(),
+        [
+            "learned",
+            "learned-last",
+            "random",
+            "roomba",
+            "tgt",
+            "oracle"
+        ]
+    );
+    assert_eq!(
+        sacnav_shared::complete_checkpoints(&run.best_checkpoints()).unwrap(),
+        [run.best_checkpoints().join("ckpt-000000000250")]
+    );
+    assert!(points[0].best && !points[1].best && !points[2].best);
+    assert!(finals.iter().all(|r| r.episodes == 12 && r.split == "test"));
+    assert!(run.report_episodes().join("episode-001.png").is_file());
+
+    // A crash in the middle of a line leaves a last line without its newline: left out.
+    let mut progress = std::fs::read(run.progress_file()).unwrap();
+    progress.extend_from_slice(b"{\"unix_s\":17");
+    std::fs::write(run.progress_file(), &progress).unwrap();
+    let said = run_ok(&mut report_command("build", run.root()));
+    assert!(
+        said.contains("3 progress samples, 3 held-out evaluations, 6 policies"),
+        "{said}"
+    );
+
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(run.curve_png()).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    assert_eq!((info.width, info.height), CURVE_SIZE);
+    for color in [
+        sacnav_eval::HELD_OUT_SR_COLOR,
+        sacnav_eval::HELD_OUT_SPL_COLOR,
+        sacnav_eval::COLLECTORS_COLOR,
+    ] {
+        assert!(
+            has_color(&rgb[..info.buffer_size()], color),
+            "no {color:?} in the curve"
+        );
+    }
+
+    let index = std::fs::read_to_string(run.report_index()).unwrap();
+    for needle in [
+        "![learning curve](curve.png)",
+        "| learned | test | stuck | 12 |",
+        "| learned-last | test | stuck | 12 |",
+        "| oracle | test | stuck | 12 |",
+        "episodes/episode-000.png",
+    ] {
+        assert!(
+            index.contains(needle),
+            "index.md misses {needle:?}:\n{index}"
+        );
+    }
+    let at = |needle: &str| {
+        index
+            .find(needle)
+            .unwrap_or_else(|| panic!("no {needle:?} in\n{index}"))
+    };
+    // Held-out rows in training order, distance rows nearest first.
+    assert!(at("| 250 | 1000 |") < at("| 500 | 2000 |"));
+    assert!(at("| 0-5 |") < at("| 5-10 |") && at("| 5-10 |") < at("| 10-15 |"));
+
+    // A damaged line that is not the last is an error naming the file and the line.
+    let lines = std::fs::read_to_string(run.heldout_file()).unwrap();
+    let damaged: Vec<&str> = lines
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i == 1 { "{\"sr\":" } else { l })
+        .collect();
+    std::fs::write(run.heldout_file(), damaged.join("\n") + "\n").unwrap();
+    let out = report_command("build", run.root()).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("heldout.jsonl, line 2"), "{err}");
 }

@@ -10,3 +10,4 @@ mod run;
 mod shm;
 mod sigkill;
 mod sim;
+mod train;

@@ -134,6 +134,15 @@ impl Split {
             Split::Test
         }
     }
+
+    /// Its name in reports and on the command line: `train`, `validation` or `test`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Validation => "validation",
+            Split::Test => "test",
+        }
+    }
 }
 
 /// A generated home.

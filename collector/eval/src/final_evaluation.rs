@@ -1,0 +1,147 @@
+//! The final evaluation of a training run: the learned policy and every baseline on the same
+//! held-out episodes.
+
+use std::path::{Path, PathBuf};
+
+use sacnav_policy::resolve_checkpoint;
+
+use sacnav_shared::{CheckpointDir, Config, RunDir, latest_checkpoint};
+use sacnav_sim::home::Split;
+
+use crate::episode_pages::{EpisodePagesError, write_episode_pages};
+use crate::episode_set::episode_set;
+use crate::held_out::{HeldOutError, load_policy};
+use crate::metrics::EvalReport;
+use crate::runner::{EvalError, EvalPolicyName, run_eval, run_eval_learned};
+
+/// The baselines of the final table, in its order (after the learned policy).
+pub const FINAL_POLICIES: [EvalPolicyName; 4] = [
+    EvalPolicyName::Random,
+    EvalPolicyName::Roomba,
+    EvalPolicyName::Tgt,
+    EvalPolicyName::Oracle,
+];
+
+/// Why the final evaluation could not be made or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FinalEvaluationError {
+    /// The learned policy's checkpoint could not be found or loaded.
+    #[error(transparent)]
+    Checkpoint(#[from] HeldOutError),
+    /// An evaluation failed.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// A report file could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The reports could not be encoded.
+    #[error("encoding the reports: {0}")]
+    Encode(#[from] serde_json::Error),
+    /// The episode pictures could not be written.
+    #[error(transparent)]
+    Pages(#[from] EpisodePagesError),
+}
+
+/// Evaluates the learned policy and the baselines ([`FINAL_POLICIES`]) on
+/// `episodes_per_floor` episodes of every floor of `split`, on `threads` threads. The learned
+/// policy is the checkpoint that scored best on the held-out evaluations
+/// (`report/best/`, see [`HeldOutPoint::keep_if_best`](crate::HeldOutPoint::keep_if_best)),
+/// or the newest complete one where there were none; when the newest is another one, it is
+/// evaluated too, as `learned-last`. Writes `report/final.json` (the reports, each as
+/// `sacnav-eval --json` writes it), `report/final.md` and pictures of the learned policy's
+/// first `pictures` episodes in `report/episodes/`. Returns the reports, the learned
+/// policy's first.
+pub fn final_evaluation(
+    run: &RunDir,
+    config: &Config,
+    split: Split,
+    episodes_per_floor: usize,
+    threads: usize,
+    pictures: usize,
+) -> Result<Vec<EvalReport>, FinalEvaluationError> {
+    let newest = resolve_checkpoint(run.root())
+        .ok_or_else(|| HeldOutError::NoCheckpoint(run.checkpoints()))?;
+    let best = latest_checkpoint(&run.best_checkpoints()).map_err(HeldOutError::from)?;
+    let updates = |c: &Path| CheckpointDir::new(c).updates();
+    let mut learned = vec![("learned", best.clone().unwrap_or_else(|| newest.clone()))];
+    if let Some(b) = &best
+        && updates(b) != updates(&newest)
+    {
+        learned.push(("learned-last", newest.clone()));
+    }
+    let specs = episode_set(split, episodes_per_floor, &config.home);
+    if specs.is_empty() {
+        return Err(HeldOutError::NoEpisodes(episodes_per_floor).into());
+    }
+    let mode = config.sim.collision.name();
+    let mut reports = Vec::with_capacity(FINAL_POLICIES.len() + 1);
+    for (name, ckpt) in &learned {
+        let record = load_policy(config, ckpt)?;
+        let results = run_eval_learned(config, &record, &specs, threads)?;
+        let report = EvalReport::new(name, split.name(), mode, &results);
+        if reports.is_empty() {
+            let title = format!(
+                "The learned policy of {} on the {} split ({mode} mode)",
+                ckpt.display(),
+                split.name()
+            );
+            write_episode_pages(
+                &run.report_episodes(),
+                &title,
+                &report.markdown(),
+                &results,
+                pictures,
+                &config.home,
+            )?;
+        }
+        reports.push(report);
+    }
+    for policy in FINAL_POLICIES {
+        let results = run_eval(config, policy, &specs, threads)?;
+        reports.push(EvalReport::new(policy.name(), split.name(), mode, &results));
+    }
+    let write = |path: PathBuf, text: String| {
+        std::fs::write(&path, text).map_err(|source| FinalEvaluationError::Io { path, source })
+    };
+    write(run.final_json(), serde_json::to_string_pretty(&reports)?)?;
+    write(run.final_md(), final_markdown(&reports))?;
+    Ok(reports)
+}
+
+/// The final table: one row per policy, then the first report's (the learned policy's) rows by
+/// goal class and start distance.
+pub fn final_markdown(reports: &[EvalReport]) -> String {
+    let mut t = String::from(
+        "| policy | split | mode | episodes | SR | SPL | soft SPL | collisions/episode |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in reports {
+        t.push_str(&format!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n",
+            r.policy,
+            r.split,
+            r.mode,
+            r.episodes,
+            r.sr,
+            r.spl,
+            r.soft_spl,
+            r.collisions_per_episode
+        ));
+    }
+    if let Some(first) = reports.first() {
+        let detail = first.markdown();
+        // The first report's own table without its summary row (already above).
+        if let Some((_, rest)) = detail.split_once("\n\n") {
+            t.push_str(&format!(
+                "\n{} by goal class and start distance:\n\n{rest}",
+                first.policy
+            ));
+        }
+    }
+    t
+}

@@ -1,0 +1,171 @@
+//! The page of a training run's report: the learning curve, the final table, the held-out
+//! evaluations and the learned policy's episodes.
+
+use std::path::PathBuf;
+
+use sacnav_shared::RunDir;
+
+use crate::curve_png::{CurvePngError, write_curve_png};
+use crate::final_evaluation::final_markdown;
+use crate::held_out::HeldOutPoint;
+use crate::json_lines::{JsonLinesError, read_json_lines};
+use crate::metrics::EvalReport;
+use crate::train_progress::ProgressSample;
+
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The progress or held-out file could not be read.
+    #[error(transparent)]
+    Lines(#[from] JsonLinesError),
+    /// The final evaluation's file could not be read.
+    #[error("{path}: {reason}")]
+    Final {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The curve could not be drawn.
+    #[error(transparent)]
+    Curve(#[from] CurvePngError),
+    /// A file could not be written or a directory listed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// What a report was made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportSummary {
+    /// Progress samples drawn.
+    pub progress_samples: usize,
+    /// Held-out evaluations drawn.
+    pub held_out_points: usize,
+    /// Policies in the final table (0 before the final evaluation).
+    pub final_policies: usize,
+    /// Episode pictures shown.
+    pub pictures: usize,
+}
+
+/// Draws `report/curve.png` from the run's progress and held-out files and writes
+/// `report/index.md`, which shows the curve, the final table (from `report/final.json`, if
+/// the final evaluation has been made), every held-out evaluation and the learned policy's
+/// episode pictures.
+pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
+    let io = |path: PathBuf| move |source| ReportError::Io { path, source };
+    let progress: Vec<ProgressSample> = read_json_lines(&run.progress_file())?;
+    let mut held_out: Vec<HeldOutPoint> = read_json_lines(&run.heldout_file())?;
+    held_out.sort_by(|a, b| a.unix_s.total_cmp(&b.unix_s));
+    let finals = read_final(run)?;
+    std::fs::create_dir_all(run.report()).map_err(io(run.report()))?;
+    write_curve_png(&progress, &held_out, &run.curve_png())?;
+
+    let t0 = progress
+        .iter()
+        .map(|p| p.unix_s)
+        .chain(held_out.iter().map(|p| p.unix_s))
+        .fold(f64::INFINITY, f64::min);
+    let name = run.root().file_name().map_or_else(
+        || run.root().display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let mut page = format!("# Training report: {name}\n\n");
+    if let Some(last) = progress.last() {
+        page.push_str(&format!(
+            "{:.1} minutes of training: {} environment steps, {} learner updates, {} collection episodes (the collectors' last 100: success {:.0} %, mean return {:.2}).\n\n",
+            (last.unix_s - t0) / 60.0,
+            last.frames,
+            last.updates,
+            last.episodes,
+            100.0 * last.recent_success_rate,
+            last.recent_mean_return
+        ));
+    }
+    page.push_str("![learning curve](curve.png)\n\n");
+    match finals.first() {
+        Some(first) => page.push_str(&format!(
+            "## Final evaluation\n\nEvery policy on the same {} episodes of the {} split ([final.json](final.json), [final.md](final.md)). `learned` is the checkpoint that scored best on the held-out evaluations below (kept in `best/`), `learned-last` the last one where that is another.\n\n{}\n",
+            first.episodes,
+            first.split,
+            final_markdown(&finals)
+        )),
+        None => page.push_str("## Final evaluation\n\nNot made yet.\n\n"),
+    }
+    page.push_str("## Held-out evaluations while training\n\n");
+    if held_out.is_empty() {
+        page.push_str("None yet.\n\n");
+    } else {
+        page.push_str(&format!(
+            "The learned policy of the newest checkpoint on the {} split ([heldout.jsonl](heldout.jsonl)); best: the best so far when it was made.\n\n| learner update | environment steps | minutes | episodes | SR | SPL | best |\n|---|---|---|---|---|---|---|\n",
+            held_out[0].report.split
+        ));
+        for p in &held_out {
+            page.push_str(&format!(
+                "| {} | {} | {:.1} | {} | {:.3} | {:.3} | {} |\n",
+                p.updates,
+                p.frames,
+                (p.unix_s - t0) / 60.0,
+                p.report.episodes,
+                p.sr,
+                p.spl,
+                if p.best { "yes" } else { "" }
+            ));
+        }
+        page.push('\n');
+    }
+    let pictures = episode_pictures(run)?;
+    if !pictures.is_empty() {
+        page.push_str("## The learned policy's final episodes\n\nEach with its outcome in [episodes/index.md](episodes/index.md): the path coloured from blue (start) to red, collisions as crosses, the goal's objects outlined in magenta.\n\n");
+        for p in &pictures {
+            page.push_str(&format!("![{p}](episodes/{p})\n"));
+        }
+    }
+    std::fs::write(run.report_index(), page).map_err(io(run.report_index()))?;
+    Ok(ReportSummary {
+        progress_samples: progress.len(),
+        held_out_points: held_out.len(),
+        final_policies: finals.len(),
+        pictures: pictures.len(),
+    })
+}
+
+fn read_final(run: &RunDir) -> Result<Vec<EvalReport>, ReportError> {
+    let path = run.final_json();
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => {
+            return Err(ReportError::Final {
+                path,
+                reason: e.to_string(),
+            });
+        }
+    };
+    serde_json::from_str(&text).map_err(|e| ReportError::Final {
+        path,
+        reason: e.to_string(),
+    })
+}
+
+/// The episode pictures in `report/episodes`, by name.
+fn episode_pictures(run: &RunDir) -> Result<Vec<String>, ReportError> {
+    let dir = run.report_episodes();
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(ReportError::Io { path: dir, source }),
+    };
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.starts_with("episode-") && n.ends_with(".png"))
+        .collect();
+    names.sort();
+    Ok(names)
+}

@@ -1,0 +1,157 @@
+//! `sacnav-report`: the report of a training run (what `scripts/train.sh` leaves in
+//! `DIR/report/`).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use sacnav_eval::{
+    HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, final_markdown,
+    register_plot_font, write_report,
+};
+use sacnav_shared::{Config, RunDir};
+use sacnav_sim::home::Split;
+
+/// The report of a training run: progress samples and held-out evaluations while it trains,
+/// the final evaluation of the learned policy next to the baselines, the learning curve and
+/// a page that shows them. Every file goes to DIR/report/.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav-report", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Append one sample of the run's progress (the replay's frames and the collectors'
+    /// recent success and return, the learner's updates) to report/progress.jsonl.
+    Sample {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+    },
+    /// Evaluate the newest complete checkpoint on the held-out episode set and append the
+    /// result to report/heldout.jsonl (the launcher's status line shows the newest); a
+    /// checkpoint that scores better than every earlier one (SR, then SPL) is kept as
+    /// report/best/ckpt-<updates>.
+    Heldout(EvalArgs<10>),
+    /// Evaluate the learned policy (the best held-out checkpoint, report/best/, else the
+    /// newest; the newest too as learned-last when it is another) and the baselines (random,
+    /// roomba, tgt, oracle) on the same episodes: report/final.json, report/final.md and
+    /// pictures of the learned policy's episodes in report/episodes/.
+    Final {
+        #[command(flatten)]
+        eval: EvalArgs<10>,
+        /// Episodes of the learned policy drawn.
+        #[arg(long, default_value_t = 12)]
+        pictures: usize,
+    },
+    /// Draw report/curve.png and write report/index.md from what is there.
+    Build {
+        /// Run directory.
+        #[arg(long)]
+        dir: PathBuf,
+    },
+    /// Check that a font for the plots is found (the report needs one).
+    CheckFont,
+}
+
+#[derive(Debug, Args)]
+struct EvalArgs<const PER_FLOOR: usize> {
+    /// Run directory.
+    #[arg(long)]
+    dir: PathBuf,
+    /// Split of the episodes: validation (the held-out homes for choosing checkpoints),
+    /// test (the fixed test homes) or train.
+    #[arg(long, value_enum)]
+    split: Option<SplitArg>,
+    /// Episodes per floor of the split.
+    #[arg(long, default_value_t = PER_FLOOR)]
+    episodes_per_floor: usize,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Config file (default: the run's config.toml, which the replay writes).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl<const P: usize> EvalArgs<P> {
+    fn setup(&self, default_split: Split) -> anyhow::Result<(RunDir, Config, Split, usize)> {
+        let run = RunDir::new(&self.dir);
+        let path = run.config_or(self.config.clone());
+        let config = Config::load(path.as_deref())?;
+        let threads = self
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let split = self.split.map_or(default_split, Split::from);
+        Ok((run, config, split, threads))
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Sample { dir } => {
+            let run = RunDir::new(dir);
+            let sample = ProgressSample::take(&run)?;
+            append_json_line(&run.progress_file(), &sample)?;
+        }
+        Command::Heldout(a) => {
+            let (run, config, split, threads) = a.setup(Split::Validation)?;
+            let start = Instant::now();
+            let mut point =
+                HeldOutPoint::evaluate(&run, &config, split, a.episodes_per_floor, threads)?;
+            let best = point.keep_if_best(&run)?;
+            append_json_line(&run.heldout_file(), &point)?;
+            println!(
+                "held-out ({}): update {}, SR {:.3}, SPL {:.3} on {} episodes in {:.1} s{}",
+                split.name(),
+                point.updates,
+                point.sr,
+                point.spl,
+                point.report.episodes,
+                start.elapsed().as_secs_f64(),
+                if best { "; the best so far, kept" } else { "" }
+            );
+        }
+        Command::Final { eval, pictures } => {
+            let (run, config, split, threads) = eval.setup(Split::Test)?;
+            let start = Instant::now();
+            let reports = final_evaluation(
+                &run,
+                &config,
+                split,
+                eval.episodes_per_floor,
+                threads,
+                pictures,
+            )
+            .context("the final evaluation")?;
+            println!("{}", final_markdown(&reports));
+            eprintln!(
+                "final evaluation: {} policies in {:.1} s; {}",
+                reports.len(),
+                start.elapsed().as_secs_f64(),
+                run.final_json().display()
+            );
+        }
+        Command::Build { dir } => {
+            let run = RunDir::new(dir);
+            let summary = write_report(&run)?;
+            println!(
+                "{}: {} progress samples, {} held-out evaluations, {} policies in the final table, {} episode pictures",
+                run.report_index().display(),
+                summary.progress_samples,
+                summary.held_out_points,
+                summary.final_policies,
+                summary.pictures
+            );
+        }
+        Command::CheckFont => {
+            let font = register_plot_font()?;
+            println!("plots are labelled with {}", font.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! `scripts/train.sh`: training with held-out evaluations, then the final table and the report.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+use sacnav_shared::RunDir;
+use sacnav_tests::{Proc, bin};
+
+use crate::learner_run::LEARNER_CONFIG;
+
+#[test]
+fn train_sh_trains_evaluates_and_leaves_a_report() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = dir.path().join("train.toml");
+    // The learner test's small network and frequent checkpoints; short evaluation episodes.
+    std::fs::write(&config, format!("{LEARNER_CONFIG}[sim]\neval_steps = 15\n")).expect("config");
+    let run = RunDir::new(dir.path().join("run"));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/train.sh");
+    let bin_dir = bin("sacnav-report")
+        .parent()
+        .expect("bin dir")
+        .to_path_buf();
+    let train = |run: &RunDir| {
+        let mut cmd = Command::new("bash");
+        cmd.arg(&script)
+            .args([
+                "--seconds",
+                "40",
+                "--collectors",
+                "1",
+                "--envs",
+                "2",
+                "--evals",
+                "3",
+            ])
+            .args(["--heldout-episodes", "1", "--final-episodes", "1", "--dir"])
+            .arg(run.root())
+            .arg("--config")
+            .arg(&config)
+            .env("SACNAV_BIN", &bin_dir);
+        cmd
+    };
+    let mut proc = Proc::spawn("train.sh", &mut train(&run)).expect("spawn train.sh");
+    let (status, out) = proc
+        .wait_timeout(Duration::from_secs(240))
+        .expect("train.sh finishes");
+    let log = std::fs::read_to_string(run.launch_log()).unwrap_or_default();
+    assert!(status.success(), "train.sh failed: {out}\n{log}");
+
+    let lines = |path: &Path| {
+        std::fs::read_to_string(path)
+            .unwrap_or_default()
+            .lines()
+            .count()
+    };
+    assert!(lines(&run.progress_file()) >= 3, "{out}");
+    let held_out = lines(&run.heldout_file());
+    assert!(held_out >= 1, "no held-out evaluation: {out}\n{log}");
+    let finals: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.final_json()).expect("final.json"))
+            .expect("final.json is JSON");
+    let policies: Vec<&str> = finals
+        .as_array()
+        .expect("a list of reports")
+        .iter()
+        .filter_map(|r| r["policy"].as_str())
+        .collect();
+    // The best held-out checkpoint, the newest too if it is another, then the baselines.
+    assert_eq!(policies.first(), Some(&"learned"));
+    assert_eq!(
+        policies[policies.len() - 4..],
+        ["random", "roomba", "tgt", "oracle"]
+    );
+    assert!(
+        policies.len() == 5 || policies[1] == "learned-last",
+        "{policies:?}"
+    );
+    assert!(run.curve_png().is_file());
+    let index = std::fs::read_to_string(run.report_index()).expect("index.md");
+    assert!(
+        index.contains("![learning curve](curve.png)") && index.contains("| learned | test |"),
+        "{index}"
+    );
+    // Held-out evaluations made while it trained show in the launcher's status line.
+    if held_out >= 2 {
+        assert!(out.contains("held-out SR"), "{out}");
+    }
+
+    // A directory that holds a run is refused.
+    let out = train(&run).output().expect("train.sh");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("already holds a run"));
+}
