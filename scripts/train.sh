@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # Trains a navigation policy and leaves a report: replay, learner and learned collectors for M
-# minutes, held-out evaluations of the newest checkpoint while it trains, then the final
-# checkpoint and the baselines on the same held-out episodes.
+# minutes, held-out evaluations of the newest checkpoint while it trains (the best one kept in
+# report/best/), then that checkpoint, the last one and the baselines on the same test episodes.
 #
 #   scripts/train.sh --minutes M --dir DIR [--config FILE] [--collectors N] [--envs E]
 #
 # DIR/report/ then holds curve.png (held-out success and SPL, the collectors' recent success
 # and return, against environment steps and wall time), final.json and final.md (learned,
-# random, roomba, tgt, oracle on the same test episodes), episodes/ (pictures of the learned
-# policy) and index.md, which shows it all. DIR must not hold an earlier run. Ctrl-C ends the
-# training early and still makes the final evaluation and the report.
+# learned-last, random, roomba, tgt, oracle on the same test episodes), episodes/ (pictures
+# of the learned policy) and index.md, which shows it all. DIR must not hold an earlier run.
+# Ctrl-C ends the training early and still makes the final evaluation and the report.
 set -euo pipefail
 
 usage() {
