@@ -78,7 +78,7 @@ fi
 mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
 declare -A log out pid_file
-eval "$("$bin/sacnav-replay" paths --dir "$dir")"
+eval "$("$bin/sacnav-replay" paths --dir "$dir" --process learner --process heldout)"
 mkdir -p "$report_dir" "$logs"
 cfg=()
 [[ -n $config ]] && cfg=(--config "$(cd "$(dirname "$config")" && pwd)/$(basename "$config")")
@@ -117,13 +117,13 @@ newest_checkpoint() {
 }
 heldout_eval() {
   nice -n 10 "$bin/sacnav-report" heldout --dir "$dir" --split validation --episodes-per-floor "$heldout" \
-    --threads 1 "${cfg[@]}" >>"$logs/heldout.out" 2>>"$logs/heldout.log"
+    --threads 1 "${cfg[@]}" >>"${out[heldout]}" 2>>"${log[heldout]}"
 }
 while kill -0 "$launch_pid" 2>/dev/null; do
   sleep 1 & wait $! || true
   t=$((SECONDS - start))
   if (( t >= next_sample )) && [[ -f $status_json ]]; then
-    "$bin/sacnav-report" sample --dir "$dir" 2>>"$logs/heldout.log" || true
+    "$bin/sacnav-report" sample --dir "$dir" 2>>"${log[heldout]}" || true
     next_sample=$((t + 10))
   fi
   if (( t >= next_eval )) && { [[ -z $eval_pid ]] || ! kill -0 "$eval_pid" 2>/dev/null; }; then
@@ -144,17 +144,17 @@ while true; do
   kill -0 "$launch_pid" 2>/dev/null || break
 done
 launch_pid=""
-[[ -n $eval_pid ]] && { wait "$eval_pid" || say "a held-out evaluation failed; see $logs/heldout.log"; }
+[[ -n $eval_pid ]] && { wait "$eval_pid" || say "a held-out evaluation failed; see ${log[heldout]}"; }
 eval_pid=""
 (( launch_status == 0 )) || { say "the run failed (launch.sh exited $launch_status); see $launch_log"; exit 1; }
 
 "$bin/sacnav-report" sample --dir "$dir"
 ckpt=$(newest_checkpoint)
-[[ -n $ckpt ]] || { say "the learner left no checkpoint; see ${log[learner]:-$logs/learner.log}"; exit 1; }
+[[ -n $ckpt ]] || { say "the learner left no checkpoint; see ${log[learner]}"; exit 1; }
 if [[ $ckpt != "$last_ckpt" ]]; then
   say "held-out evaluation of the final checkpoint"
   "$bin/sacnav-report" heldout --dir "$dir" --split validation --episodes-per-floor "$heldout" "${cfg[@]}" \
-    | tee -a "$logs/heldout.out"
+    | tee -a "${out[heldout]}"
   evals_done=$((evals_done + 1))
 fi
 say "final evaluation: the learned policy and the baselines on the test split"

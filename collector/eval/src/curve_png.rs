@@ -10,7 +10,7 @@ use sacnav_sim::render::write_rgb_png;
 
 use crate::held_out::HeldOutPoint;
 use crate::plot_font::{PLOT_FONT_FAMILY, PlotFontError, register_plot_font};
-use crate::train_progress::ProgressSample;
+use crate::train_progress::{ProgressSample, run_start_unix_s};
 
 /// Width and height of the picture, pixels.
 pub const CURVE_SIZE: (u32, u32) = (1200, 800);
@@ -68,12 +68,12 @@ pub fn write_curve_png(
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let t0 = progress
-            .iter()
-            .map(|p| p.unix_s)
-            .chain(held_out.iter().map(|p| p.unix_s))
-            .fold(f64::INFINITY, f64::min);
-        let t0 = if t0.is_finite() { t0 } else { 0.0 };
+        let t0 = run_start_unix_s(
+            progress
+                .iter()
+                .map(|p| p.unix_s)
+                .chain(held_out.iter().map(|p| p.unix_s)),
+        );
         let panels = root.split_evenly((2, 2));
         for (panel, (axis, rates)) in panels.iter().zip([
             (XAxis::Steps, true),

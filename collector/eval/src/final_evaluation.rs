@@ -3,14 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use sacnav_policy::resolve_checkpoint;
-
 use sacnav_shared::{CheckpointDir, Config, RunDir, latest_checkpoint};
 use sacnav_sim::home::Split;
 
 use crate::episode_pages::{EpisodePagesError, write_episode_pages};
 use crate::episode_set::episode_set;
-use crate::held_out::{HeldOutError, load_policy};
+use crate::held_out::{HeldOutError, load_policy, newest_checkpoint};
 use crate::metrics::EvalReport;
 use crate::runner::{EvalError, EvalPolicyName, run_eval, run_eval_learned};
 
@@ -65,8 +63,7 @@ pub fn final_evaluation(
     threads: usize,
     pictures: usize,
 ) -> Result<Vec<EvalReport>, FinalEvaluationError> {
-    let newest = resolve_checkpoint(run.root())
-        .ok_or_else(|| HeldOutError::NoCheckpoint(run.checkpoints()))?;
+    let newest = newest_checkpoint(run)?;
     let best = latest_checkpoint(&run.best_checkpoints()).map_err(HeldOutError::from)?;
     let updates = |c: &Path| CheckpointDir::new(c).updates();
     let mut learned = vec![("learned", best.clone().unwrap_or_else(|| newest.clone()))];
@@ -117,31 +114,16 @@ pub fn final_evaluation(
 /// The final table: one row per policy, then the first report's (the learned policy's) rows by
 /// goal class and start distance.
 pub fn final_markdown(reports: &[EvalReport]) -> String {
-    let mut t = String::from(
-        "| policy | split | mode | episodes | SR | SPL | soft SPL | collisions/episode |\n|---|---|---|---|---|---|---|---|\n",
-    );
+    let mut t = String::from(EvalReport::SUMMARY_HEADER);
     for r in reports {
-        t.push_str(&format!(
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n",
-            r.policy,
-            r.split,
-            r.mode,
-            r.episodes,
-            r.sr,
-            r.spl,
-            r.soft_spl,
-            r.collisions_per_episode
-        ));
+        t.push_str(&r.summary_row());
     }
     if let Some(first) = reports.first() {
-        let detail = first.markdown();
-        // The first report's own table without its summary row (already above).
-        if let Some((_, rest)) = detail.split_once("\n\n") {
-            t.push_str(&format!(
-                "\n{} by goal class and start distance:\n\n{rest}",
-                first.policy
-            ));
-        }
+        t.push_str(&format!(
+            "\n{} by goal class and start distance:\n\n{}",
+            first.policy,
+            first.breakdown_markdown()
+        ));
     }
     t
 }

@@ -85,8 +85,7 @@ impl HeldOutPoint {
         threads: usize,
     ) -> Result<Self, HeldOutError> {
         let progress = ProgressSample::take(run)?;
-        let newest = resolve_checkpoint(run.root())
-            .ok_or_else(|| HeldOutError::NoCheckpoint(run.checkpoints()))?;
+        let newest = newest_checkpoint(run)?;
         let updates = CheckpointDir::new(&newest)
             .updates()
             .ok_or_else(|| HeldOutError::Unnamed(newest.clone()))?;
@@ -140,6 +139,11 @@ impl HeldOutPoint {
         self.best = true;
         Ok(true)
     }
+}
+
+/// The newest complete checkpoint of the run in `run`.
+pub(crate) fn newest_checkpoint(run: &RunDir) -> Result<PathBuf, HeldOutError> {
+    resolve_checkpoint(run.root()).ok_or_else(|| HeldOutError::NoCheckpoint(run.checkpoints()))
 }
 
 /// The actor's weights of checkpoint `ckpt`, for a network of `config`.

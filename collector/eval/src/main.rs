@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use clap::{Parser, ValueEnum};
 use sacnav_eval::{
     EvalPolicyName, EvalReport, SplitArg, episode_set, run_eval, run_eval_learned,
-    write_episode_pages,
+    threads_or_every_core, write_episode_pages,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
 use sacnav_shared::{CollisionMode, Config};
@@ -102,9 +102,7 @@ fn main() -> anyhow::Result<()> {
             a.episodes_per_floor
         );
     }
-    let threads = a
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = threads_or_every_core(a.threads);
     let start = Instant::now();
     let results = match (a.policy, &a.checkpoint) {
         (EvalPolicyName::Learned, None) => bail!("--policy learned needs --checkpoint DIR"),

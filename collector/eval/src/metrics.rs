@@ -165,10 +165,13 @@ impl EvalReport {
         }
     }
 
-    /// The report as a Markdown table.
-    pub fn markdown(&self) -> String {
-        let mut t = format!(
-            "| policy | split | mode | episodes | SR | SPL | soft SPL | collisions/episode |\n|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n\n",
+    /// The header of a summary table, one row per report (see [`EvalReport::summary_row`]).
+    pub const SUMMARY_HEADER: &'static str = "| policy | split | mode | episodes | SR | SPL | soft SPL | collisions/episode |\n|---|---|---|---|---|---|---|---|\n";
+
+    /// This report's row of a summary table.
+    pub fn summary_row(&self) -> String {
+        format!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} |\n",
             self.policy,
             self.split,
             self.mode,
@@ -177,8 +180,12 @@ impl EvalReport {
             self.spl,
             self.soft_spl,
             self.collisions_per_episode
-        );
-        t.push_str("| by goal class | episodes | SR | SPL |\n|---|---|---|---|\n");
+        )
+    }
+
+    /// The tables by goal class and by start distance.
+    pub fn breakdown_markdown(&self) -> String {
+        let mut t = String::from("| by goal class | episodes | SR | SPL |\n|---|---|---|---|\n");
         for (k, g) in &self.by_class {
             t.push_str(&format!(
                 "| {k} | {} | {:.3} | {:.3} |\n",
@@ -194,5 +201,15 @@ impl EvalReport {
             ));
         }
         t
+    }
+
+    /// The report as Markdown: its summary row, then the tables by goal class and distance.
+    pub fn markdown(&self) -> String {
+        format!(
+            "{}{}\n{}",
+            Self::SUMMARY_HEADER,
+            self.summary_row(),
+            self.breakdown_markdown()
+        )
     }
 }

@@ -10,7 +10,7 @@ use crate::final_evaluation::final_markdown;
 use crate::held_out::HeldOutPoint;
 use crate::json_lines::{JsonLinesError, read_json_lines};
 use crate::metrics::EvalReport;
-use crate::train_progress::ProgressSample;
+use crate::train_progress::{ProgressSample, run_start_unix_s};
 
 /// Why the report could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -66,11 +66,12 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
     std::fs::create_dir_all(run.report()).map_err(io(run.report()))?;
     write_curve_png(&progress, &held_out, &run.curve_png())?;
 
-    let t0 = progress
-        .iter()
-        .map(|p| p.unix_s)
-        .chain(held_out.iter().map(|p| p.unix_s))
-        .fold(f64::INFINITY, f64::min);
+    let t0 = run_start_unix_s(
+        progress
+            .iter()
+            .map(|p| p.unix_s)
+            .chain(held_out.iter().map(|p| p.unix_s)),
+    );
     let name = run.root().file_name().map_or_else(
         || run.root().display().to_string(),
         |n| n.to_string_lossy().into_owned(),

@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use sacnav_eval::{
     HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, final_markdown,
-    register_plot_font, write_report,
+    register_plot_font, threads_or_every_core, write_report,
 };
 use sacnav_shared::{Config, RunDir};
 use sacnav_sim::home::Split;
@@ -36,14 +36,14 @@ enum Command {
     /// result to report/heldout.jsonl (the launcher's status line shows the newest); a
     /// checkpoint that scores better than every earlier one (SR, then SPL) is kept as
     /// report/best/ckpt-<updates>.
-    Heldout(EvalArgs<10>),
+    Heldout(EvalArgs),
     /// Evaluate the learned policy (the best held-out checkpoint, report/best/, else the
     /// newest; the newest too as learned-last when it is another) and the baselines (random,
     /// roomba, tgt, oracle) on the same episodes: report/final.json, report/final.md and
     /// pictures of the learned policy's episodes in report/episodes/.
     Final {
         #[command(flatten)]
-        eval: EvalArgs<10>,
+        eval: EvalArgs,
         /// Episodes of the learned policy drawn.
         #[arg(long, default_value_t = 12)]
         pictures: usize,
@@ -59,7 +59,7 @@ enum Command {
 }
 
 #[derive(Debug, Args)]
-struct EvalArgs<const PER_FLOOR: usize> {
+struct EvalArgs {
     /// Run directory.
     #[arg(long)]
     dir: PathBuf,
@@ -68,7 +68,7 @@ struct EvalArgs<const PER_FLOOR: usize> {
     #[arg(long, value_enum)]
     split: Option<SplitArg>,
     /// Episodes per floor of the split.
-    #[arg(long, default_value_t = PER_FLOOR)]
+    #[arg(long, default_value_t = 10)]
     episodes_per_floor: usize,
     /// Worker threads (default: every core).
     #[arg(long)]
@@ -78,14 +78,12 @@ struct EvalArgs<const PER_FLOOR: usize> {
     config: Option<PathBuf>,
 }
 
-impl<const P: usize> EvalArgs<P> {
+impl EvalArgs {
     fn setup(&self, default_split: Split) -> anyhow::Result<(RunDir, Config, Split, usize)> {
         let run = RunDir::new(&self.dir);
         let path = run.config_or(self.config.clone());
         let config = Config::load(path.as_deref())?;
-        let threads = self
-            .threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let threads = threads_or_every_core(self.threads);
         let split = self.split.map_or(default_split, Split::from);
         Ok((run, config, split, threads))
     }

@@ -111,6 +111,11 @@ pub fn run_episode(
     })
 }
 
+/// `threads` when given, else one per core.
+pub fn threads_or_every_core(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
 /// Runs every episode of `specs` with the scripted `policy` on `threads` threads (each with
 /// its own environment); results come back in episode order, identical whatever the thread
 /// count.

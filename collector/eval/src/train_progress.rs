@@ -62,6 +62,13 @@ struct LearnerMetricsView {
     updates: u64,
 }
 
+/// When a run's report starts its wall-time axis: the earliest of its progress samples and
+/// held-out evaluations (`times`), seconds since the Unix epoch; 0 for none.
+pub fn run_start_unix_s(times: impl IntoIterator<Item = f64>) -> f64 {
+    let t0 = times.into_iter().fold(f64::INFINITY, f64::min);
+    if t0.is_finite() { t0 } else { 0.0 }
+}
+
 /// Seconds since the Unix epoch.
 pub fn now_unix_s() -> f64 {
     std::time::SystemTime::now()
