@@ -7,13 +7,15 @@
 # Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any process that dies (and logs
 # it), prints a status line every second, and on exit stops the collectors, the learner (which
 # checkpoints), then the replay (which commits what it holds), and removes the run's
-# shared-memory leftovers. The run directory keeps the shards (or a `shards` symlink to
+# shared-memory leftovers. A process that dies within 5 s of its start 5 times in a row (not
+# counting SIGKILL and SIGTERM from outside) is crash-looping: the run stops, its log's last
+# lines are printed, and the exit status is 1, as it is when the run stored no frame. The run directory keeps the shards (or a `shards` symlink to
 # /dev/shm), logs/, learner/ (metrics and checkpoints), the pid of every process while it runs
 # (pids/), and the replay's status files.
 set -euo pipefail
 
 usage() {
-  sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
   cat <<'TXT'
 
 Options:
@@ -91,6 +93,9 @@ log() { printf '%s launch: %s\n' "$(date +%H:%M:%S)" "$*" | tee -a "$launch_log"
 declare -a cpid
 restarts=0
 stop=0
+# Crash-loop detection: start time and deaths in a row soon after the start, by process name.
+quick_s=5 quick_limit=5
+declare -A started quick_deaths
 trap 'stop=1' INT TERM
 
 start_collector() {
@@ -99,6 +104,7 @@ start_collector() {
   setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${policy_args[@]}" "${cfg[@]}" \
     >>"${log[collector-$i]}" 2>&1 &
   cpid[$i]=$!
+  started[collector-$i]=$SECONDS
   echo "${cpid[$i]}" >"${pid_file[collector-$i]}"
 }
 
@@ -107,7 +113,28 @@ start_learner() {
   setsid "$bin/sacnav-learner" run --resume --dir "$dir" "${cfg[@]}" \
     >>"${out[learner]}" 2>>"${log[learner]}" &
   lpid=$!
+  started[learner]=$SECONDS
   echo "$lpid" >"${pid_file[learner]}"
+}
+
+# died NAME CODE: counts a death of NAME with exit code CODE; true when NAME is crash-looping
+# (quick_limit deaths in a row, each within quick_s seconds of its start). A kill from outside
+# (SIGKILL 137, SIGTERM 143) is not a crash and starts the count again.
+died() {
+  local name=$1 code=$2
+  if (( code == 137 || code == 143 || SECONDS - ${started[$name]:-0} >= quick_s )); then
+    quick_deaths[$name]=0
+  else
+    quick_deaths[$name]=$(( ${quick_deaths[$name]:-0} + 1 ))
+  fi
+  (( quick_deaths[$name] >= quick_limit ))
+}
+
+# crash_loop NAME LOG: reports that NAME keeps dying at start-up, with the end of its log.
+crash_loop() {
+  log "$1 died $quick_limit times in a row within ${quick_s}s of its start; stopping the run. Its log ($2) ends with:"
+  tail -n 8 "$2" | uniq | sed 's/^/    /' | tee -a "$launch_log" >&2
+  status=1
 }
 
 # The learner's newest metrics line, shortened for the status line.
@@ -180,6 +207,7 @@ while (( stop == 0 )); do
   for ((i = 0; i < collectors; i++)); do
     if ! alive "${cpid[$i]}"; then
       wait "${cpid[$i]}" && code=0 || code=$?
+      if died "collector-$i" "$code"; then crash_loop "collector $i" "${log[collector-$i]}"; break 2; fi
       restarts=$((restarts + 1))
       log "collector $i (pid ${cpid[$i]}) died (exit code $code); restarting it"
       start_collector "$i"
@@ -187,6 +215,7 @@ while (( stop == 0 )); do
   done
   if (( with_learner )) && ! alive "$lpid"; then
     wait "$lpid" && code=0 || code=$?
+    if died learner "$code"; then crash_loop "the learner" "${log[learner]}"; break; fi
     restarts=$((restarts + 1))
     log "the learner (pid $lpid) died (exit code $code); restarting it from its newest checkpoint"
     start_learner
@@ -205,5 +234,10 @@ stop_pid "$rpid" 30
 rm -f "${pid_file[replay]}"
 "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1
 log "final: $(cat "$status_txt" 2>/dev/null || echo 'no status') | restarts $restarts"
+stored=$(grep -o '"frames":[0-9]*' "$status_json" 2>/dev/null | head -n 1 | cut -d: -f2)
+if [[ ${stored:-0} == 0 ]]; then
+  log "the run stored no frame; see the collectors' logs in $logs"
+  status=1
+fi
 log "check the run with: $bin/sacnav-replay verify --dir $dir"
 exit "$status"

@@ -35,8 +35,13 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
-    /// Check every committed frame's checksum and the index; prints
-    /// `{"unrolls": …, "frames": …, "bad_frames": …}` and exits 1 when anything is bad.
+    /// Check the store against every rule of replay/store/FORMAT.md: each committed frame
+    /// (header, sequence, checksum, bumped flag), each index record (length, slots, unused
+    /// slot entries, sequence number, flags against its last frame, never-written records
+    /// below the commit count) and, when no replay is writing it, the index counters. Prints
+    /// `{"unrolls", "frames", "bad_frames", "bad_records", "counters_checked",
+    /// "problems_by_kind": {kind: count}, "problems": [the first 20 described]}` and exits 1
+    /// when anything is wrong.
     Verify {
         /// Run directory.
         #[arg(long)]

@@ -142,6 +142,10 @@ impl SyntheticFrames {
         if seed & 0x10 != 0 {
             flags |= FrameFlags::COLLISION;
         }
+        // The observed bump: the previous step's collision.
+        if step > 0 && frame_seed(collector_id, episode_id, step - 1) & 0x10 != 0 {
+            flags |= FrameFlags::BUMPED;
+        }
         if step + 1 == len {
             flags |= if episode_id.is_multiple_of(3) {
                 FrameFlags::TERMINAL | FrameFlags::SUCCESS

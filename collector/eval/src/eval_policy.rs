@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use sacnav_shared::{SimConfig, SplitMix64};
+use sacnav_shared::{Modality, SimConfig, SplitMix64};
 
 use sacnav_sim::home::{DistanceField, NavGrid};
 use sacnav_sim::{Env, Policy, RandomPolicy, RoombaPolicy, wrap_angle};
@@ -309,6 +309,8 @@ enum LearnedActError {
 #[derive(Debug)]
 pub struct LearnedPolicy {
     policy: sacnav_policy::FramePolicy,
+    /// Body ranges zeroed in every frame the network reads (an ablation).
+    blanked: Vec<std::ops::Range<usize>>,
     failed: bool,
 }
 
@@ -325,8 +327,20 @@ impl LearnedPolicy {
         policy.policy_mut().set_deterministic(true);
         Ok(Self {
             policy,
+            blanked: Vec::new(),
             failed: false,
         })
+    }
+
+    /// The same policy reading frames of `layout` with `modalities` zeroed (black RGB, depth 0
+    /// "nothing hit", an empty goal mask, LiDAR points at the robot): what it does without them.
+    pub fn blanking(
+        mut self,
+        layout: &sacnav_shared::FrameLayout,
+        modalities: &[Modality],
+    ) -> Self {
+        self.blanked = modalities.iter().filter_map(|&m| layout.range(m)).collect();
+        self
     }
 }
 
@@ -336,10 +350,14 @@ impl EvalPolicy for LearnedPolicy {
     }
 
     fn act(&mut self, env: &mut Env) -> [f32; 2] {
-        match self
-            .policy
-            .act_with(|h, b| env.observation_frame(h, b).map_err(LearnedActError::from))
-        {
+        let blanked = &self.blanked;
+        match self.policy.act_with(|h, b| {
+            let observed = env.observation_frame(h, b)?;
+            for r in blanked {
+                b[r.clone()].fill(0);
+            }
+            Ok::<_, LearnedActError>(observed)
+        }) {
             Ok(Some(action)) => action,
             Ok(None) => [0.0; 2],
             Err(e) => {

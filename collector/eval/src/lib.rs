@@ -53,7 +53,8 @@ pub use metrics::{DistanceGroup, EpisodeResult, EvalReport, Group, soft_spl, spl
 pub use plot_font::{PlotFontError, register_plot_font};
 pub use report_index::{ReportError, ReportSummary, write_report};
 pub use runner::{
-    EvalError, EvalPolicyName, run_episode, run_eval, run_eval_learned, threads_or_every_core,
+    EvalError, EvalPolicyName, run_episode, run_eval, run_eval_learned, run_eval_learned_blanking,
+    threads_or_every_core,
 };
 pub use split_arg::SplitArg;
 pub use train_progress::{ProgressError, ProgressSample, now_unix_s, run_start_unix_s};

@@ -6,11 +6,11 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use clap::{Parser, ValueEnum};
 use sacnav_eval::{
-    EvalPolicyName, EvalReport, SplitArg, episode_set, run_eval, run_eval_learned,
+    EvalPolicyName, EvalReport, SplitArg, episode_set, run_eval, run_eval_learned_blanking,
     threads_or_every_core, write_episode_pages,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
-use sacnav_shared::{CollisionMode, Config};
+use sacnav_shared::{CollisionMode, Config, Modality};
 use sacnav_sim::home::Split;
 
 /// Evaluate a policy on a fixed, seeded episode set of a split: success rate, SPL, soft SPL,
@@ -52,6 +52,19 @@ struct Args {
     /// Config file (TOML); for a learned policy, the one the learner trained with.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// An ablation of a learned policy: these observations (comma-separated, of rgb, depth,
+    /// mask, lidar) are zeroed in every frame it reads, so the report shows what it does
+    /// without them; its policy is named e.g. `learned-blank-mask`.
+    #[arg(long, value_delimiter = ',', value_parser = parse_modality)]
+    blank: Vec<Modality>,
+}
+
+fn parse_modality(value: &str) -> Result<Modality, String> {
+    Modality::ALL[..4]
+        .iter()
+        .copied()
+        .find(|m| m.name() == value)
+        .ok_or_else(|| format!("unknown observation {value:?}; known: rgb, depth, mask, lidar"))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -104,6 +117,9 @@ fn main() -> anyhow::Result<()> {
     }
     let threads = threads_or_every_core(a.threads);
     let start = Instant::now();
+    if !a.blank.is_empty() && a.policy != EvalPolicyName::Learned {
+        bail!("--blank is an ablation of a learned policy: it needs --policy learned");
+    }
     let results = match (a.policy, &a.checkpoint) {
         (EvalPolicyName::Learned, None) => bail!("--policy learned needs --checkpoint DIR"),
         (EvalPolicyName::Learned, Some(dir)) => {
@@ -124,13 +140,17 @@ fn main() -> anyhow::Result<()> {
                 )
             })?;
             eprintln!("eval: the learned policy of {}", ckpt.display());
-            run_eval_learned(&config, &record, &specs, threads)?
+            run_eval_learned_blanking(&config, &record, &a.blank, &specs, threads)?
         }
         (policy, _) => run_eval(&config, policy, &specs, threads)?,
     };
     let secs = start.elapsed().as_secs_f64();
-    let name = a.policy.name();
-    let report = EvalReport::new(name, split_name, mode_name, &results);
+    let blanked: Vec<&str> = a.blank.iter().map(|m| m.name()).collect();
+    let name = match blanked.is_empty() {
+        true => a.policy.name().to_string(),
+        false => format!("{}-blank-{}", a.policy.name(), blanked.join("-")),
+    };
+    let report = EvalReport::new(&name, split_name, mode_name, &results);
     let table = report.markdown();
     println!("{table}");
     eprintln!(

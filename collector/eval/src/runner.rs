@@ -3,7 +3,7 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use sacnav_shared::Config;
+use sacnav_shared::{Config, Modality};
 
 use crate::episode_set::EpisodeSpec;
 use crate::eval_policy::{
@@ -61,7 +61,7 @@ impl EvalPolicyName {
         self,
         seed: u64,
         config: &Config,
-        weights: Option<&[u8]>,
+        weights: Option<(&[u8], &[Modality])>,
     ) -> Result<Box<dyn EvalPolicy>, EvalError> {
         let sim = &config.sim;
         Ok(match (self, weights) {
@@ -69,19 +69,22 @@ impl EvalPolicyName {
             (EvalPolicyName::Roomba, None) => Box::new(roomba_baseline(seed, sim)),
             (EvalPolicyName::Tgt, None) => Box::new(TgtPolicy::new(sim)),
             (EvalPolicyName::Oracle, None) => Box::new(OraclePolicy::new(sim)),
-            (EvalPolicyName::Learned, Some(w)) => Box::new(LearnedPolicy::new(w, config, seed)?),
+            (EvalPolicyName::Learned, Some((w, blank))) => {
+                Box::new(LearnedPolicy::new(w, config, seed)?.blanking(&config.layout, blank))
+            }
             _ => return Err(EvalError::Weights),
         })
     }
 }
 
-/// Runs one episode.
+/// Runs one episode; `weights` are the learned policy's, with the modalities it must read
+/// blanked ([`run_eval_learned_blanking`]).
 pub fn run_episode(
     env: &mut Env,
     spec: &EpisodeSpec,
     policy: EvalPolicyName,
     config: &Config,
-    weights: Option<&[u8]>,
+    weights: Option<(&[u8], &[Modality])>,
 ) -> Result<EpisodeResult, EvalError> {
     let start = env.reset_home(spec.home, Some(spec.floor), spec.seed)?;
     let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
@@ -137,10 +140,22 @@ pub fn run_eval_learned(
     specs: &[EpisodeSpec],
     threads: usize,
 ) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_eval_learned_blanking(config, record, &[], specs, threads)
+}
+
+/// [`run_eval_learned`] with `blank` zeroed in every frame the network reads
+/// ([`LearnedPolicy::blanking`]): an ablation of what the policy relies on.
+pub fn run_eval_learned_blanking(
+    config: &Config,
+    record: &[u8],
+    blank: &[Modality],
+    specs: &[EpisodeSpec],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>, EvalError> {
     run_policy(
         config,
         EvalPolicyName::Learned,
-        Some(record),
+        Some((record, blank)),
         specs,
         threads,
     )
@@ -149,7 +164,7 @@ pub fn run_eval_learned(
 fn run_policy(
     config: &Config,
     policy: EvalPolicyName,
-    weights: Option<&[u8]>,
+    weights: Option<(&[u8], &[Modality])>,
     specs: &[EpisodeSpec],
     threads: usize,
 ) -> Result<Vec<EpisodeResult>, EvalError> {

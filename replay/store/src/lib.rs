@@ -66,4 +66,4 @@ pub use store_check::StoredFrameError;
 pub use store_counters::StoreCounters;
 pub use store_geometry::StoreGeometry;
 pub use store_open_error::StoreOpenError;
-pub use verify::{UnrollSummary, VerifyReport, committed_unrolls, verify_run_dir};
+pub use verify::{UnrollSummary, VerifyProblem, VerifyReport, committed_unrolls, verify_run_dir};

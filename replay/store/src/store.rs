@@ -194,6 +194,10 @@ impl ShardStore {
         self.map
             .header_atomic(index_field::LIVE_UNROLLS)
             .store(rec.unrolls, Ordering::Relaxed);
+        // Every committed unroll not kept is gone, as if evicted: commit count = evicted + live.
+        self.map
+            .header_atomic(index_field::EVICTED_UNROLLS)
+            .store(commit_count.saturating_sub(rec.unrolls), Ordering::Relaxed);
         rec
     }
 

@@ -2,7 +2,7 @@
 
 use std::sync::atomic::{Ordering, fence};
 
-use sacnav_shared::{FrameError, FrameHeader, FrameLayout, validate_frame};
+use sacnav_shared::{FrameError, FrameFlags, FrameHeader, FrameLayout, validate_frame};
 
 use crate::format::{RECORD_SLOTS, UnrollRecord, is_live};
 use crate::store_read::StoreRead;
@@ -20,6 +20,11 @@ pub(crate) enum RecordCheck {
         bad_frames: u32,
         /// XXH3 over the stored frame headers (which carry the body checksums).
         digest: u64,
+        /// Flags of the last frame.
+        last_flags: u16,
+        /// Frames whose bumped flag is not the previous frame's collision flag (or that are
+        /// bumped at step 0).
+        bump_mismatches: u32,
     },
     /// Committed, but the record itself is malformed.
     Malformed(String),
@@ -108,6 +113,7 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
         let frame: &mut [u8] = bytemuck::cast_slice_mut(&mut storage);
         let mut bad = 0;
         let mut digest = xxhash_rust::xxh3::Xxh3::new();
+        let (mut last_flags, mut bump_mismatches) = (0u16, 0u32);
         for (i, &slot) in record.slots[..record.len as usize].iter().enumerate() {
             // SAFETY: slot < total_slots (checked above), and the slot holds slot_bytes bytes.
             unsafe {
@@ -118,6 +124,14 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
                 );
             }
             digest.update(&frame[..FrameHeader::SIZE]);
+            let header: FrameHeader = bytemuck::pod_read_unaligned(&frame[..FrameHeader::SIZE]);
+            let bumped = header.flags & FrameFlags::BUMPED != 0;
+            let collided_before = i > 0 && last_flags & FrameFlags::COLLISION != 0;
+            // The first frame's predecessor may sit in an evicted unroll: only step 0 is known.
+            if (i > 0 || header.step == 0) && bumped != collided_before {
+                bump_mismatches += 1;
+            }
+            last_flags = header.flags;
             let step = record.first_step.wrapping_add(i as u32);
             if check_stored_frame(layout, frame, record.collector_id, record.episode_id, step)
                 .is_err()
@@ -129,6 +143,8 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
             record: Box::new(record),
             bad_frames: bad,
             digest: digest.digest(),
+            last_flags,
+            bump_mismatches,
         }
     };
     fence(Ordering::Acquire);

@@ -296,3 +296,130 @@ fn crops_read_during_overwrites_are_never_torn() {
         "overwrites during a copy were never seen: {stats:?}"
     );
 }
+
+/// Byte offset in `index.snv` of field `offset` of record `idx`.
+fn record_at(idx: usize, offset: usize) -> usize {
+    sacnav_store::format::HEADER_BYTES + idx * sacnav_store::format::RECORD_BYTES + offset
+}
+
+/// Overwrites bytes of `file` of the store of `dir` at `at`.
+fn patch(dir: &Path, file: &str, at: usize, bytes: &[u8]) {
+    let path = dir.join("shards").join(file);
+    let mut all = std::fs::read(&path).expect("read store file");
+    all[at..at + bytes.len()].copy_from_slice(bytes);
+    std::fs::write(&path, all).expect("write store file");
+}
+
+#[test]
+fn verify_names_each_kind_of_corruption_of_a_closed_store() {
+    let index = "index.snv";
+    let header_flags = 6;
+    // Each case: its name, the problem kind verify must report, and the corruption.
+    let cases: [(&str, &str, Box<dyn Fn(&Path)>); 8] = [
+        (
+            "a committed record's generation zeroed",
+            "never_written",
+            Box::new(|d| patch(d, index, record_at(1, 0), &0u64.to_le_bytes())),
+        ),
+        (
+            "an unused slot entry set to 0",
+            "unused_slot_entry",
+            Box::new(|d| patch(d, index, record_at(0, 40 + 4 * 20), &0u32.to_le_bytes())),
+        ),
+        (
+            "a sequence number that belongs at another index",
+            "record_sequence",
+            Box::new(|d| patch(d, index, record_at(2, 8), &3u64.to_le_bytes())),
+        ),
+        (
+            "two flag bits",
+            "record_flags",
+            Box::new(|d| patch(d, index, record_at(0, 36), &3u32.to_le_bytes())),
+        ),
+        (
+            "cut at max_unroll although its last frame ends the episode",
+            "record_flags",
+            Box::new(|d| patch(d, index, record_at(3, 36), &2u32.to_le_bytes())),
+        ),
+        (
+            "one frame more in live unrolls than the records hold",
+            "counters",
+            Box::new(|d| {
+                let at = sacnav_store::format::index_field::LIVE_FRAMES;
+                patch(d, index, at, &(20 + 20 + 20 + 20 + 1u64).to_le_bytes());
+            }),
+        ),
+        (
+            "step 0 flagged bumped",
+            "bumped_flag",
+            Box::new(move |d| {
+                let at = sacnav_store::format::HEADER_BYTES + header_flags;
+                let start = sacnav_shared::FrameFlags::EPISODE_START;
+                let bumped = sacnav_shared::FrameFlags::BUMPED;
+                patch(d, "shard-0000.snv", at, &(start | bumped).to_le_bytes());
+            }),
+        ),
+        (
+            "a slot claimed by two records",
+            "shared_slot",
+            Box::new(|d| {
+                let path = d.join("shards").join(index);
+                let all = std::fs::read(path).expect("index");
+                let first = record_at(0, 40);
+                let slot: [u8; 4] = all[first..first + 4].try_into().expect("4 bytes");
+                patch(d, index, record_at(1, 40), &slot);
+            }),
+        ),
+    ];
+    let cfg = config(8, 16);
+    for (what, kind, corrupt) in &cases {
+        let dir = tempfile::tempdir().expect("tmp");
+        {
+            let (mut store, _) = ShardStore::open(dir.path(), &cfg).expect("open");
+            for ep in 0..4 {
+                commit(&mut store, 1, ep, 20);
+            }
+        }
+        let clean = verify_run_dir(dir.path()).expect("verify");
+        assert!(clean.is_clean() && clean.counters_checked, "{clean:?}");
+        assert_eq!((clean.unrolls, clean.frames), (4, 80));
+        corrupt(dir.path());
+        let report = verify_run_dir(dir.path()).expect("verify");
+        assert!(!report.is_clean(), "{what}: not found: {report:?}");
+        assert!(
+            report.problems_by_kind.get(*kind).copied() >= Some(1),
+            "{what}: no {kind} problem in {report:?}"
+        );
+        assert!(
+            report.problems.iter().any(|p| p.starts_with(kind)),
+            "{what}: {report:?}"
+        );
+    }
+}
+
+#[test]
+fn a_recovery_that_discards_an_unroll_counts_it_as_evicted() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let cfg = config(8, 16);
+    {
+        let (mut store, _) = ShardStore::open(dir.path(), &cfg).expect("open");
+        for ep in 0..4 {
+            commit(&mut store, 0, ep, 25);
+        }
+    }
+    corrupt_first_frame_of(dir.path());
+    {
+        let (store, rec) = ShardStore::open(dir.path(), &cfg).expect("reopen");
+        assert_eq!((rec.unrolls, rec.discarded), (3, 1));
+        let c = store.counters();
+        assert_eq!(
+            (c.committed_unrolls, c.evicted_unrolls, c.live_unrolls),
+            (4, 1, 3)
+        );
+    }
+    let report = verify_run_dir(dir.path()).expect("verify");
+    assert!(
+        report.is_clean() && report.counters_checked && report.unrolls == 3,
+        "{report:?}"
+    );
+}

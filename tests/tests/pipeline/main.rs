@@ -6,6 +6,7 @@ mod configs;
 mod launcher;
 mod learner;
 mod learner_run;
+mod learning;
 mod run;
 mod shm;
 mod sigkill;
