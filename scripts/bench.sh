@@ -8,6 +8,9 @@
 # publish, ingest, ingest_disk, sample, socket_baseline, ratios, targets_met).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 case "${1:-}" in -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exec "$root/target/release/sacnav-bench" --help 2>/dev/null || exit 0 ;; esac
 (cd "$root" && cargo build --release --bins --quiet)
 exec "${CARGO_TARGET_DIR:-$root/target}/release/sacnav-bench" "$@"

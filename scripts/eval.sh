@@ -8,5 +8,8 @@
 # start distance); --json writes the report, --out writes episode pictures and index.md.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 (cd "$root" && cargo build --release --bins --quiet)
 exec "${CARGO_TARGET_DIR:-$root/target}/release/sacnav-eval" "$@"

@@ -68,6 +68,9 @@ policy_args=()
 [[ -z $config || -f $config ]] || { echo "launch.sh: config file '$config' does not exist" >&2; exit 2; }
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 if [[ -n ${SACNAV_BIN:-} ]]; then
   bin=$SACNAV_BIN
 else
@@ -130,10 +133,14 @@ died() {
   (( quick_deaths[$name] >= quick_limit ))
 }
 
-# crash_loop NAME LOG: reports that NAME keeps dying at start-up, with the end of its log.
+# crash_loop NAME LOG: reports that NAME keeps dying at start-up, with its log's last error
+# lines (or its last lines when none says error).
 crash_loop() {
-  log "$1 died $quick_limit times in a row within ${quick_s}s of its start; stopping the run. Its log ($2) ends with:"
-  tail -n 8 "$2" | uniq | sed 's/^/    /' | tee -a "$launch_log" >&2
+  local lines
+  lines=$(grep -a -E '(^|[[:space:]])([Ee]rror|ERROR)(:|\[)|panicked at' "$2" | tail -n 20 | awk '!seen[$0]++' | tail -n 3)
+  [[ -n $lines ]] || lines=$(tail -n 8 "$2")
+  log "$1 died $quick_limit times in a row within ${quick_s}s of its start; stopping the run. From its log ($2):"
+  sed 's/^/    /' <<<"$lines" | tee -a "$launch_log" >&2
   status=1
 }
 

@@ -11,5 +11,8 @@
 set -euo pipefail
 case "${1:-}" in -h|--help) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 (cd "$root" && cargo build --release --bins --quiet)
 exec "${CARGO_TARGET_DIR:-$root/target}/release/sacnav-learner" pendulum "$@"

@@ -2,6 +2,9 @@
 # Builds every binary and runs every test (unit, store, and the process-level kill tests).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 cd "$root"
 
 # Targets marked `test = false` build no unit-test harness, so a #[test] in one would never

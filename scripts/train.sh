@@ -62,6 +62,9 @@ positive --final-episodes "$final"
 total=${seconds:-$((minutes * 60))}
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+"$root/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$root/scripts/env.sh"
 if [[ -n ${SACNAV_BIN:-} ]]; then
   bin=$SACNAV_BIN
 else

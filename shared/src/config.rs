@@ -176,6 +176,8 @@ pub enum ConfigError {
 pub struct ReplayConfig {
     /// Shard location.
     pub storage: StorageKind,
+    /// The capacity as configured, MiB (for messages; the slots below are what it gives).
+    pub capacity_mib: u64,
     /// Number of shard files.
     pub shard_count: u32,
     /// Frame slots per shard file.
@@ -371,6 +373,7 @@ impl Config {
             layout,
             replay: ReplayConfig {
                 storage: r.storage,
+                capacity_mib: r.capacity_mib,
                 shard_count: r.shard_count,
                 slots_per_shard,
                 max_unroll: r.max_unroll,

@@ -6,7 +6,7 @@ use std::path::Path;
 use memmap2::{Mmap, MmapMut, MmapOptions};
 
 use crate::format::{
-    FORMAT_VERSION, HEADER_BYTES, INDEX_MAGIC, IndexHeader, RECORD_BYTES, ShardHeader,
+    FORMAT_VERSION, HEADER_BYTES, INDEX_MAGIC, IndexHeader, RECORD_BYTES, ShardHeader, shard_file,
 };
 use crate::store_geometry::StoreGeometry;
 use crate::store_open_error::{StoreOpenError, io_err};
@@ -27,6 +27,48 @@ pub(crate) fn reserve(file: &File, path: &Path, bytes: u64) -> Result<(), StoreO
         });
     }
     Ok(())
+}
+
+/// Refuses to create a store of `geometry` (configured as `capacity_mib`) in `dir` when its
+/// file system has less room than the index and the shards take. Shard files without an
+/// index are what an interrupted creation left: they are removed first.
+pub(crate) fn check_space(
+    dir: &Path,
+    geometry: &StoreGeometry,
+    capacity_mib: u64,
+) -> Result<(), StoreOpenError> {
+    for i in 0..geometry.shard_count {
+        let _ = std::fs::remove_file(dir.join(shard_file(i)));
+    }
+    let needed = geometry.index_bytes() + u64::from(geometry.shard_count) * geometry.shard_bytes();
+    let free = free_bytes(dir)?;
+    if needed > free {
+        return Err(StoreOpenError::TooLarge {
+            dir: dir.to_path_buf(),
+            capacity_mib,
+            needed_mib: needed.div_ceil(1 << 20),
+            free_mib: free >> 20,
+        });
+    }
+    Ok(())
+}
+
+/// Bytes free for an unprivileged user on the file system of `dir`.
+fn free_bytes(dir: &Path) -> Result<u64, StoreOpenError> {
+    use std::os::unix::ffi::OsStrExt;
+    let c_path =
+        std::ffi::CString::new(dir.as_os_str().as_bytes()).map_err(|_| StoreOpenError::Io {
+            path: dir.to_path_buf(),
+            source: std::io::Error::from(std::io::ErrorKind::InvalidInput),
+        })?;
+    // SAFETY: all-zero bytes are a valid `statvfs` (plain integers).
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `c_path` is a NUL-terminated path and `st` a writable statvfs; statvfs writes
+    // only into `st`.
+    if unsafe { libc::statvfs(c_path.as_ptr(), &mut st) } != 0 {
+        return Err(io_err(dir)(std::io::Error::last_os_error()));
+    }
+    Ok(u64::from(st.f_bavail).saturating_mul(u64::from(st.f_frsize)))
 }
 
 pub(crate) fn map_rw(path: &Path, bytes: u64, create: bool) -> Result<MmapMut, StoreOpenError> {

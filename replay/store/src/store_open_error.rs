@@ -27,6 +27,20 @@ pub enum StoreOpenError {
         /// Why.
         source: std::io::Error,
     },
+    /// The file system of the shards has less free space than the store needs.
+    #[error(
+        "replay.capacity_mib = {capacity_mib} needs {needed_mib} MiB for the store in {dir}, but its file system has {free_mib} MiB free; lower replay.capacity_mib or free space (for /dev/shm, a tmpfs: mount -o remount,size=… /dev/shm)"
+    )]
+    TooLarge {
+        /// The shard directory.
+        dir: PathBuf,
+        /// The configured capacity.
+        capacity_mib: u64,
+        /// MiB the index and the shards take.
+        needed_mib: u64,
+        /// MiB free for this user there.
+        free_mib: u64,
+    },
     /// A file is not a store file of this format.
     #[error("{path} is not a sacnav store file: {reason}")]
     NotAStore {

@@ -423,3 +423,30 @@ fn a_recovery_that_discards_an_unroll_counts_it_as_evicted() {
         "{report:?}"
     );
 }
+
+#[test]
+fn a_store_larger_than_its_file_systems_free_space_is_refused_before_any_file_is_made() {
+    let dir = tempfile::tempdir().expect("tmp");
+    // 16 TiB: more than any test machine's disk has free.
+    let asked = 16u64 << 20;
+    let err = ShardStore::open(dir.path(), &config(asked, 16)).expect_err("too large");
+    assert!(
+        matches!(err, sacnav_store::StoreOpenError::TooLarge { .. }),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!("replay.capacity_mib = {asked}")) && text.contains("MiB free"),
+        "{text}"
+    );
+    let shards = dir.path().join("shards");
+    let made: Vec<_> = std::fs::read_dir(&shards)
+        .expect("shard dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .filter(|n| n != "writer.lock")
+        .collect();
+    assert!(made.is_empty(), "files made: {made:?}");
+    // The same directory takes a store that fits.
+    let (store, _) = ShardStore::open(dir.path(), &config(8, 16)).expect("a store that fits");
+    assert!(store.total_slots() > 0);
+}

@@ -89,3 +89,63 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
         ipc.leftover_files()
     );
 }
+
+/// A collector that cannot start (here: no Vulkan driver, as on a machine without Mesa's
+/// software renderer) is not restarted for ever: after 5 quick deaths in a row the launcher
+/// stops the run, shows the collector's error and exits non-zero, and the run, which stored
+/// no frame, leaves nothing behind.
+#[test]
+fn launcher_stops_a_crash_looping_collector_and_shows_its_error() {
+    let run = Run::new();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/launch.sh");
+    let bin_dir = bin("sacnav-replay")
+        .parent()
+        .expect("bin dir")
+        .to_path_buf();
+    let no_driver = run.path().join("no-such-icd.json");
+    let mut cmd = Command::new("bash");
+    cmd.arg(&script)
+        .args([
+            "--collectors",
+            "1",
+            "--seconds",
+            "300",
+            "--source",
+            "sim",
+            "--dir",
+        ])
+        .arg(run.path())
+        .arg("--config")
+        .arg(&run.config_path)
+        .env("SACNAV_BIN", &bin_dir)
+        .env("VK_ICD_FILENAMES", &no_driver)
+        .env("VK_DRIVER_FILES", &no_driver);
+    let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
+    let (status, out) = launcher
+        .wait_timeout(Duration::from_secs(90))
+        .expect("the launcher gives up on its own");
+    assert!(
+        !status.success(),
+        "a run that stored nothing succeeded: {out}"
+    );
+    let log = std::fs::read_to_string(RunDir::new(run.path()).launch_log()).expect("launch log");
+    assert!(
+        log.contains("collector 0 died 5 times in a row"),
+        "no crash loop reported: {log}"
+    );
+    assert!(
+        log.contains("no Vulkan adapter found"),
+        "the collector's error is not shown: {log}"
+    );
+    assert!(log.contains("the run stored no frame"), "{log}");
+    let pids_left: Vec<_> = std::fs::read_dir(RunDir::new(run.path()).pids())
+        .expect("pids dir")
+        .collect();
+    assert!(pids_left.is_empty(), "pid files left: {pids_left:?}");
+    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
+    assert!(
+        ipc.leftover_files().is_empty(),
+        "stale shared memory: {:?}",
+        ipc.leftover_files()
+    );
+}

@@ -1,0 +1,14 @@
+# Sourced by the other scripts: what every sacnav process they start gets in its environment.
+#
+# Mesa's Vulkan driver prints "error: XDG_RUNTIME_DIR is invalid or not set in the environment."
+# each time a process opens it without a runtime directory of its own (headless machines,
+# containers, cron); a private one (0700, this user's) keeps healthy runs free of such lines.
+if [[ -z ${XDG_RUNTIME_DIR:-} || ! -d $XDG_RUNTIME_DIR || ! -O $XDG_RUNTIME_DIR ]]; then
+  XDG_RUNTIME_DIR=${TMPDIR:-/tmp}/sacnav-runtime-$(id -u)
+  mkdir -p -m 700 "$XDG_RUNTIME_DIR"
+  if [[ ! -O $XDG_RUNTIME_DIR ]]; then
+    echo "sacnav: $XDG_RUNTIME_DIR belongs to another user; set XDG_RUNTIME_DIR to a folder of yours" >&2
+    exit 1
+  fi
+  export XDG_RUNTIME_DIR
+fi
