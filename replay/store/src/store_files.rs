@@ -68,7 +68,7 @@ fn free_bytes(dir: &Path) -> Result<u64, StoreOpenError> {
     if unsafe { libc::statvfs(c_path.as_ptr(), &mut st) } != 0 {
         return Err(io_err(dir)(std::io::Error::last_os_error()));
     }
-    Ok(u64::from(st.f_bavail).saturating_mul(u64::from(st.f_frsize)))
+    Ok(st.f_bavail.saturating_mul(st.f_frsize))
 }
 
 pub(crate) fn map_rw(path: &Path, bytes: u64, create: bool) -> Result<MmapMut, StoreOpenError> {

@@ -310,12 +310,15 @@ fn patch(dir: &Path, file: &str, at: usize, bytes: &[u8]) {
     std::fs::write(&path, all).expect("write store file");
 }
 
+/// A corruption of the store of a run directory.
+type Corruption<'a> = Box<dyn Fn(&Path) + 'a>;
+
 #[test]
 fn verify_names_each_kind_of_corruption_of_a_closed_store() {
     let index = "index.snv";
     let header_flags = 6;
     // Each case: its name, the problem kind verify must report, and the corruption.
-    let cases: [(&str, &str, Box<dyn Fn(&Path)>); 8] = [
+    let cases: [(&str, &str, Corruption<'_>); 8] = [
         (
             "a committed record's generation zeroed",
             "never_written",
