@@ -237,10 +237,21 @@ fn verify_finds_a_corrupted_frame_and_recovery_drops_its_unroll() {
     let report = verify_run_dir(dir.path()).expect("verify");
     assert_eq!((report.unrolls, report.bad_frames), (4, 1), "{report:?}");
     assert!(!report.is_clean());
-    let (_store, rec) = ShardStore::open(dir.path(), &cfg).expect("reopen");
-    assert_eq!((rec.unrolls, rec.discarded), (3, 1));
+    {
+        let (store, rec) = ShardStore::open(dir.path(), &cfg).expect("reopen");
+        assert_eq!((rec.unrolls, rec.discarded), (3, 1));
+        // The discarded unroll counts as evicted: commit count = evicted + live.
+        let c = store.counters();
+        assert_eq!(
+            (c.committed_unrolls, c.evicted_unrolls, c.live_unrolls),
+            (4, 1, 3)
+        );
+    }
     let report = verify_run_dir(dir.path()).expect("verify");
-    assert!(report.is_clean() && report.unrolls == 3, "{report:?}");
+    assert!(
+        report.is_clean() && report.counters_checked && report.unrolls == 3,
+        "{report:?}"
+    );
 }
 
 #[test]
@@ -398,33 +409,6 @@ fn verify_names_each_kind_of_corruption_of_a_closed_store() {
             "{what}: {report:?}"
         );
     }
-}
-
-#[test]
-fn a_recovery_that_discards_an_unroll_counts_it_as_evicted() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let cfg = config(8, 16);
-    {
-        let (mut store, _) = ShardStore::open(dir.path(), &cfg).expect("open");
-        for ep in 0..4 {
-            commit(&mut store, 0, ep, 25);
-        }
-    }
-    corrupt_first_frame_of(dir.path());
-    {
-        let (store, rec) = ShardStore::open(dir.path(), &cfg).expect("reopen");
-        assert_eq!((rec.unrolls, rec.discarded), (3, 1));
-        let c = store.counters();
-        assert_eq!(
-            (c.committed_unrolls, c.evicted_unrolls, c.live_unrolls),
-            (4, 1, 3)
-        );
-    }
-    let report = verify_run_dir(dir.path()).expect("verify");
-    assert!(
-        report.is_clean() && report.counters_checked && report.unrolls == 3,
-        "{report:?}"
-    );
 }
 
 #[test]

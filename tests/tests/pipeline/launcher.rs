@@ -9,9 +9,8 @@ use sacnav_tests::{Proc, bin};
 
 use crate::run::Run;
 
-#[test]
-fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
-    let run = Run::new();
+/// `scripts/launch.sh` with `args`, then the run's directory and config, on the built binaries.
+fn launch_command(run: &Run, args: &[&str]) -> Command {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/launch.sh");
     let bin_dir = bin("sacnav-replay")
         .parent()
@@ -19,7 +18,35 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
         .to_path_buf();
     let mut cmd = Command::new("bash");
     cmd.arg(&script)
-        .args([
+        .args(args)
+        .arg("--dir")
+        .arg(run.path())
+        .arg("--config")
+        .arg(&run.config_path)
+        .env("SACNAV_BIN", &bin_dir);
+    cmd
+}
+
+/// No pid file and no shared memory of the run is left once the launcher has exited.
+fn assert_nothing_left(run: &Run) {
+    let pids_left: Vec<_> = std::fs::read_dir(RunDir::new(run.path()).pids())
+        .expect("pids dir")
+        .collect();
+    assert!(pids_left.is_empty(), "pid files left: {pids_left:?}");
+    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
+    assert!(
+        ipc.leftover_files().is_empty(),
+        "stale shared memory: {:?}",
+        ipc.leftover_files()
+    );
+}
+
+#[test]
+fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
+    let run = Run::new();
+    let mut cmd = launch_command(
+        &run,
+        &[
             "--collectors",
             "3",
             "--seconds",
@@ -28,12 +55,8 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
             "synthetic",
             "--rate",
             "1500",
-            "--dir",
-        ])
-        .arg(run.path())
-        .arg("--config")
-        .arg(&run.config_path)
-        .env("SACNAV_BIN", &bin_dir);
+        ],
+    );
     let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
     let mut seen_pids = Vec::new();
     let mut killed = 0;
@@ -78,16 +101,7 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
         let exists = unsafe { libc::kill(pid, 0) } == 0;
         assert!(!exists, "process {pid} outlived the launcher");
     }
-    let pids_left: Vec<_> = std::fs::read_dir(RunDir::new(run.path()).pids())
-        .expect("pids dir")
-        .collect();
-    assert!(pids_left.is_empty(), "pid files left: {pids_left:?}");
-    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
-    assert!(
-        ipc.leftover_files().is_empty(),
-        "stale shared memory: {:?}",
-        ipc.leftover_files()
-    );
+    assert_nothing_left(&run);
 }
 
 /// A collector that cannot start (here: no Vulkan driver, as on a machine without Mesa's
@@ -97,28 +111,12 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
 #[test]
 fn launcher_stops_a_crash_looping_collector_and_shows_its_error() {
     let run = Run::new();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/launch.sh");
-    let bin_dir = bin("sacnav-replay")
-        .parent()
-        .expect("bin dir")
-        .to_path_buf();
     let no_driver = run.path().join("no-such-icd.json");
-    let mut cmd = Command::new("bash");
-    cmd.arg(&script)
-        .args([
-            "--collectors",
-            "1",
-            "--seconds",
-            "300",
-            "--source",
-            "sim",
-            "--dir",
-        ])
-        .arg(run.path())
-        .arg("--config")
-        .arg(&run.config_path)
-        .env("SACNAV_BIN", &bin_dir)
-        .env("VK_ICD_FILENAMES", &no_driver)
+    let mut cmd = launch_command(
+        &run,
+        &["--collectors", "1", "--seconds", "300", "--source", "sim"],
+    );
+    cmd.env("VK_ICD_FILENAMES", &no_driver)
         .env("VK_DRIVER_FILES", &no_driver);
     let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
     let (status, out) = launcher
@@ -138,14 +136,5 @@ fn launcher_stops_a_crash_looping_collector_and_shows_its_error() {
         "the collector's error is not shown: {log}"
     );
     assert!(log.contains("the run stored no frame"), "{log}");
-    let pids_left: Vec<_> = std::fs::read_dir(RunDir::new(run.path()).pids())
-        .expect("pids dir")
-        .collect();
-    assert!(pids_left.is_empty(), "pid files left: {pids_left:?}");
-    let ipc = RunIpc::for_dir(run.path()).expect("run ipc");
-    assert!(
-        ipc.leftover_files().is_empty(),
-        "stale shared memory: {:?}",
-        ipc.leftover_files()
-    );
+    assert_nothing_left(&run);
 }
