@@ -8,7 +8,7 @@
 # publish, ingest, ingest_disk, sample, socket_baseline, ratios, targets_met).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 case "${1:-}" in -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exec "$root/target/release/sacnav-bench" --help 2>/dev/null || exit 0 ;; esac

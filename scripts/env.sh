@@ -1,5 +1,8 @@
-# Sourced by the other scripts: what every sacnav process they start gets in its environment.
-#
+# Sourced by the other scripts before they build or start anything: first scripts/setup.sh
+# (the packages sacnav needs, installed as root or named), then what every sacnav process they
+# start gets in its environment.
+"$(dirname "${BASH_SOURCE[0]}")/setup.sh" || exit 1
+
 # Mesa's Vulkan driver prints "error: XDG_RUNTIME_DIR is invalid or not set in the environment."
 # each time a process opens it without a runtime directory of its own (headless machines,
 # containers, cron); a private one (0700, this user's) keeps healthy runs free of such lines.

@@ -8,7 +8,7 @@
 # start distance); --json writes the report, --out writes episode pictures and index.md.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 (cd "$root" && cargo build --release --bins --quiet)

@@ -68,7 +68,7 @@ policy_args=()
 [[ -z $config || -f $config ]] || { echo "launch.sh: config file '$config' does not exist" >&2; exit 2; }
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 if [[ -n ${SACNAV_BIN:-} ]]; then

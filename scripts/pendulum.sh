@@ -11,7 +11,7 @@
 set -euo pipefail
 case "${1:-}" in -h|--help) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 (cd "$root" && cargo build --release --bins --quiet)

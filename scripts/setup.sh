@@ -13,14 +13,14 @@
 #
 # Prints nothing and exits 0 when all is there. Otherwise, as root with apt-get it installs the
 # missing packages; without root (or with --check) it prints the command that would and exits
-# 1. scripts/launch.sh, scripts/train.sh, scripts/test.sh and .ci/run run it first, before
-# anything is built.
+# 1. .ci/run runs it first, and scripts/env.sh, which launch.sh, train.sh, test.sh and the
+# other scripts source before they build anything.
 set -euo pipefail
 
 case "${1:-}" in
   --check) install=0 ;;
   "") install=1 ;;
-  -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 0 ;;
   *) echo "setup.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
 esac
 

@@ -2,7 +2,7 @@
 # Builds every binary and runs every test (unit, store, and the process-level kill tests).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 cd "$root"

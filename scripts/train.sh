@@ -62,7 +62,7 @@ positive --final-episodes "$final"
 total=${seconds:-$((minutes * 60))}
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$root/scripts/setup.sh"
+# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
 # shellcheck source=env.sh
 source "$root/scripts/env.sh"
 if [[ -n ${SACNAV_BIN:-} ]]; then

@@ -6,11 +6,10 @@ use std::sync::atomic::{Ordering, fence};
 
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
-use crate::format::{INDEX_FILE, RECORD_SLOTS, UnrollRecord, index_field, is_live};
+use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
 use crate::shard_dir::prepare_shard_dir;
 use crate::store_check::{RecordCheck, check_record};
 use crate::store_counters::StoreCounters;
-use crate::store_files::check_space;
 use crate::store_geometry::StoreGeometry;
 use crate::store_map_mut::StoreMapMut;
 use crate::store_open_error::StoreOpenError;
@@ -115,10 +114,7 @@ impl ShardStore {
     pub fn open_dir(dir: &Path, config: &Config) -> Result<(Self, Recovery), StoreOpenError> {
         let lock = lock_writer(dir)?;
         let geometry = StoreGeometry::from_config(config);
-        if !dir.join(INDEX_FILE).exists() {
-            check_space(dir, &geometry, config.replay.capacity_mib)?;
-        }
-        let (map, existed) = StoreMapMut::open(dir, &geometry)?;
+        let (map, existed) = StoreMapMut::open(dir, &geometry, config.replay.capacity_mib)?;
         let total_slots = geometry.total_slots();
         let mut store = Self {
             map,

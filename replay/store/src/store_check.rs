@@ -58,17 +58,17 @@ pub enum StoredFrameError {
     },
 }
 
-/// Checks a frame stored in a slot (`frame` is header + body) against what its record says.
+/// Checks a frame stored in a slot (its `header`, read from the slot, and `body`) against
+/// what its record says.
 pub(crate) fn check_stored_frame(
     layout: &FrameLayout,
-    frame: &[u8],
+    header: &FrameHeader,
+    body: &[u8],
     collector: u32,
     episode: u64,
     step: u32,
 ) -> Result<(), StoredFrameError> {
-    let (h, body) = frame.split_at(FrameHeader::SIZE);
-    let header: FrameHeader = bytemuck::pod_read_unaligned(h);
-    validate_frame(layout, collector, &header, body)?;
+    validate_frame(layout, collector, header, body)?;
     if header.episode_id != episode || header.step != step {
         return Err(StoredFrameError::Sequence {
             collector,
@@ -123,8 +123,9 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
                     frame.len(),
                 );
             }
-            digest.update(&frame[..FrameHeader::SIZE]);
-            let header: FrameHeader = bytemuck::pod_read_unaligned(&frame[..FrameHeader::SIZE]);
+            let (h, body) = frame.split_at(FrameHeader::SIZE);
+            digest.update(h);
+            let header: FrameHeader = bytemuck::pod_read_unaligned(h);
             let bumped = header.flags & FrameFlags::BUMPED != 0;
             let collided_before = i > 0 && last_flags & FrameFlags::COLLISION != 0;
             // The first frame's predecessor may sit in an evicted unroll: only step 0 is known.
@@ -133,8 +134,15 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
             }
             last_flags = header.flags;
             let step = record.first_step.wrapping_add(i as u32);
-            if check_stored_frame(layout, frame, record.collector_id, record.episode_id, step)
-                .is_err()
+            if check_stored_frame(
+                layout,
+                &header,
+                body,
+                record.collector_id,
+                record.episode_id,
+                step,
+            )
+            .is_err()
             {
                 bad += 1;
             }

@@ -9,7 +9,7 @@ use sacnav_shared::FrameLayout;
 use crate::format::{
     HEADER_BYTES, INDEX_FILE, IndexHeader, RECORD_GEN, ShardHeader, UnrollRecord, shard_file,
 };
-use crate::store_files::{check_shard_header, map_rw, read_index_header};
+use crate::store_files::{check_shard_header, check_space, map_rw, read_index_header};
 use crate::store_geometry::StoreGeometry;
 use crate::store_open_error::{StoreOpenError, io_err};
 use crate::store_read::StoreRead;
@@ -39,7 +39,13 @@ impl std::fmt::Debug for StoreMapMut {
 unsafe impl Send for StoreMapMut {}
 
 impl StoreMapMut {
-    pub(crate) fn open(dir: &Path, wanted: &StoreGeometry) -> Result<(Self, bool), StoreOpenError> {
+    /// Opens the store of `wanted` in `dir`, creating it (configured as `capacity_mib`, for
+    /// the error when it does not fit) when there is none; tells whether it existed.
+    pub(crate) fn open(
+        dir: &Path,
+        wanted: &StoreGeometry,
+        capacity_mib: u64,
+    ) -> Result<(Self, bool), StoreOpenError> {
         let index_path = dir.join(INDEX_FILE);
         let existed = index_path.exists();
         let mut index_map;
@@ -70,12 +76,12 @@ impl StoreMapMut {
             // Write the shards first, the index last: an index file means a complete store.
             let tmp = dir.join(format!("{INDEX_FILE}.tmp"));
             let _ = std::fs::remove_file(&tmp);
+            check_space(dir, wanted, capacity_mib)?;
             index_map = map_rw(&tmp, wanted.index_bytes(), true)?;
             let header = wanted.index_header();
             index_map[..size_of::<IndexHeader>()].copy_from_slice(bytemuck::bytes_of(&header));
             for i in 0..wanted.shard_count {
                 let path = dir.join(shard_file(i));
-                let _ = std::fs::remove_file(&path);
                 let mut shard = map_rw(&path, wanted.shard_bytes(), true)?;
                 let h = wanted.shard_header(i);
                 shard[..size_of::<ShardHeader>()].copy_from_slice(bytemuck::bytes_of(&h));

@@ -214,19 +214,23 @@ pub fn verify_run_dir(run_dir: &Path) -> Result<VerifyReport, StoreOpenError> {
                         format!("{what} shares a slot with another live record")
                     });
                 }
-                report.bad_records += u64::from(bad);
-                live.push((idx, record.seq, u64::from(record.len)));
+                live.push((idx, record.seq, u64::from(record.len), bad));
             }
         }
     }
     // Sequence numbers above the commit count as it is now were never handed out.
     let commit = header(index_field::COMMIT_COUNT);
-    for &(idx, seq, _) in live.iter().filter(|l| l.1 >= commit) {
-        report.bad_records += 1;
-        report.note(VerifyProblem::RecordSequence, 1, || {
-            format!("record {idx}: sequence number {seq} is not below the commit count {commit}")
-        });
+    for (idx, seq, _, bad) in &mut live {
+        if *seq >= commit {
+            *bad = true;
+            report.note(VerifyProblem::RecordSequence, 1, || {
+                format!(
+                    "record {idx}: sequence number {seq} is not below the commit count {commit}"
+                )
+            });
+        }
     }
+    report.bad_records += live.iter().filter(|l| l.3).count() as u64;
     if quiet {
         check_counters(&map, &live, &mut report);
     }
@@ -234,8 +238,8 @@ pub fn verify_run_dir(run_dir: &Path) -> Result<VerifyReport, StoreOpenError> {
 }
 
 /// The counters of a store no replay writes against each other and against its live records
-/// (`(index, seq, len)` each).
-fn check_counters(map: &StoreMap, live: &[(u64, u64, u64)], report: &mut VerifyReport) {
+/// (`(index, seq, len, has a problem)` each).
+fn check_counters(map: &StoreMap, live: &[(u64, u64, u64, bool)], report: &mut VerifyReport) {
     let c = map.counters();
     let frames: u64 = live.iter().map(|l| l.2).sum();
     let unrolls = live.len() as u64;
