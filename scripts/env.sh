@@ -15,3 +15,7 @@ if [[ -z ${XDG_RUNTIME_DIR:-} || ! -d $XDG_RUNTIME_DIR || ! -O $XDG_RUNTIME_DIR 
   fi
   export XDG_RUNTIME_DIR
 fi
+
+# What the scripts and the processes they start create is this user's alone (files 0600,
+# folders 0700): run directories, logs, pid files, reports, shards.
+umask 077

@@ -7,15 +7,17 @@
 # Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any process that dies (and logs
 # it), prints a status line every second, and on exit stops the collectors, the learner (which
 # checkpoints), then the replay (which commits what it holds), and removes the run's
-# shared-memory leftovers. A process that dies within 5 s of its start 5 times in a row (not
-# counting SIGKILL and SIGTERM from outside) is crash-looping: the run stops, its log's last
-# lines are printed, and the exit status is 1, as it is when the run stored no frame. The run directory keeps the shards (or a `shards` symlink to
-# /dev/shm), logs/, learner/ (metrics and checkpoints), the pid of every process while it runs
-# (pids/), and the replay's status files.
+# shared-memory leftovers. A restarted replay recovers every committed unroll; meanwhile the
+# collectors wait (their frames are re-sent, not dropped) and the learner trains on what is
+# stored. A process that dies within 5 s of its start 5 times in a row (not counting SIGKILL
+# and SIGTERM from outside) is crash-looping: the run stops, its log's last lines are printed,
+# and the exit status is 1, as it is when the run stored no frame. The run directory keeps the
+# shards (or a `shards` symlink to /dev/shm), logs/, learner/ (metrics and checkpoints), the
+# pid of every process while it runs (pids/), and the replay's status files.
 set -euo pipefail
 
 usage() {
-  sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
   cat <<'TXT'
 
 Options:
@@ -179,10 +181,16 @@ stop_pid() {  # stop_pid PID GRACE_SECONDS
   wait "$pid" 2>/dev/null || true
 }
 
+rpid=""
+start_replay() {
+  setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"${log[replay]}" &
+  rpid=$!
+  started[replay]=$SECONDS
+  echo "$rpid" >"${pid_file[replay]}"
+}
+
 rm -f "$status_json"
-setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"${log[replay]}" &
-rpid=$!
-echo "$rpid" >"${pid_file[replay]}"
+start_replay
 for _ in $(seq 600); do
   [[ -f $status_json ]] && break
   alive "$rpid" || break
@@ -207,9 +215,10 @@ while (( stop == 0 )); do
   (( stop == 0 )) || break
   if ! alive "$rpid"; then
     wait "$rpid" && code=0 || code=$?
-    log "the replay exited (code $code); stopping"
-    status=1
-    break
+    if died replay "$code"; then crash_loop "the replay" "${log[replay]}"; break; fi
+    restarts=$((restarts + 1))
+    log "the replay (pid $rpid) died (exit code $code); restarting it: it recovers every committed unroll"
+    start_replay
   fi
   for ((i = 0; i < collectors; i++)); do
     if ! alive "${cpid[$i]}"; then
@@ -241,7 +250,8 @@ stop_pid "$rpid" 30
 rm -f "${pid_file[replay]}"
 "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1
 log "final: $(cat "$status_txt" 2>/dev/null || echo 'no status') | restarts $restarts"
-stored=$(grep -o '"frames":[0-9]*' "$status_json" 2>/dev/null | head -n 1 | cut -d: -f2)
+# What the store holds (a restarted replay counts only the frames it took itself).
+stored=$(grep -o '"live_frames":[0-9]*' "$status_json" 2>/dev/null | head -n 1 | cut -d: -f2)
 if [[ ${stored:-0} == 0 ]]; then
   log "the run stored no frame; see the collectors' logs in $logs"
   status=1

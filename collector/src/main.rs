@@ -68,6 +68,8 @@ struct Args {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     let args = Args::parse();
     let config = Config::load(args.config.as_deref())?;
     let stop = Arc::new(AtomicBool::new(false));

@@ -49,8 +49,8 @@ fn a_batch_of_environments_publishes_what_single_environments_would() {
             episodes_started += usize::from(headers[k].step == 0);
             // The same episode, step, action, reward, pose and flags, bit for bit.
             let (mut a, mut b) = (headers[k], h);
-            a.body_checksum = 0;
-            b.body_checksum = 0;
+            a.checksum = 0;
+            b.checksum = 0;
             assert_eq!(bytemuck::bytes_of(&a), bytemuck::bytes_of(&b), "lane {k}");
             let (tv, sv) = (layout.body(tiled), layout.body(body));
             assert_eq!(

@@ -23,7 +23,8 @@ struct RunArgs {
     /// one, else the built-in defaults.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Continue from the newest complete checkpoint in `DIR/learner/checkpoints`.
+    /// Continue from the newest intact checkpoint in `DIR/learner/checkpoints` (complete, every
+    /// file matching its checksum; a damaged one is reported and passed over).
     #[arg(long)]
     resume: bool,
     /// Stop after this many updates in total (0: no limit).
@@ -48,9 +49,10 @@ enum Command {
     /// store and for `learner.min_stored_steps`, keeps sampled/inserted steps under
     /// `learner.max_sample_ratio`, writes metrics as JSON lines to `DIR/learner/metrics.jsonl`
     /// and a progress line to the terminal, and checkpoints every
-    /// `learner.checkpoint_every` updates into `DIR/learner/checkpoints` (written whole, then
-    /// renamed; SIGINT/SIGTERM checkpoint and stop). `--resume` continues from the newest
-    /// complete checkpoint.
+    /// `learner.checkpoint_every` updates into `DIR/learner/checkpoints` (written whole with
+    /// the checksum of every file, then renamed; one that fails, e.g. on a full disk, is
+    /// reported with the newest intact one and tried again later; SIGINT/SIGTERM checkpoint
+    /// and stop). `--resume` continues from the newest intact checkpoint.
     Run(RunArgs),
     /// Serve a fixed policy to the collectors of `--dir` without training: the actor of
     /// `--checkpoint`, or the untrained network; it stays on the weights service until
@@ -96,6 +98,8 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     match Cli::parse().command {
         Command::Run(args) => run(args),
         Command::Publish(args) => {

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, body_checksum};
+use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, frame_checksum};
 use sacnav_store::{
     CropBatch, CropSampler, OpenUnroll, SampleError, ShardStore, StoreOpenError, StoreWriteError,
 };
@@ -167,7 +167,7 @@ pub fn train_pendulum(
         if let Some(state) = layout.body_mut(&mut body).state_mut() {
             state.copy_from_slice(&obs);
         }
-        header.body_checksum = body_checksum(&body);
+        header.checksum = frame_checksum(&header, &body);
         store.push_frame(&mut unroll, &header, &body)?;
         if out.truncated || unroll.len() >= max_unroll {
             let next_step = if out.truncated { 0 } else { env.steps() };

@@ -339,7 +339,8 @@ impl<E: Encoder> Sac<E> {
     }
 
     /// Loads what [`Sac::save`] wrote in `dir` into this learner (built with the same
-    /// configuration and encoder shape).
+    /// configuration and encoder shape). The files are read as they are: check a checkpoint
+    /// directory with [`CheckpointDir::verify`] first, as `--resume` does.
     pub fn load(mut self, dir: &Path) -> Result<Self, CheckpointError> {
         let ckpt = CheckpointDir::new(dir);
         let p = |name: &str| ckpt.record(name);

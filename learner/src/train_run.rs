@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
 use sacnav_shared::{
-    CheckpointError, Config, NetPreset, RunDir, RunIpc, RunIpcError, WeightsPublishError,
-    WeightsPublisher, latest_checkpoint, remove_incomplete, write_checkpoint,
+    CheckpointDir, CheckpointError, Config, NetPreset, RunDir, RunIpc, RunIpcError,
+    WeightsPublishError, WeightsPublisher, complete_checkpoints, latest_checkpoint,
+    remove_incomplete, write_checkpoint,
 };
 use sacnav_store::{CropBatch, CropSampler, SampleError, StoreOpenError};
 
@@ -55,6 +56,16 @@ pub enum TrainError {
     /// A checkpoint could not be written or read.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// `--resume` found checkpoints, every one of them damaged.
+    #[error(
+        "every one of the {damaged} checkpoints in {dir} is damaged (see the lines above); move them away to start afresh"
+    )]
+    NoIntactCheckpoint {
+        /// The checkpoint directory.
+        dir: PathBuf,
+        /// Checkpoints found.
+        damaged: usize,
+    },
     /// A file of the learner could not be written.
     #[error("{path}")]
     Io {
@@ -160,7 +171,7 @@ impl TrainRun {
             );
         }
         if self.resume {
-            match latest_checkpoint(&checkpoints)? {
+            match newest_intact_checkpoint(&checkpoints)? {
                 Some(ckpt) => {
                     sac = sac.load(&ckpt)?;
                     sampled_steps = read_learner_state(&ckpt)?;
@@ -206,7 +217,9 @@ impl TrainRun {
             Duration::ZERO,
         );
         let mut last = SacStats::default();
+        // The update count of the last checkpoint written, and of the last one tried.
         let mut last_checkpoint = sac.updates();
+        let mut last_try = last_checkpoint;
         loop {
             if stop.load(Ordering::Relaxed)
                 || out_of_time()
@@ -258,13 +271,21 @@ impl TrainRun {
                 let blob = policy_to_bytes(&sac.policy())?;
                 weights.publish(updates, &blob)?;
             }
-            if updates - last_checkpoint >= lc.checkpoint_every {
-                checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)?;
-                last_checkpoint = updates;
+            if updates - last_try >= lc.checkpoint_every {
+                // A checkpoint that cannot be written (a full disk, say) is reported and tried
+                // again at the next interval; training goes on.
+                match checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps) {
+                    Ok(()) => last_checkpoint = updates,
+                    Err(e) => report_failed_checkpoint(&e, &checkpoints),
+                }
+                last_try = updates;
             }
         }
-        if sac.updates() > last_checkpoint {
-            checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)?;
+        if sac.updates() > last_checkpoint
+            && let Err(e) = checkpoint(&sac, &checkpoints, lc.keep_checkpoints, sampled_steps)
+        {
+            report_failed_checkpoint(&e, &checkpoints);
+            return Err(e.into());
         }
         Ok(Some(TrainSummary {
             updates: sac.updates(),
@@ -273,6 +294,43 @@ impl TrainRun {
             seconds: started.elapsed().as_secs_f64(),
             last_update: last,
         }))
+    }
+}
+
+/// The newest checkpoint in `root` whose files match their checksums; damaged ones are
+/// reported and passed over. `None` when there is no checkpoint at all.
+fn newest_intact_checkpoint(root: &Path) -> Result<Option<PathBuf>, TrainError> {
+    let complete = complete_checkpoints(root)?;
+    for ckpt in complete.iter().rev() {
+        match CheckpointDir::new(ckpt).verify() {
+            Ok(()) => return Ok(Some(ckpt.clone())),
+            Err(e) => eprintln!(
+                "learner: warning: not resuming from {}: {e}",
+                ckpt.display()
+            ),
+        }
+    }
+    if complete.is_empty() {
+        Ok(None)
+    } else {
+        Err(TrainError::NoIntactCheckpoint {
+            dir: root.to_path_buf(),
+            damaged: complete.len(),
+        })
+    }
+}
+
+/// Says that a checkpoint could not be written, and which one a restart would resume from.
+fn report_failed_checkpoint(e: &CheckpointError, root: &Path) {
+    let newest = latest_checkpoint(root).ok().flatten();
+    match newest {
+        Some(n) => eprintln!(
+            "learner: error: writing a checkpoint failed ({e}); the newest complete checkpoint, {}, is intact",
+            n.display()
+        ),
+        None => eprintln!(
+            "learner: error: writing a checkpoint failed ({e}); there is no complete checkpoint yet"
+        ),
     }
 }
 

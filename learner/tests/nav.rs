@@ -360,3 +360,68 @@ fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
     let e = batched.act_lanes(&[]).unwrap_err();
     assert!(e.to_string().contains("3 lanes"), "{e}");
 }
+
+#[test]
+fn mutated_weight_blobs_fail_their_checksum_and_never_crash_the_policy_that_decodes_them() {
+    use sacnav_policy::{NavPolicy, policy_to_bytes};
+    use sacnav_shared::{SplitMix64, WeightsHeader};
+    let config = Config::load(None).unwrap();
+    let spec = NavNetSpec::from_config(&config);
+    let device = select_device("flex").unwrap();
+    let blob = policy_to_bytes(&spec.sac(&config.learner, &device, 3).policy()).unwrap();
+    let header = WeightsHeader::new(1, &blob, 42);
+    let mut policy = NavPolicy::new(&spec, &config, &device, 5);
+    let mut rng = SplitMix64::new(0xB10B);
+    let mut refused = 0;
+    let mutations = 200;
+    for i in 0..mutations {
+        let mut m = blob.clone();
+        let len = m.len() as u64;
+        match i % 4 {
+            0 => {
+                for _ in 0..1 + rng.below(8) {
+                    let bit = rng.below(len * 8);
+                    m[(bit / 8) as usize] ^= 1 << (bit % 8);
+                }
+            }
+            1 => m.truncate(rng.below(len) as usize),
+            2 => {
+                let run = 1 + rng.below(64);
+                let start = rng.below(len - run);
+                for b in &mut m[start as usize..(start + run) as usize] {
+                    *b ^= (rng.next_u64() as u8) | 1;
+                }
+            }
+            _ => {
+                // Bytes inserted near the start, where the record's lengths and names are.
+                let at = rng.below(len.min(256)) as usize;
+                let junk: Vec<u8> = (0..1 + rng.below(16))
+                    .map(|_| rng.next_u64() as u8)
+                    .collect();
+                m.splice(at..at, junk);
+            }
+        }
+        assert!(
+            !header.matches(&m, 42),
+            "mutation {i} passed the blob's checksum"
+        );
+        // Decoded anyway (as a blob sealed anew by a faulty publisher would be): an error or
+        // weights, never a panic.
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| policy.load(&m, 2)));
+        match outcome {
+            Ok(Err(_)) => refused += 1,
+            Ok(Ok(())) => {}
+            Err(_) => panic!("mutation {i} (kind {}) panicked the decoder", i % 4),
+        }
+    }
+    assert!(
+        refused >= mutations / 4,
+        "only {refused} mutated blobs refused"
+    );
+    // The good weights still load and act.
+    policy.load(&blob, 3).unwrap();
+    let (h, body) = lane_frame(&config, 0, 0);
+    let action = policy.act(&h, bytemuck::cast_slice(&body)).unwrap();
+    assert!(action.iter().all(|a| a.is_finite()), "{action:?}");
+    assert_eq!(policy.version(), 3);
+}

@@ -269,7 +269,7 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
 #[test]
 fn the_prefetcher_delivers_sampled_batches_and_reports_an_empty_store() {
     use sacnav_learner::CropPrefetcher;
-    use sacnav_shared::{FrameHeader, body_checksum};
+    use sacnav_shared::{FrameHeader, frame_checksum};
     use sacnav_store::CropSampler;
     use sacnav_store::{OpenUnroll, SampleError, ShardStore};
     let config = Config::from_toml(
@@ -296,7 +296,7 @@ fn the_prefetcher_delivers_sampled_batches_and_reports_an_empty_store() {
             h.step = step;
             layout.body_mut(&mut body).state_mut().unwrap()[0] =
                 (episode * 100 + u64::from(step)) as f32;
-            h.body_checksum = body_checksum(&body);
+            h.checksum = frame_checksum(&h, &body);
             store.push_frame(&mut unroll, &h, &body).unwrap();
         }
         store.commit(unroll, 0);

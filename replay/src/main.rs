@@ -82,6 +82,8 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     match Args::parse().command {
         Command::Run { dir, config } => run(&dir, config.as_deref()),
         Command::Verify { dir } => {

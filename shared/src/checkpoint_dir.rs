@@ -1,5 +1,6 @@
-//! Checkpoint directories: written whole under a temporary name, marked complete, then
-//! renamed into place, so a reader never sees a half-written one.
+//! Checkpoint directories: written whole under a temporary name, marked complete with the
+//! checksum of every file, then renamed into place, so a reader never sees a half-written one
+//! and refuses a damaged one.
 
 use std::fs::File;
 use std::io::Write;
@@ -42,7 +43,9 @@ impl CheckpointDir {
             .ok()
     }
 
-    /// The marker written last: a checkpoint without it is incomplete.
+    /// The marker written last: a checkpoint without it is incomplete. Its first line is the
+    /// checkpoint's name; each further line is `<XXH3-64 as 16 hex digits>  <file name>`, one
+    /// for every other file of the checkpoint.
     pub fn complete_marker(&self) -> PathBuf {
         self.root.join("COMPLETE")
     }
@@ -77,6 +80,60 @@ impl CheckpointDir {
     pub fn learner_state(&self) -> PathBuf {
         self.root.join("learner.json")
     }
+
+    /// Checks the checkpoint against its marker: every file it lists is there with the
+    /// checksum it lists, and no file is missing from it. A truncated, changed or missing file,
+    /// or a marker that lists no file, is refused as [`CheckpointError::Damaged`] naming it.
+    pub fn verify(&self) -> Result<(), CheckpointError> {
+        let marker = self.complete_marker();
+        let damaged = |path: &Path, reason: String| CheckpointError::Damaged {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let text = std::fs::read(&marker).map_err(io(&marker))?;
+        let text = String::from_utf8(text)
+            .map_err(|_| damaged(&marker, "the completion marker is not text".into()))?;
+        let mut lines = text.lines();
+        lines.next();
+        let mut listed = Vec::new();
+        for line in lines {
+            let (sum, name) = line
+                .split_once("  ")
+                .and_then(|(sum, name)| Some((u64::from_str_radix(sum, 16).ok()?, name)))
+                .filter(|(_, name)| !name.is_empty() && !name.contains('/'))
+                .ok_or_else(|| damaged(&marker, format!("unreadable line {line:?}")))?;
+            let path = self.root.join(name);
+            let bytes = std::fs::read(&path).map_err(|e| damaged(&path, e.to_string()))?;
+            let found = xxhash_rust::xxh3::xxh3_64(&bytes);
+            if found != sum {
+                return Err(damaged(
+                    &path,
+                    format!(
+                        "checksum {found:016x} of its {} bytes, the marker says {sum:016x}",
+                        bytes.len()
+                    ),
+                ));
+            }
+            listed.push(name.to_string());
+        }
+        if listed.is_empty() {
+            return Err(damaged(
+                &marker,
+                "the marker lists no file checksum (written by an older sacnav?)".into(),
+            ));
+        }
+        for entry in std::fs::read_dir(&self.root).map_err(io(&self.root))? {
+            let path = entry.map_err(io(&self.root))?.path();
+            let name = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or_default();
+            if path != marker && !listed.iter().any(|l| l == name) {
+                return Err(damaged(&path, "not listed in the completion marker".into()));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Why a checkpoint could not be written or read.
@@ -98,6 +155,15 @@ pub enum CheckpointError {
         /// burn's message.
         message: String,
     },
+    /// A file of the checkpoint is not what its completion marker says: truncated, changed,
+    /// missing or extra.
+    #[error("damaged checkpoint file {path}: {reason}")]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// The checkpoint's state file is unreadable.
     #[error("{path}: {message}")]
     State {
@@ -116,9 +182,11 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
 }
 
 /// Writes checkpoint `updates` into `root`: `fill` writes the files into a fresh temporary
-/// directory, then every file is synced, the completion marker written and synced, and the
-/// directory renamed to `ckpt-<updates>`; at most `keep` complete checkpoints remain.
-/// Returns the checkpoint's directory.
+/// directory, then every file is synced and its checksum taken, the completion marker (the
+/// checksums) written and synced, and the directory renamed to `ckpt-<updates>`; at most `keep`
+/// complete checkpoints remain. Returns the checkpoint's directory. When anything fails (a
+/// full disk, say), the temporary directory is removed and the checkpoints already in `root`
+/// are left as they were.
 pub fn write_checkpoint(
     root: &Path,
     updates: u64,
@@ -132,17 +200,10 @@ pub fn write_checkpoint(
         std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
     }
     std::fs::create_dir(&tmp).map_err(io(&tmp))?;
-    fill(&tmp)?;
-    for entry in std::fs::read_dir(&tmp).map_err(io(&tmp))? {
-        let path = entry.map_err(io(&tmp))?.path();
-        File::open(&path)
-            .and_then(|f| f.sync_all())
-            .map_err(io(&path))?;
+    if let Err(e) = fill(&tmp).and_then(|()| seal(&tmp, &name)) {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
     }
-    let marker = CheckpointDir::new(&tmp).complete_marker();
-    let mut f = File::create(&marker).map_err(io(&marker))?;
-    f.write_all(name.as_bytes()).map_err(io(&marker))?;
-    f.sync_all().map_err(io(&marker))?;
     let dst = root.join(&name);
     if dst.exists() {
         std::fs::remove_dir_all(&dst).map_err(io(&dst))?;
@@ -159,9 +220,42 @@ pub fn write_checkpoint(
     Ok(dst)
 }
 
+/// Syncs every file of the temporary checkpoint `tmp` and writes its completion marker: the
+/// name, then the checksum of each file.
+fn seal(tmp: &Path, name: &str) -> Result<(), CheckpointError> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(tmp).map_err(io(tmp))? {
+        files.push(entry.map_err(io(tmp))?.path());
+    }
+    files.sort();
+    let mut marker_text = format!("{name}\n");
+    for path in &files {
+        let bytes = std::fs::read(path).map_err(io(path))?;
+        File::open(path)
+            .and_then(|f| f.sync_all())
+            .map_err(io(path))?;
+        let file_name =
+            path.file_name()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| CheckpointError::State {
+                    path: path.clone(),
+                    message: "a checkpoint file name must be UTF-8".into(),
+                })?;
+        marker_text.push_str(&format!(
+            "{:016x}  {file_name}\n",
+            xxhash_rust::xxh3::xxh3_64(&bytes)
+        ));
+    }
+    let marker = CheckpointDir::new(tmp).complete_marker();
+    let mut f = File::create(&marker).map_err(io(&marker))?;
+    f.write_all(marker_text.as_bytes()).map_err(io(&marker))?;
+    f.sync_all().map_err(io(&marker))
+}
+
 /// Copies the complete checkpoint `src` into `root` under its own name, as
 /// [`write_checkpoint`] writes (whole under a temporary name, then renamed), keeping `keep`
-/// checkpoints there. Returns the copy.
+/// checkpoints there. A damaged `src` is refused ([`CheckpointDir::verify`]), so a copy is
+/// never sealed over bad bytes. Returns the copy.
 pub fn copy_checkpoint(src: &Path, root: &Path, keep: usize) -> Result<PathBuf, CheckpointError> {
     let from = CheckpointDir::new(src);
     let updates = from
@@ -171,6 +265,7 @@ pub fn copy_checkpoint(src: &Path, root: &Path, keep: usize) -> Result<PathBuf, 
             path: src.to_path_buf(),
             message: "not a complete checkpoint named ckpt-<updates>".into(),
         })?;
+    from.verify()?;
     let marker = from.complete_marker();
     write_checkpoint(root, updates, keep, |tmp| {
         for entry in std::fs::read_dir(src).map_err(io(src))? {
@@ -240,14 +335,106 @@ pub fn remove_incomplete(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
 mod tests {
     use super::*;
 
+    fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), CheckpointError> {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).map_err(|source| CheckpointError::Io { path, source })
+    }
+
+    /// A checkpoint of two files in a temp dir.
+    fn two_files() -> (tempfile::TempDir, PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let ckpt = write_checkpoint(dir.path(), 5, 2, |tmp| {
+            write(tmp, "critic.bpk", &[7u8; 1000])?;
+            write(tmp, "sac.json", b"{\"updates\":5}")
+        })
+        .unwrap();
+        (dir, ckpt)
+    }
+
+    #[test]
+    fn a_written_checkpoint_verifies_and_every_kind_of_damage_is_named() {
+        let (_dir, ckpt) = two_files();
+        let c = CheckpointDir::new(&ckpt);
+        c.verify().unwrap();
+        let marker = std::fs::read_to_string(c.complete_marker()).unwrap();
+        assert!(marker.starts_with("ckpt-000000000005\n"), "{marker}");
+        assert_eq!(marker.lines().count(), 3, "{marker}");
+
+        let damaged_file = |e: CheckpointError| match e {
+            CheckpointError::Damaged { path, reason } => (path, reason),
+            other => panic!("not a damaged checkpoint: {other}"),
+        };
+        let critic = c.critic();
+        let good = std::fs::read(&critic).unwrap();
+        let mut flipped = good.clone();
+        flipped[500] ^= 0x10;
+        std::fs::write(&critic, &flipped).unwrap();
+        let (path, reason) = damaged_file(c.verify().unwrap_err());
+        assert_eq!(path, critic);
+        assert!(reason.contains("checksum"), "{reason}");
+        std::fs::write(&critic, &good[..600]).unwrap();
+        let (path, reason) = damaged_file(c.verify().unwrap_err());
+        assert!(path == critic && reason.contains("600 bytes"), "{reason}");
+        std::fs::remove_file(&critic).unwrap();
+        assert_eq!(
+            damaged_file(c.verify().unwrap_err()).0,
+            critic,
+            "a missing file"
+        );
+        std::fs::write(&critic, &good).unwrap();
+        c.verify().unwrap();
+        std::fs::write(ckpt.join("extra.bpk"), b"?").unwrap();
+        assert_eq!(
+            damaged_file(c.verify().unwrap_err()).0,
+            ckpt.join("extra.bpk")
+        );
+        std::fs::remove_file(ckpt.join("extra.bpk")).unwrap();
+        std::fs::write(c.complete_marker(), "ckpt-000000000005").unwrap();
+        let (path, reason) = damaged_file(c.verify().unwrap_err());
+        assert!(
+            path == c.complete_marker() && reason.contains("no file"),
+            "{reason}"
+        );
+        std::fs::write(c.complete_marker(), "ckpt-000000000005\nzz  critic.bpk\n").unwrap();
+        assert!(
+            damaged_file(c.verify().unwrap_err())
+                .1
+                .contains("unreadable line")
+        );
+        // A damaged checkpoint is not copied (its copy would be sealed over the bad bytes).
+        assert!(copy_checkpoint(&ckpt, &ckpt.with_file_name("best"), 1).is_err());
+    }
+
+    #[test]
+    fn a_checkpoint_that_fails_to_write_leaves_nothing_and_the_older_ones_intact() {
+        let (dir, older) = two_files();
+        let err = write_checkpoint(dir.path(), 9, 2, |tmp| {
+            write(tmp, "critic.bpk", b"part")?;
+            Err(CheckpointError::Io {
+                path: tmp.join("actor.bpk"),
+                source: std::io::Error::from_raw_os_error(libc::ENOSPC),
+            })
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("No space left"), "{err}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert_eq!(
+            left,
+            [older.clone()],
+            "the half-written checkpoint was not removed"
+        );
+        CheckpointDir::new(&older).verify().unwrap();
+        assert_eq!(latest_checkpoint(dir.path()).unwrap(), Some(older));
+    }
+
     #[test]
     fn a_copy_is_a_complete_checkpoint_of_the_same_files() {
         let dir = tempfile::tempdir().unwrap();
         let src = write_checkpoint(&dir.path().join("a"), 7, 2, |tmp| {
-            std::fs::write(tmp.join("actor.bpk"), b"weights").map_err(|e| CheckpointError::Io {
-                path: tmp.to_path_buf(),
-                source: e,
-            })
+            write(tmp, "actor.bpk", b"weights")
         })
         .unwrap();
         let best = dir.path().join("best");
@@ -256,7 +443,10 @@ mod tests {
         assert!(CheckpointDir::new(&copy).is_complete());
         assert_eq!(std::fs::read(copy.join("actor.bpk")).unwrap(), b"weights");
         // Keeping one: a newer copy replaces it.
-        let newer = write_checkpoint(&dir.path().join("a"), 9, 2, |_| Ok(())).unwrap();
+        let newer = write_checkpoint(&dir.path().join("a"), 9, 2, |tmp| {
+            write(tmp, "actor.bpk", b"w9")
+        })
+        .unwrap();
         copy_checkpoint(&newer, &best, 1).unwrap();
         assert_eq!(
             complete_checkpoints(&best).unwrap(),

@@ -82,8 +82,9 @@ pub struct FrameHeader {
     pub pose: [f32; 3],
     /// Reserved, zero.
     pub reserved1: u32,
-    /// [`crate::body_checksum`] of the body that follows.
-    pub body_checksum: u64,
+    /// [`crate::frame_checksum`] of this header (this field read as zero) and the body that
+    /// follows: written last.
+    pub checksum: u64,
     /// Reserved for later fields, zero.
     pub reserved2: [u32; 10],
 }
@@ -91,7 +92,7 @@ pub struct FrameHeader {
 const _: () = assert!(size_of::<FrameHeader>() == FrameHeader::SIZE);
 const _: () = assert!(core::mem::offset_of!(FrameHeader, episode_id) == 24);
 const _: () = assert!(core::mem::offset_of!(FrameHeader, pose) == 64);
-const _: () = assert!(core::mem::offset_of!(FrameHeader, body_checksum) == 80);
+const _: () = assert!(core::mem::offset_of!(FrameHeader, checksum) == 80);
 
 impl Default for FrameHeader {
     /// All zero (no magic): a header not yet written.

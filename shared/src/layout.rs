@@ -123,7 +123,7 @@ pub struct FrameLayout {
 
 impl FrameLayout {
     /// Version of the header and body rules; bumped whenever either changes meaning.
-    pub const VERSION: u16 = 2;
+    pub const VERSION: u16 = 3;
 
     /// Computes the layout for `config`.
     pub fn new(config: &LayoutConfig) -> Result<Self, LayoutError> {
@@ -244,7 +244,7 @@ mod tests {
         let default = FrameLayout::new(&LayoutConfig::default()).unwrap();
         assert_eq!(
             default.describe(),
-            "v2 64x64 body=35456 rgb@0+12288 depth@12288+16384 mask@28672+4096 lidar@32768+2664"
+            "v3 64x64 body=35456 rgb@0+12288 depth@12288+16384 mask@28672+4096 lidar@32768+2664"
         );
         let state_only = LayoutConfig {
             rgb: false,
@@ -255,7 +255,7 @@ mod tests {
             ..LayoutConfig::default()
         };
         let state_only = FrameLayout::new(&state_only).unwrap();
-        assert_eq!(state_only.describe(), "v2 64x64 body=64 state@0+12");
+        assert_eq!(state_only.describe(), "v3 64x64 body=64 state@0+12");
     }
 
     #[test]

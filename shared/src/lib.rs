@@ -20,7 +20,7 @@
 //! header.collector_id = 3;
 //! header.flags = FrameFlags::EPISODE_START; // step 0
 //! layout.body_mut(body).rgb_mut().unwrap()[0] = 255;
-//! header.body_checksum = sacnav_shared::body_checksum(body);
+//! header.checksum = sacnav_shared::frame_checksum(&header, &body);
 //! assert!(sacnav_shared::validate_frame(&layout, 3, header, body).is_ok());
 //! ```
 
@@ -35,6 +35,7 @@ mod header;
 mod home_config;
 mod layout;
 mod learner_config;
+mod owner_only;
 mod rng;
 mod run;
 mod run_dir;
@@ -50,7 +51,7 @@ pub use checkpoint_dir::{
     CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
     remove_incomplete, write_checkpoint,
 };
-pub use checksum::body_checksum;
+pub use checksum::frame_checksum;
 pub use config::{
     CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
@@ -61,6 +62,7 @@ pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
+pub use owner_only::owner_only;
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
 pub use run_dir::{NotUtf8Path, RunDir};

@@ -150,7 +150,7 @@ impl RunIpc {
             name: name.to_string(),
             source,
         })?;
-        NodeBuilder::new()
+        let node = NodeBuilder::new()
             .config(&self.config)
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -158,7 +158,38 @@ impl RunIpc {
             .map_err(|source| RunIpcError::Node {
                 name: name.to_string(),
                 source,
-            })
+            })?;
+        self.make_owner_only();
+        Ok(node)
+    }
+
+    /// Takes group and other access from this user's shared-memory files of the run: iceoryx2
+    /// makes its node-id counter (`…global_mgmt`) writable by everyone; everything else it
+    /// makes is already `0600`. Best effort: a file that vanishes meanwhile is skipped.
+    fn make_owner_only(&self) {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        let Ok(entries) = std::fs::read_dir(SHM_DIR) else {
+            return;
+        };
+        // SAFETY: geteuid has no preconditions and cannot fail.
+        let me = unsafe { libc::geteuid() };
+        for entry in entries.flatten() {
+            if !entry
+                .file_name()
+                .to_string_lossy()
+                .starts_with(&self.prefix)
+            {
+                continue;
+            }
+            let Ok(meta) = entry.metadata() else {
+                continue;
+            };
+            if meta.is_file() && meta.uid() == me && meta.mode() & 0o077 != 0 {
+                let mode = meta.mode() & 0o700;
+                let _ =
+                    std::fs::set_permissions(entry.path(), std::fs::Permissions::from_mode(mode));
+            }
+        }
     }
 
     /// The service name of collector `id`'s frames.

@@ -143,6 +143,11 @@ impl RunDir {
         self.pids().join(format!("{name}.pid"))
     }
 
+    /// The result of `scripts/soak.sh` on this run (its kills, restarts, frames and memory).
+    pub fn soak_json(&self) -> PathBuf {
+        self.root.join("soak.json")
+    }
+
     /// The training report's directory.
     pub fn report(&self) -> PathBuf {
         self.root.join("report")
@@ -197,7 +202,7 @@ impl RunDir {
     /// The directory's paths as POSIX shell assignments, one a line, each value single-quoted:
     /// `run_dir`, `config_file`, `layout_file`, `status_json`, `status_txt`, `shards`,
     /// `learner`, `metrics_file`, `checkpoints`, `logs`, `launch_log`, `pids`, `report_dir`,
-    /// `progress_file`, `heldout_file` and `report_index`; then, for each
+    /// `progress_file`, `heldout_file`, `report_index` and `soak_json`; then, for each
     /// of `processes`, the associative-array entries `log[NAME]`, `out[NAME]` and
     /// `pid_file[NAME]`. Fails on a path that is not UTF-8 (a shell script could not spell it).
     pub fn shell_assignments(&self, processes: &[String]) -> Result<String, NotUtf8Path> {
@@ -219,6 +224,7 @@ impl RunDir {
             ("progress_file", self.progress_file()),
             ("heldout_file", self.heldout_file()),
             ("report_index", self.report_index()),
+            ("soak_json", self.soak_json()),
         ];
         for (key, path) in named {
             out.push_str(&format!("{key}={}\n", shell_quote(&path)?));

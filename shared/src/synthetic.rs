@@ -1,7 +1,7 @@
 //! The synthetic frame source: deterministic frames whose every byte derives from
 //! (collector id, episode id, step), for measuring and crash-testing the pipeline.
 
-use crate::checksum::body_checksum;
+use crate::checksum::frame_checksum;
 use crate::header::{FrameFlags, FrameHeader};
 use crate::layout::{FrameLayout, Modality};
 use crate::rng::mix64;
@@ -166,7 +166,7 @@ impl SyntheticFrames {
             ((seed >> 8) & 0xFF) as f32 * 0.05,
             ((seed >> 16) & 0xFF) as f32 * 0.02,
         ];
-        h.body_checksum = body_checksum(body);
+        h.checksum = frame_checksum(&h, &body);
         *header = h;
     }
 }
@@ -258,10 +258,10 @@ mod tests {
             src.advance();
             src.write(&mut h, body);
             validate_frame(&layout, 4, &h, body).unwrap();
-            let again = h.body_checksum;
+            let again = h.checksum;
             body[5] ^= 1;
             src.write(&mut h, body);
-            assert_eq!(h.body_checksum, again);
+            assert_eq!(h.checksum, again);
             assert!(seen.insert(again), "two frames with the same body");
             let (_, step, len) = src.position();
             if step == 0 {

@@ -1,6 +1,6 @@
 //! Per-frame validation: everything a receiver checks before it trusts a frame.
 
-use crate::checksum::body_checksum;
+use crate::checksum::frame_checksum;
 use crate::header::{FrameFlags, FrameHeader, NUM_GOAL_CLASSES};
 use crate::layout::{FrameLayout, Modality};
 
@@ -55,8 +55,8 @@ pub enum FrameError {
     /// A NaN or infinite value in a float field.
     #[error("non-finite float in {0}")]
     NonFinite(&'static str),
-    /// The body checksum does not match.
-    #[error("body checksum {found:016x} does not match the header's {expected:016x}")]
+    /// The frame checksum (over the header and the body) does not match.
+    #[error("frame checksum {found:016x} does not match the header's {expected:016x}")]
     Checksum {
         /// Checksum of the received body.
         found: u64,
@@ -66,7 +66,7 @@ pub enum FrameError {
 }
 
 /// Checks one frame: magic, layout version and hash, body length, collector id, goal class,
-/// flags, finite floats (header, depth, LiDAR) and the body checksum.
+/// flags, finite floats (header, depth, LiDAR) and the frame checksum (header and body).
 ///
 /// Step continuity needs the previous frame of the same collector and is checked by the replay.
 pub fn validate_frame(
@@ -113,11 +113,11 @@ pub fn validate_frame(
     if !all_finite(&header.floats()) {
         return Err(FrameError::NonFinite("header"));
     }
-    let found = body_checksum(body);
-    if found != header.body_checksum {
+    let found = frame_checksum(header, body);
+    if found != header.checksum {
         return Err(FrameError::Checksum {
             found,
-            expected: header.body_checksum,
+            expected: header.checksum,
         });
     }
     for (modality, name) in [
@@ -159,7 +159,7 @@ mod tests {
         header.flags = FrameFlags::EPISODE_START;
         let mut body = vec![0u8; layout.body_bytes()];
         layout.body_mut(&mut body).depth_mut().unwrap()[3] = 1.5;
-        header.body_checksum = body_checksum(&body);
+        header.checksum = frame_checksum(&header, &body);
         (header, body)
     }
 
@@ -210,7 +210,7 @@ mod tests {
         let mut b = body.clone();
         layout.body_mut(&mut b).lidar_mut().unwrap()[7][1] = f32::INFINITY;
         let mut h = header;
-        h.body_checksum = body_checksum(&b);
+        h.checksum = frame_checksum(&h, &b);
         assert_eq!(
             validate_frame(&layout, 2, &h, &b),
             Err(FrameError::NonFinite("lidar"))

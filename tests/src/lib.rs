@@ -1,5 +1,6 @@
 //! Helpers for sacnav's process-level tests and the benchmark ([`bench`]): locating the built
-//! binaries, supervising child processes, reading the replay's status file.
+//! binaries, supervising child processes, reading their CPU and memory use and the replay's
+//! status file.
 //!
 //! ```no_run
 //! use sacnav_tests::{Proc, bin, wait_for_status};
@@ -13,8 +14,10 @@
 //! ```
 
 pub mod bench;
+mod proc_usage;
 mod procs;
 mod status;
 
+pub use proc_usage::ProcUsage;
 pub use procs::{Proc, bin};
 pub use status::{read_status, wait_for_status};

@@ -99,6 +99,8 @@ fn parse_mode(value: &str) -> Result<ModeArg, String> {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     let a = Args::parse();
     let split = Split::from(a.split);
     let split_name = split.name();

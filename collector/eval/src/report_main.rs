@@ -90,6 +90,8 @@ impl EvalArgs {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     match Cli::parse().command {
         Command::Sample { dir } => {
             let run = RunDir::new(dir);

@@ -85,6 +85,8 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     match Cli::parse().command {
         Command::Home { seed, png, config } => {
             let config = Config::load(config.as_deref())?;

@@ -22,6 +22,9 @@ pub enum NavPolicyError {
     /// The blob is not a record of this network.
     #[error("policy weights: {0}")]
     Record(String),
+    /// The checkpoint is damaged or unreadable.
+    #[error(transparent)]
+    Checkpoint(#[from] sacnav_shared::CheckpointError),
     /// The observation cannot be read.
     #[error(transparent)]
     Input(#[from] NavInputError),
@@ -234,13 +237,14 @@ pub fn resolve_checkpoint(dir: &std::path::Path) -> Option<std::path::PathBuf> {
 }
 
 /// The actor's weights (encoder and head, as [`policy_to_bytes`] gives them) from a learner
-/// checkpoint of a network of `spec`.
+/// checkpoint of a network of `spec`, once its files have matched their checksums.
 pub fn policy_bytes_from_checkpoint(
     spec: &NavNetSpec,
     ckpt: &std::path::Path,
 ) -> Result<Vec<u8>, NavPolicyError> {
     let device = Device::flex();
     let files = CheckpointDir::new(ckpt);
+    files.verify()?;
     let load = |what: std::path::PathBuf, e: burn::store::RecordError| {
         NavPolicyError::Record(format!("{}: {e}", what.display()))
     };

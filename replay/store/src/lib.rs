@@ -25,7 +25,7 @@
 //!     h.episode_id = 7;
 //!     h.step = step;
 //!     h.flags = if step == 0 { FrameFlags::EPISODE_START } else { 0 };
-//!     h.body_checksum = sacnav_shared::body_checksum(&body);
+//!     h.checksum = sacnav_shared::frame_checksum(&h, &body);
 //!     store.push_frame(&mut unroll, &h, &body).unwrap();
 //! }
 //! store.commit(unroll, 0);

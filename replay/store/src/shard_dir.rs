@@ -1,7 +1,9 @@
 //! Where a run's shards live: the run directory's `shards` folder or a `/dev/shm` directory
 //! behind a `shards` symlink, the writer lock, orphan removal.
 
-use std::fs::File;
+use std::fs::{DirBuilder, File, OpenOptions};
+use std::io::Write;
+use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 
 use sacnav_shared::{RunDir, StorageKind};
@@ -23,16 +25,17 @@ pub fn prepare_shard_dir(run_dir: &Path, storage: StorageKind) -> Result<PathBuf
                     configured: "dir".into(),
                 });
             }
-            std::fs::create_dir_all(&link).map_err(io_err(&link))?;
+            private_dir(&link)?;
             Ok(link)
         }
         StorageKind::Shm => {
             let canonical = run_dir.canonicalize().map_err(io_err(run_dir))?;
             let target = RunDir::shm_shards_for(&canonical);
-            std::fs::create_dir_all(&target).map_err(io_err(&target))?;
+            private_dir(&target)?;
             // A back-reference, so `remove_orphans` can tell when the run directory is gone.
             let back = target.join(RUN_DIR_FILE);
-            std::fs::write(&back, canonical.as_os_str().as_encoded_bytes())
+            private_file(&back, true)
+                .and_then(|mut f| f.write_all(canonical.as_os_str().as_encoded_bytes()))
                 .map_err(io_err(&back))?;
             if link.is_symlink() {
                 let current = std::fs::read_link(&link).map_err(io_err(&link))?;
@@ -53,6 +56,26 @@ pub fn prepare_shard_dir(run_dir: &Path, storage: StorageKind) -> Result<PathBuf
             Ok(target)
         }
     }
+}
+
+/// Creates `dir` (and missing parents) readable by its owner only (`0700`).
+fn private_dir(dir: &Path) -> Result<(), StoreOpenError> {
+    DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)
+        .map_err(io_err(dir))
+}
+
+/// Opens `path` for writing, made readable by its owner only (`0600`) if it is created;
+/// `truncate` empties an existing file.
+pub(crate) fn private_file(path: &Path, truncate: bool) -> std::io::Result<File> {
+    OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(truncate)
+        .mode(0o600)
+        .open(path)
 }
 
 /// Removes the `/dev/shm` shard directories whose run directory no longer exists and that no

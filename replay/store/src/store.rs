@@ -383,12 +383,8 @@ impl ShardStore {
 
 fn lock_writer(dir: &Path) -> Result<File, StoreOpenError> {
     let path = dir.join(crate::format::WRITER_LOCK_FILE);
-    let file = File::options()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(|source| StoreOpenError::Io {
+    let file =
+        crate::shard_dir::private_file(&path, false).map_err(|source| StoreOpenError::Io {
             path: path.clone(),
             source,
         })?;

@@ -18,7 +18,7 @@ pub(crate) enum RecordCheck {
         record: Box<UnrollRecord>,
         /// Frames that failed.
         bad_frames: u32,
-        /// XXH3 over the stored frame headers (which carry the body checksums).
+        /// XXH3 over the stored frame headers (which carry the frame checksums).
         digest: u64,
         /// Flags of the last frame.
         last_flags: u16,

@@ -1,6 +1,7 @@
 //! Opening and checking the files of a store: space reservation, mappings, header checks.
 
 use std::fs::{File, OpenOptions};
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::Path;
 
 use memmap2::{Mmap, MmapMut, MmapOptions};
@@ -77,6 +78,7 @@ pub(crate) fn map_rw(path: &Path, bytes: u64, create: bool) -> Result<MmapMut, S
         .write(true)
         .create(create)
         .truncate(false)
+        .mode(0o600)
         .open(path)
         .map_err(io_err(path))?;
     if create {

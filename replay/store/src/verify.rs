@@ -290,7 +290,7 @@ pub struct UnrollSummary {
     pub flags: u32,
     /// Frames failing their checks.
     pub bad_frames: u32,
-    /// XXH3 over the stored frame headers (which carry the body checksums).
+    /// XXH3 over the stored frame headers (which carry the frame checksums).
     pub digest: u64,
 }
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use sacnav_shared::SyntheticFrames;
-use sacnav_shared::{Config, FrameHeader, body_checksum};
+use sacnav_shared::{Config, FrameHeader, frame_checksum};
 use sacnav_store::format::UnrollFlags;
 use sacnav_store::{
     CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir,
@@ -71,8 +71,8 @@ fn assert_crops_intact(batch: &CropBatch, layout: &sacnav_shared::FrameLayout) {
                 )
             );
             assert_eq!(
-                body_checksum(&batch.body_of(layout, b, t)),
-                h.body_checksum,
+                frame_checksum(&h, &batch.body_of(layout, b, t)),
+                h.checksum,
                 "torn frame in crop {info:?}"
             );
         }

@@ -8,7 +8,7 @@ use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, ensure};
-use sacnav_shared::{Config, FrameHeader, FrameLayout, SyntheticSource, body_checksum};
+use sacnav_shared::{Config, FrameHeader, FrameLayout, SyntheticSource, frame_checksum};
 use serde::{Deserialize, Serialize};
 
 use super::report::SocketFigures;
@@ -27,7 +27,7 @@ struct WireFrame {
     reward: f32,
     geodesic: f32,
     pose: [f32; 3],
-    body_checksum: u64,
+    checksum: u64,
     rgb: Vec<u8>,
     depth: Vec<f32>,
     mask: Vec<u8>,
@@ -85,7 +85,7 @@ pub fn socket_baseline(
             reward: h.reward,
             geodesic: h.geodesic,
             pose: h.pose,
-            body_checksum: h.body_checksum,
+            checksum: h.checksum,
             rgb: v.rgb().unwrap_or_default().to_vec(),
             depth: v.depth().unwrap_or_default().to_vec(),
             mask: v.mask().unwrap_or_default().to_vec(),
@@ -132,7 +132,8 @@ pub fn socket_sink(path: &Path, frames: u64) -> anyhow::Result<SinkFigures> {
         input.read_exact(&mut buf)?;
         start.get_or_insert_with(Instant::now);
         let wire: WireFrame = bincode::deserialize(&buf)?;
-        // Check it as the replay checks a frame: rebuild the body, compare its checksum.
+        // Check it as the replay checks a frame: rebuild the header and the body, compare the
+        // checksum.
         let body: &mut [u8] = bytemuck::cast_slice_mut(&mut rebuilt);
         let mut views = layout.body_mut(body);
         if let Some(d) = views.rgb_mut() {
@@ -147,7 +148,18 @@ pub fn socket_sink(path: &Path, frames: u64) -> anyhow::Result<SinkFigures> {
         if let Some(d) = views.lidar_mut() {
             bytemuck::cast_slice_mut::<[f32; 3], f32>(d).copy_from_slice(&wire.lidar);
         }
-        if body_checksum(body) == wire.body_checksum {
+        let mut h = FrameHeader::new(&layout);
+        h.collector_id = wire.collector_id;
+        h.episode_id = wire.episode_id;
+        h.step = wire.step;
+        h.flags = wire.flags;
+        h.goal_class = wire.goal_class;
+        h.action = wire.action;
+        h.prev_action = wire.prev_action;
+        h.reward = wire.reward;
+        h.geodesic = wire.geodesic;
+        h.pose = wire.pose;
+        if frame_checksum(&h, body) == wire.checksum {
             ok += 1;
         }
     }

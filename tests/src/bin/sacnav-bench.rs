@@ -67,6 +67,8 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
+    // Everything the process creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
     let args = Args::parse();
     match args.worker {
         Some(Command::SampleWorker {

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use clap::Parser;
-use sacnav_shared::{Config, FrameHeader, RunIpc, body_checksum};
-use sacnav_shared::{FramePublisher, SyntheticSource};
+use sacnav_shared::{Config, FrameHeader, RunIpc, frame_checksum};
+use sacnav_shared::{FramePublisher, SplitMix64, SyntheticSource};
 
 /// Kinds of corruption, one per frame in turn.
 const KINDS: [&str; 7] = [
@@ -20,7 +20,8 @@ const KINDS: [&str; 7] = [
 ];
 
 /// Sends `--count` invalid frames on collector service `--id`, cycling through every kind of
-/// corruption, and prints `{"sent": N, "by_kind": {...}}`.
+/// corruption (or, with `--mutate`, valid frames each changed by one seeded random mutation),
+/// and prints `{"sent": N, "by_kind": {...}}`.
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-hostile", version, about)]
 struct Args {
@@ -36,6 +37,79 @@ struct Args {
     /// Config file of the run.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Send valid frames each changed by one random mutation (bit flips, overwritten bytes, a
+    /// changed header byte, another frame's header): every one changes at least one byte.
+    #[arg(long)]
+    mutate: bool,
+    /// Seed of the mutations.
+    #[arg(long, default_value_t = 0xBAD)]
+    seed: u64,
+}
+
+/// Kinds of random mutation of a valid frame, one chosen per frame.
+const MUTATIONS: [&str; 4] = [
+    "bit_flips",
+    "overwritten_bytes",
+    "header_byte",
+    "other_header",
+];
+
+/// One seeded mutation of a valid frame: XORs with non-zero values at distinct byte offsets of
+/// header + body, or the header of another frame. Either changes at least one byte.
+enum Mutation {
+    Xor(Vec<(usize, u8)>),
+    OtherHeader(FrameHeader),
+}
+
+impl Mutation {
+    /// Draws mutation `kind` for frames of `frame_len` bytes from `rng`; `other` is another
+    /// valid header.
+    fn draw(kind: &str, rng: &mut SplitMix64, frame_len: usize, other: FrameHeader) -> Self {
+        let len = frame_len as u64;
+        let mut xors: Vec<(usize, u8)> = Vec::new();
+        let xor = |xors: &mut Vec<(usize, u8)>, at: u64, value: u8| {
+            if !xors.iter().any(|&(i, _)| i == at as usize) {
+                xors.push((at as usize, value));
+            }
+        };
+        match kind {
+            "bit_flips" => {
+                for _ in 0..1 + rng.below(8) {
+                    let bit = rng.below(len * 8);
+                    xor(&mut xors, bit / 8, 1 << (bit % 8));
+                }
+            }
+            "overwritten_bytes" => {
+                let run = 1 + rng.below(64);
+                let start = rng.below(len - run);
+                for at in start..start + run {
+                    xor(&mut xors, at, (rng.next_u64() as u8) | 1);
+                }
+            }
+            "header_byte" => {
+                let at = rng.below(FrameHeader::SIZE as u64);
+                xor(&mut xors, at, (rng.next_u64() as u8) | 1);
+            }
+            _ => return Self::OtherHeader(other),
+        }
+        Self::Xor(xors)
+    }
+
+    /// Applies the mutation to a frame.
+    fn apply(&self, header: &mut FrameHeader, body: &mut [u8]) {
+        match self {
+            Self::Xor(xors) => {
+                for &(at, value) in xors {
+                    if at < FrameHeader::SIZE {
+                        bytemuck::bytes_of_mut(header)[at] ^= value;
+                    } else {
+                        body[at - FrameHeader::SIZE] ^= value;
+                    }
+                }
+            }
+            Self::OtherHeader(other) => *header = *other,
+        }
+    }
 }
 
 fn main() -> anyhow::Result<()> {
@@ -46,8 +120,27 @@ fn main() -> anyhow::Result<()> {
     let mut source = SyntheticSource::new(&config.layout, args.id, 1, (5, 50));
     let stop = AtomicBool::new(false);
     let mut by_kind = std::collections::BTreeMap::new();
-    let mut noise = sacnav_shared::SplitMix64::new(0xBAD);
+    let mut noise = SplitMix64::new(0xBAD);
+    let mut rng = SplitMix64::new(args.seed);
+    let mut other = SyntheticSource::new(&config.layout, args.id, 2, (5, 50));
+    let mut other_body = vec![0u8; config.layout.body_bytes()];
     for i in 0..args.count {
+        if args.mutate {
+            let kind = MUTATIONS[rng.below(MUTATIONS.len() as u64) as usize];
+            source.advance();
+            other.advance();
+            let mut other_header = FrameHeader::default();
+            other.write(&mut other_header, &mut other_body);
+            let mutation =
+                Mutation::draw(kind, &mut rng, config.layout.frame_bytes(), other_header);
+            // A re-sent frame is written again the same way: the mutation is drawn once.
+            publisher.publish(&stop, |h: &mut FrameHeader, body: &mut [u8]| {
+                source.write(h, body);
+                mutation.apply(h, body);
+            })?;
+            *by_kind.entry(kind).or_insert(0u64) += 1;
+            continue;
+        }
         let kind = KINDS[(i % KINDS.len() as u64) as usize];
         source.advance();
         let mut garbage = vec![0u8; FrameHeader::SIZE];
@@ -76,7 +169,7 @@ fn main() -> anyhow::Result<()> {
                     } else {
                         h.reward = f32::INFINITY;
                     }
-                    h.body_checksum = body_checksum(body);
+                    h.checksum = frame_checksum(&h, &body);
                 }
             }
         })?;

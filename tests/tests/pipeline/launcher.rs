@@ -1,11 +1,14 @@
-//! The launcher: restarts killed collectors, stops in order, leaves nothing behind.
+//! The launcher: restarts killed collectors and a killed replay, stops a crash loop, stops in
+//! order, leaves nothing behind.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 use sacnav_shared::{RunDir, RunIpc};
-use sacnav_tests::{Proc, bin};
+use sacnav_store::{UnrollSummary, committed_unrolls};
+use sacnav_tests::{Proc, bin, read_status, wait_for_status};
 
 use crate::run::Run;
 
@@ -107,7 +110,8 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
 /// A collector that cannot start (here: no Vulkan driver, as on a machine without Mesa's
 /// software renderer) is not restarted for ever: after 5 quick deaths in a row the launcher
 /// stops the run, shows the collector's error and exits non-zero, and the run, which stored
-/// no frame, leaves nothing behind.
+/// no frame, leaves nothing behind. The replay of such a run once ignored SIGTERM (it slept on
+/// a wake-up that never came); it must stop on it.
 #[test]
 fn launcher_stops_a_crash_looping_collector_and_shows_its_error() {
     let run = Run::new();
@@ -136,5 +140,174 @@ fn launcher_stops_a_crash_looping_collector_and_shows_its_error() {
         "the collector's error is not shown: {log}"
     );
     assert!(log.contains("the run stored no frame"), "{log}");
+    // The replay, whose collectors kept dying, still stops on SIGTERM at once.
+    assert!(!log.contains("ignored SIGTERM"), "{log}");
     assert_nothing_left(&run);
+}
+
+/// The learning loop under the launcher, for the replay-restart test: learned collectors
+/// rendering 16 × 16 views, a learner that starts after 100 stored steps and publishes every
+/// second update, and room for every frame (nothing is evicted, so every committed unroll must
+/// still be there at the end).
+const RESTART_CONFIG: &str = r#"
+[layout]
+width = 16
+height = 16
+[replay]
+capacity_mib = 256
+shard_count = 2
+status_interval_ms = 50
+[collector]
+send_timeout_ms = 500
+[sampler]
+batch = 4
+crop_len = 8
+[learner]
+image_scale = 1
+min_stored_steps = 100
+checkpoint_every = 100
+keep_checkpoints = 2
+metrics_every = 1
+publish_every = 2
+"#;
+
+/// The pid in `name`'s pid file, if it is there.
+fn pid_of(run: &Run, name: &str) -> Option<i32> {
+    std::fs::read_to_string(RunDir::new(run.path()).pid_file(name))
+        .ok()?
+        .trim()
+        .parse()
+        .ok()
+}
+
+/// Update counts of the learner's metrics lines, in file order.
+fn learner_updates(run: &Run) -> Vec<u64> {
+    std::fs::read_to_string(RunDir::new(run.path()).metrics_file())
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok()?["updates"].as_u64())
+        .collect()
+}
+
+/// SIGKILL of the replay in the middle of the learning loop, twice: the launcher restarts it,
+/// it recovers every unroll committed before the kill (unchanged), the collector (never
+/// restarted) re-attaches and its new frames are stored, the learner (never restarted) trains
+/// on, the collector still acts with the learner's weights at the end, and every frame
+/// verifies.
+#[test]
+fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
+    let run = Run::with_config(RESTART_CONFIG);
+    let mut cmd = launch_command(
+        &run,
+        &[
+            "--collectors",
+            "1",
+            "--envs",
+            "2",
+            "--source",
+            "sim",
+            "--learner",
+        ],
+    );
+    let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    while learner_updates(&run).len() < 3 {
+        assert!(Instant::now() < deadline, "the learner never trained");
+        assert!(launcher.is_running(), "the launcher exited");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let learner_pid = pid_of(&run, "learner").expect("learner pid");
+    let collector_pid = pid_of(&run, "collector-0").expect("collector pid");
+    let updates_at_first_kill = learner_updates(&run).last().copied().unwrap_or(0);
+
+    for kill in 1..=2 {
+        let replay = pid_of(&run, "replay").expect("replay pid");
+        wait_for_status(run.path(), Duration::from_secs(60), |s| {
+            s["pid"].as_i64() == Some(i64::from(replay)) && s["frames"].as_u64() > Some(200)
+        })
+        .unwrap_or_else(|| panic!("the replay stored no frames before kill {kill}"));
+        // SAFETY: kill(2) with a pid the launcher wrote for a process it started.
+        unsafe { libc::kill(replay, libc::SIGKILL) };
+        let snapshot = committed_unrolls(run.path()).expect("store readable without a replay");
+        assert!(
+            snapshot.len() > 5,
+            "only {} unrolls before kill {kill}",
+            snapshot.len()
+        );
+
+        let restarted = wait_for_status(run.path(), Duration::from_secs(30), |s| {
+            s["pid"].as_i64() != Some(i64::from(replay))
+                && s["recovered_unrolls"].as_u64() >= Some(snapshot.len() as u64)
+                && s["frames"].as_u64() > Some(100)
+        })
+        .unwrap_or_else(|| panic!("no restarted replay took new frames after kill {kill}"));
+        assert_eq!(restarted["discarded_on_recovery"], 0, "{restarted}");
+        let after: HashMap<u64, UnrollSummary> = committed_unrolls(run.path())
+            .expect("store")
+            .into_iter()
+            .map(|u| (u.seq, u))
+            .collect();
+        for u in &snapshot {
+            assert_eq!(
+                after.get(&u.seq),
+                Some(u),
+                "unroll {} committed before kill {kill} changed or vanished",
+                u.seq
+            );
+        }
+    }
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while learner_updates(&run).last().copied().unwrap_or(0) < updates_at_first_kill + 10 {
+        assert!(Instant::now() < deadline, "the learner stopped training");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert_eq!(
+        pid_of(&run, "learner"),
+        Some(learner_pid),
+        "the learner was restarted"
+    );
+    assert_eq!(
+        pid_of(&run, "collector-0"),
+        Some(collector_pid),
+        "the collector was restarted"
+    );
+
+    let (status, out) = launcher
+        .stop(Duration::from_secs(120))
+        .expect("the launcher stops on SIGTERM");
+    assert!(status.success(), "launch.sh failed: {out}");
+    let log = std::fs::read_to_string(RunDir::new(run.path()).launch_log()).expect("launch log");
+    assert_eq!(log.matches("the replay (pid").count(), 2, "{log}");
+    assert!(!log.contains("ignored SIGTERM"), "{log}");
+    let updates = learner_updates(&run);
+    assert!(
+        updates.windows(2).all(|w| w[0] < w[1]),
+        "the learner's update count went back: {updates:?}"
+    );
+    let collector_log = std::fs::read_to_string(RunDir::new(run.path()).process_log("collector-0"))
+        .expect("collector log");
+    let summary: serde_json::Value = collector_log
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no collector summary: {collector_log}"));
+    let versions: Vec<u64> = summary["policy_versions"]
+        .as_array()
+        .expect("versions")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect();
+    assert!(
+        versions.len() == 2 && versions.iter().all(|&v| v > 0 && v % 2 == 0),
+        "the collector lost the learner's weights: {summary}"
+    );
+
+    let (ok, report) = run.verify();
+    assert!(ok, "{report}");
+    assert_eq!(report["bad_frames"], 0, "{report}");
+    let status = read_status(run.path()).expect("final status");
+    assert_eq!(status["evicted_unrolls"], 0, "{status}");
+    assert_nothing_left(&run);
+    // Logs, pid files, metrics, checkpoints, status files and shards: the owner's alone.
+    crate::permissions::assert_owner_only(run.path());
 }

@@ -201,3 +201,195 @@ fn a_served_policy_drives_rendering_collectors_in_one_batch_and_every_frame_veri
     assert_eq!(report["bad_frames"], 0, "{report}");
     assert_eq!(report["frames"], 750, "every frame committed: {report}");
 }
+
+/// A tmpfs of `bytes` mounted over `dir` while it lives (tests that run as root only).
+struct SmallDisk(std::path::PathBuf);
+
+impl SmallDisk {
+    /// Mounts it, or `None` where this process may not mount (not root, no tmpfs).
+    fn mount(dir: &std::path::Path, bytes: u64) -> Option<Self> {
+        std::fs::create_dir_all(dir).ok()?;
+        let ok = std::process::Command::new("mount")
+            .args([
+                "-t",
+                "tmpfs",
+                "-o",
+                &format!("size={bytes},mode=0700"),
+                "tmpfs",
+            ])
+            .arg(dir)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then(|| Self(dir.to_path_buf()))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount")
+            .arg("-l")
+            .arg(&self.0)
+            .status();
+    }
+}
+
+/// The learner with `args` (then the run's dir and config), its standard error kept in a
+/// file of the run: (exit status, stdout, stderr).
+fn learner_with_stderr(
+    run: &LearnerRun,
+    args: &[&str],
+    name: &str,
+) -> (std::process::ExitStatus, String, String) {
+    let err_path = run.run_dir.join(format!("{name}.stderr"));
+    let err = std::fs::File::create(&err_path).expect("stderr file");
+    let mut cmd = run.command("sacnav-learner", args);
+    cmd.stderr(err);
+    let mut learner = sacnav_tests::Proc::spawn(name, &mut cmd).expect("spawn learner");
+    let (status, out) = learner
+        .wait_timeout(Duration::from_secs(180))
+        .expect("the learner finishes");
+    (
+        status,
+        out,
+        std::fs::read_to_string(&err_path).unwrap_or_default(),
+    )
+}
+
+/// Checkpoints carry the checksum of every file: a changed or truncated file is refused by
+/// `eval --checkpoint` with its name, `--resume` passes over a damaged newest checkpoint to the
+/// one before it, and a disk that fills up while checkpointing leaves the newest complete
+/// checkpoint intact, and the learner says which it is.
+#[test]
+fn damaged_checkpoints_are_refused_and_a_full_disk_leaves_the_newest_intact() {
+    let run = LearnerRun::start(LEARNER_CONFIG);
+    let mut collector = run.spawn(
+        "sacnav-collector",
+        &["--source", "synthetic", "--rate", "400"],
+    );
+    let checkpoints = RunDir::new(&run.run_dir).checkpoints();
+    let (status, out, err) = learner_with_stderr(&run, &["run", "--updates", "6"], "first");
+    assert!(status.success(), "{out}{err}");
+    let kept = complete_checkpoints(&checkpoints);
+    assert_eq!(
+        kept.iter().map(|c| c.0).collect::<Vec<_>>(),
+        [4, 6],
+        "{kept:?}"
+    );
+    let (older, newest) = (kept[0].1.clone(), kept[1].1.clone());
+
+    let eval = |ckpt: &std::path::Path| {
+        std::process::Command::new(sacnav_tests::bin("sacnav-eval"))
+            .args([
+                "--policy",
+                "learned",
+                "--episodes-per-floor",
+                "1",
+                "--config",
+            ])
+            .arg(&run.config_path)
+            .arg("--checkpoint")
+            .arg(ckpt)
+            .output()
+            .expect("eval")
+    };
+    let actor = CheckpointDir::new(&newest).actor();
+    let good = std::fs::read(&actor).expect("actor record");
+    let mut flipped = good.clone();
+    flipped[good.len() / 2] ^= 0x04;
+    std::fs::write(&actor, &flipped).expect("flip a bit");
+    let out = eval(&newest);
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a changed checkpoint was evaluated");
+    assert!(
+        text.contains("damaged checkpoint file") && text.contains("actor.bpk"),
+        "{text}"
+    );
+    let critic = CheckpointDir::new(&older).critic();
+    let whole = std::fs::read(&critic).expect("critic record");
+    std::fs::write(&critic, &whole[..whole.len() / 3]).expect("truncate");
+    let out = eval(&older);
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "a truncated checkpoint was evaluated"
+    );
+    assert!(
+        text.contains("critic.bpk") && text.contains("bytes"),
+        "{text}"
+    );
+
+    // Both damaged: --resume refuses to start afresh over them.
+    let (status, out, err) =
+        learner_with_stderr(&run, &["run", "--resume", "--updates", "8"], "all-damaged");
+    assert!(!status.success(), "{out}");
+    assert!(err.contains("every one of the 2 checkpoints"), "{err}");
+    // The older one mended: --resume passes over the damaged newest to it.
+    std::fs::write(&critic, &whole).expect("mend");
+    let (status, out, err) =
+        learner_with_stderr(&run, &["run", "--resume", "--updates", "8"], "resume");
+    assert!(status.success(), "{out}{err}");
+    assert!(
+        err.contains("not resuming from") && err.contains("actor.bpk"),
+        "{err}"
+    );
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    assert_eq!(
+        summary["resumed_from"].as_str(),
+        older.to_str(),
+        "{summary}"
+    );
+    assert_eq!(summary["updates"], 8, "{summary}");
+
+    // A disk with room for one checkpoint and a half.
+    let (_, sized) = complete_checkpoints(&checkpoints)
+        .pop()
+        .expect("a checkpoint");
+    let size: u64 = std::fs::read_dir(&sized)
+        .expect("checkpoint")
+        .filter_map(|e| e.ok()?.metadata().ok())
+        .map(|m| m.len().div_ceil(4096) * 4096)
+        .sum();
+    let disk_dir = run.run_dir.join("small-disk");
+    let Some(_disk) = SmallDisk::mount(&disk_dir, size * 3 / 2) else {
+        eprintln!("not root: the full-disk half of this test needs to mount a tmpfs");
+        return;
+    };
+    std::fs::remove_dir_all(&checkpoints).expect("old checkpoints");
+    std::os::unix::fs::symlink(&disk_dir, &checkpoints).expect("checkpoints on the small disk");
+    let (status, out, err) = learner_with_stderr(&run, &["run", "--updates", "8"], "full");
+    assert!(
+        !status.success(),
+        "checkpoints of {size} bytes on a disk of {}: {out}",
+        size * 3 / 2
+    );
+    assert!(err.contains("No space left"), "{err}");
+    let first = checkpoints.join(CheckpointDir::name(2));
+    assert!(
+        err.contains(&format!(
+            "the newest complete checkpoint, {}, is intact",
+            first.display()
+        )),
+        "{err}"
+    );
+    assert_eq!(
+        complete_checkpoints(&checkpoints)
+            .iter()
+            .map(|c| c.0)
+            .collect::<Vec<_>>(),
+        [2]
+    );
+    CheckpointDir::new(&first)
+        .verify()
+        .expect("the newest complete checkpoint verifies");
+    let left: Vec<_> = std::fs::read_dir(&disk_dir)
+        .expect("small disk")
+        .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .collect();
+    assert_eq!(
+        left.len(),
+        1,
+        "a half-written checkpoint was left: {left:?}"
+    );
+    collector.stop(Duration::from_secs(10));
+}

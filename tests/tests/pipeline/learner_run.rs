@@ -49,7 +49,7 @@ pub fn complete_checkpoints(root: &Path) -> Vec<(u64, std::path::PathBuf)> {
 pub struct LearnerRun {
     _dir: tempfile::TempDir,
     pub run_dir: std::path::PathBuf,
-    config_path: std::path::PathBuf,
+    pub config_path: std::path::PathBuf,
     replay: Option<Proc>,
 }
 
@@ -71,15 +71,20 @@ impl LearnerRun {
         run
     }
 
-    /// Starts binary `name` with `args`, then the run's directory and config.
-    pub fn spawn(&self, name: &str, args: &[&str]) -> Proc {
+    /// Binary `name` with `args`, then the run's directory and config.
+    pub fn command(&self, name: &str, args: &[&str]) -> Command {
         let mut cmd = Command::new(bin(name));
         cmd.args(args)
             .arg("--dir")
             .arg(&self.run_dir)
             .arg("--config")
             .arg(&self.config_path);
-        Proc::spawn(name, &mut cmd).expect("spawn")
+        cmd
+    }
+
+    /// Starts binary `name` with `args`, then the run's directory and config.
+    pub fn spawn(&self, name: &str, args: &[&str]) -> Proc {
+        Proc::spawn(name, &mut self.command(name, args)).expect("spawn")
     }
 }
 

@@ -3,10 +3,12 @@
 
 mod checking_sampler;
 mod configs;
+mod hostile;
 mod launcher;
 mod learner;
 mod learner_run;
 mod learning;
+mod permissions;
 mod run;
 mod shm;
 mod sigkill;

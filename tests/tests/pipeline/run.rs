@@ -1,5 +1,6 @@
 //! A run directory in a temp dir with the tests' small config, and its processes.
 
+use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::Command;
 
@@ -33,10 +34,18 @@ pub struct Run {
 
 impl Run {
     pub fn new() -> Self {
+        Self::with_config(CONFIG)
+    }
+
+    /// A run whose processes all read config `text`.
+    pub fn with_config(text: &str) -> Self {
         let dir = tempfile::tempdir().expect("temp dir");
         let config_path = dir.path().join("test-config.toml");
-        std::fs::write(&config_path, CONFIG).expect("write config");
-        let config = Config::from_toml(CONFIG, "test").expect("config");
+        std::fs::write(&config_path, text).expect("write config");
+        // The run's own files are owner-only; so is the config the test puts there.
+        std::fs::set_permissions(&config_path, std::fs::Permissions::from_mode(0o600))
+            .expect("chmod config");
+        let config = Config::from_toml(text, "test").expect("config");
         Self {
             dir,
             config_path,

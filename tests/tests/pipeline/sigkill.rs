@@ -1,4 +1,5 @@
-//! SIGKILL of collectors and of the replay while a reader samples: nothing committed is lost or torn.
+//! SIGKILL of collectors and of the replay while a reader samples: nothing committed is lost or
+//! torn, and collectors left without a replay wait for the next one without spinning.
 
 use std::collections::HashMap;
 use std::process::Command;
@@ -8,7 +9,7 @@ use std::time::Duration;
 
 use sacnav_shared::{RunDir, RunIpc, SplitMix64};
 use sacnav_store::committed_unrolls;
-use sacnav_tests::{Proc, bin, read_status, wait_for_status};
+use sacnav_tests::{Proc, ProcUsage, bin, read_status, wait_for_status};
 
 use crate::checking_sampler::checking_sampler;
 use crate::run::Run;
@@ -70,6 +71,27 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
                 snapshot.len()
             );
             assert!(snapshot.iter().all(|u| u.bad_frames == 0));
+            // Without a replay the collectors wait for one (past the 500 ms send timeout they
+            // have cleaned up the dead one): they neither spin nor grow.
+            std::thread::sleep(Duration::from_millis(1500));
+            let waiting: Vec<_> = collectors.iter().map(|c| ProcUsage::of(c.pid())).collect();
+            std::thread::sleep(Duration::from_secs(2));
+            for (c, before) in collectors.iter().zip(waiting) {
+                let (Some(before), Some(after)) = (before, ProcUsage::of(c.pid())) else {
+                    panic!("collector {} exited while the replay was dead", c.pid());
+                };
+                let cpu = after.cpu.saturating_sub(before.cpu);
+                assert!(
+                    cpu < Duration::from_millis(200),
+                    "a collector without a replay used {cpu:?} of CPU in 2 s"
+                );
+                assert!(
+                    after.rss_bytes <= before.rss_bytes + (1 << 20),
+                    "a collector without a replay grew from {} to {} bytes",
+                    before.rss_bytes,
+                    after.rss_bytes
+                );
+            }
             std::fs::remove_file(RunDir::new(run.path()).status_json()).expect("remove old status");
             replay = run.replay();
             let status = wait_for_status(run.path(), Duration::from_secs(20), |_| true)

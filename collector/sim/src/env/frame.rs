@@ -1,7 +1,7 @@
 //! The one writer of a step's frame: the observation written into a loaned frame buffer, with
 //! its header, LiDAR, images (camera on) and checksum.
 
-use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, body_checksum};
+use sacnav_shared::{FrameFlags, FrameHeader, FrameLayout, frame_checksum};
 
 use super::Env;
 use crate::observation::Observation;
@@ -93,7 +93,7 @@ impl Env {
         } else if info.truncated {
             h.flags |= FrameFlags::TRUNCATED;
         }
-        h.body_checksum = body_checksum(body);
+        h.checksum = frame_checksum(&h, &body);
         *header = h;
         true
     }
