@@ -211,10 +211,12 @@ log "$collectors collectors started (source $source, $envs environment(s) each)"
 start=$SECONDS
 status=0
 while (( stop == 0 )); do
-  sleep 1 & wait $! || true
+  # The waits' stderr is dropped: bash's own "PID Killed …" notice of a child killed from
+  # outside would otherwise go to the terminal; the launcher logs each death itself.
+  sleep 1 & wait $! 2>/dev/null || true
   (( stop == 0 )) || break
   if ! alive "$rpid"; then
-    wait "$rpid" && code=0 || code=$?
+    wait "$rpid" 2>/dev/null && code=0 || code=$?
     if died replay "$code"; then crash_loop "the replay" "${log[replay]}"; break; fi
     restarts=$((restarts + 1))
     log "the replay (pid $rpid) died (exit code $code); restarting it: it recovers every committed unroll"
@@ -222,7 +224,7 @@ while (( stop == 0 )); do
   fi
   for ((i = 0; i < collectors; i++)); do
     if ! alive "${cpid[$i]}"; then
-      wait "${cpid[$i]}" && code=0 || code=$?
+      wait "${cpid[$i]}" 2>/dev/null && code=0 || code=$?
       if died "collector-$i" "$code"; then crash_loop "collector $i" "${log[collector-$i]}"; break 2; fi
       restarts=$((restarts + 1))
       log "collector $i (pid ${cpid[$i]}) died (exit code $code); restarting it"
@@ -230,7 +232,7 @@ while (( stop == 0 )); do
     fi
   done
   if (( with_learner )) && ! alive "$lpid"; then
-    wait "$lpid" && code=0 || code=$?
+    wait "$lpid" 2>/dev/null && code=0 || code=$?
     if died learner "$code"; then crash_loop "the learner" "${log[learner]}"; break; fi
     restarts=$((restarts + 1))
     log "the learner (pid $lpid) died (exit code $code); restarting it from its newest checkpoint"

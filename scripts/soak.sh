@@ -8,15 +8,17 @@
 #
 # Collector 0 is never killed (it is the long-lived collector whose memory is watched); the
 # others are the victims. A learner kill waits until the learner has written a checkpoint
-# since it last started, so that each kill is followed by a resume. At the end the run is
-# stopped and checked:
+# since it last started, so that each kill is followed by a resume; the last minute has no
+# kills. At the end the run is stopped and checked:
 #   - `sacnav-replay verify` finds no bad frame and no other problem;
 #   - the learner resumed from a checkpoint after every kill, each resume from at least as
 #     many updates as the one before, and it ended with more updates than it last resumed from;
-#   - the anonymous resident memory (RssAnon) of the replay, the learner and collector 0
-#     grew by less than 10 % between minute 5 (a quarter of the run, if that is sooner) and
-#     the end; their total resident memory (VmRSS, shared mappings of the store included) is
-#     reported too;
+#   - no process leaks: the resident memory (VmRSS) of every replay, learner and collector-0
+#     process grew by less than 10 % between its first sample at or after minute 5 (a quarter
+#     of the run, if that is sooner) and at least a minute of its age, and its last sample
+#     (every 5 s) at least a minute later, and so did its anonymous memory (RssAnon, which
+#     leaves out the store's shared pages), unless by less than 1 MiB; a process killed sooner
+#     is not judged. Their memory at minute 5 and at the end is reported;
 #   - after `sacnav-replay clean` nothing of the run is left in /dev/shm.
 # The figures (kills of each kind, restarts, frames, bad frames, memory at both moments, the
 # checks) go to DIR/soak.json and to standard output; the exit status is 1 if a check failed.
@@ -97,6 +99,7 @@ say() { printf '%s soak: %s\n' "$(date +%H:%M:%S)" "$*" >&2; }
 
 total=$((minutes * 60))
 memory_at=$(( total / 4 < 300 ? total / 4 : 300 ))
+settle=$(( total / 10 < 60 ? total / 10 : 60 ))
 watched=(replay learner collector-0)
 
 # memory NAME: "rss_kib anon_kib" of NAME's current process, or "0 0".
@@ -141,16 +144,56 @@ shm_dir=""
 kills_collector=0 kills_replay=0 kills_learner=0
 next_collector=$every_collector next_replay=$((every_replay / 2)) next_learner=$every_learner
 mem_start=() mem_end=()
+# Per watched process: its pid, when it was first seen, its baseline sample (time, RSS, anon)
+# and its latest sample; judged instances go to `instances` as JSON.
+declare -A inst_pid inst_born inst_base inst_last
+instances=() leaked=0
+# judge NAME: records NAME's current process if it was sampled over at least a minute.
+judge() {
+  local name=$1 bt br ba lt lr la
+  [[ -n ${inst_base[$name]:-} && -n ${inst_last[$name]:-} ]] || return 0
+  read -r bt br ba <<<"${inst_base[$name]}"
+  read -r lt lr la <<<"${inst_last[$name]}"
+  (( lt - bt >= 60 )) || return 0
+  instances+=("{\"process\":\"$name\",\"pid\":${inst_pid[$name]},\"from_s\":$bt,\"to_s\":$lt,\"rss_kib\":[$br,$lr],\"anon_kib\":[$ba,$la]}")
+  # Resident memory must grow less than 10 %; anonymous memory too, unless by under 1 MiB
+  # (allocator noise in the replay's heap of a few MiB).
+  if (( br == 0 || lr * 10 >= br * 11 )) || (( la * 10 >= ba * 11 && la - ba >= 1024 )); then
+    leaked=1
+    say "$name (pid ${inst_pid[$name]}) grew from $br to $lr KiB resident ($ba to $la KiB anonymous) between ${bt}s and ${lt}s"
+  fi
+}
+# sample NAME T: takes NAME's memory at soak time T into its process's record.
+sample() {
+  local name=$1 t=$2 pid r a
+  pid=$(cat "${pid_file[$name]}" 2>/dev/null) || return 0
+  if [[ $pid != "${inst_pid[$name]:-}" ]]; then
+    judge "$name"
+    inst_pid[$name]=$pid inst_born[$name]=$t inst_base[$name]="" inst_last[$name]=""
+  fi
+  read -r r a <<<"$(memory "$name")"
+  (( a > 0 )) || return 0
+  if [[ -z ${inst_base[$name]} ]] && (( t >= memory_at && t - inst_born[$name] >= 60 )); then
+    inst_base[$name]="$t $r $a"
+  fi
+  [[ -n ${inst_base[$name]} ]] && inst_last[$name]="$t $r $a"
+  return 0
+}
 start=$SECONDS
 failed_early=""
 while (( SECONDS - start < total )); do
   sleep 1
   t=$((SECONDS - start))
+  (( t < total )) || break
   if ! kill -0 "$launcher" 2>/dev/null; then
     failed_early="the launcher exited after ${t}s"
     break
   fi
   [[ -z $shm_dir && -L $shards ]] && shm_dir=$(readlink -f "$shards")
+  # The last minute (a tenth of a short soak) has no kills: the run settles, the learner
+  # resumes after its last kill, and what is checked at the end is a running pipeline.
+  never=$((2 * total + 1))
+  (( t < total - settle )) || next_collector=$never next_replay=$never next_learner=$never
   if (( t >= next_collector )); then
     victim=$((1 + RANDOM % (collectors - 1)))
     kill_one "collector-$victim" && kills_collector=$((kills_collector + 1))
@@ -165,6 +208,9 @@ while (( SECONDS - start < total )); do
     kill_one learner && { kills_learner=$((kills_learner + 1)); say "killed the learner (${t}s, newest checkpoint at $(newest_checkpoint) updates)"; }
     next_learner=$((t + every_learner))
   fi
+  if (( t % 5 == 0 )); then
+    for name in "${watched[@]}"; do sample "$name" "$t"; done
+  fi
   if (( ${#mem_start[@]} == 0 && t >= memory_at )); then
     for name in "${watched[@]}"; do mem_start+=("$(memory "$name")"); done
     say "memory at ${t}s taken (RSS, RssAnon KiB): ${mem_start[*]}"
@@ -173,7 +219,11 @@ while (( SECONDS - start < total )); do
     say "${t}s: kills collector $kills_collector replay $kills_replay learner $kills_learner | $(tail -n 1 "${out[launcher]}" 2>/dev/null)"
   fi
 done
-for name in "${watched[@]}"; do mem_end+=("$(memory "$name")"); done
+for name in "${watched[@]}"; do
+  mem_end+=("$(memory "$name")")
+  sample "$name" "$((SECONDS - start))"
+  judge "$name"
+done
 (( ${#mem_start[@]} )) || mem_start=("${mem_end[@]}")
 
 say "stopping"
@@ -204,14 +254,15 @@ s=0
 for ((i = 1; i < ${#resumes[@]}; i++)); do (( resumes[i] >= resumes[i - 1] )) || s=1; done
 (( ${#resumes[@]} >= kills_learner && ${final_updates:-0} > last_resume )) || s=1
 check learner_resumed_and_grew $s
-memory_json=() grew=0
+memory_json=()
 for i in "${!watched[@]}"; do
   read -r r0 a0 <<<"${mem_start[$i]}"
   read -r r1 a1 <<<"${mem_end[$i]}"
   memory_json+=("\"${watched[$i]}\":{\"rss_kib\":[$r0,$r1],\"anon_kib\":[$a0,$a1]}")
-  (( a0 > 0 && a1 > 0 && a1 * 10 < a0 * 11 )) || grew=1
 done
-check memory_grew_under_10_percent $grew
+# At least collector 0, which lives throughout, must have been judged.
+(( ${#instances[@]} > 0 )) || leaked=1
+check no_process_grew_10_percent $leaked
 "$bin/sacnav-replay" clean --dir "$dir" || true
 left=$("$bin/sacnav-replay" leftovers --dir "$dir" | wc -l || true)
 [[ $left == 0 && ( -z $shm_dir || ! -e $shm_dir ) ]] && s=0 || s=1; check nothing_left_in_dev_shm $s
@@ -222,6 +273,7 @@ json+="\"restarts\":${restarts:-0},\"replay_restarts\":$replay_restarts,"
 json+="\"learner_resumes\":[$(join "${resumes[@]}")],\"learner_updates\":${final_updates:-0},"
 json+="\"frames\":${frames:-0},\"bad_frames\":${bad_frames:-null},"
 json+="\"memory_from_s\":$memory_at,\"memory\":{$(join "${memory_json[@]}")},"
+json+="\"processes_judged\":[$(join "${instances[@]}")],"
 json+="\"checks\":{$(join "${checks[@]}")},\"passed\":$([[ ${#failures[@]} == 0 ]] && echo true || echo false)}"
 echo "$json" | tee "$soak_json"
 if (( ${#failures[@]} )); then

@@ -111,6 +111,8 @@ pub struct CollectSummary {
     pub frames_per_s: f64,
     /// The weights version each environment acts with (learned policies only).
     pub policy_versions: Vec<u64>,
+    /// Weight blobs refused (learned policies only): failing their checks or not decoding.
+    pub weights_refused: u64,
     /// Bytes per frame.
     pub frame_bytes: usize,
 }
@@ -235,6 +237,10 @@ pub fn collect(
         policy_versions: match &stepper {
             Stepper::Sim(batch) => batch.policy_versions(),
             Stepper::Synthetic(_) => Vec::new(),
+        },
+        weights_refused: match &stepper {
+            Stepper::Sim(batch) => batch.weights_refused(),
+            Stepper::Synthetic(_) => 0,
         },
         frame_bytes: config.layout.frame_bytes(),
     })

@@ -22,6 +22,8 @@ pub struct LearnedLanes {
     /// Whether `bodies` hold the observations the lanes' last actions were chosen on, i.e.
     /// the images of the frames those steps publish.
     pub(crate) fresh: bool,
+    /// Blobs that passed their checksum but did not decode as this network's weights.
+    undecodable: u64,
 }
 
 impl std::fmt::Debug for LearnedLanes {
@@ -59,6 +61,7 @@ impl LearnedLanes {
             headers: vec![bytemuck::Zeroable::zeroed(); lanes],
             bodies: vec![vec![0; words]; lanes],
             fresh: false,
+            undecodable: 0,
         })
     }
 
@@ -77,6 +80,8 @@ impl LearnedLanes {
             )?),
         };
         if let Err(e) = policy.policy_mut().load(&bytes, version) {
+            // The weights acting so far stay.
+            self.undecodable += 1;
             eprintln!("collector {collector_id}: refusing policy weights version {version}: {e}");
         }
         if policy.policy().version() == 0 {
@@ -95,6 +100,12 @@ impl LearnedLanes {
         if let Some(p) = self.policy.as_mut() {
             p.policy_mut().reset_lane(lane);
         }
+    }
+
+    /// Weight blobs refused so far: failing their checks (network, length, checksum) or not
+    /// decoding as the network's weights.
+    pub fn refused(&self) -> u64 {
+        self.weights.refused() + self.undecodable
     }
 
     /// The version of the weights acting now (0: none yet).

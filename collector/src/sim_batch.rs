@@ -100,6 +100,11 @@ impl SimBatch {
         vec![version; self.lanes.len()]
     }
 
+    /// Weight blobs the learned policy refused (0 without one).
+    pub fn weights_refused(&self) -> u64 {
+        self.learned.as_ref().map_or(0, |l| l.refused())
+    }
+
     /// Number of lanes.
     pub fn len(&self) -> usize {
         self.lanes.len()

@@ -423,7 +423,7 @@ mod tests {
             .collect();
         assert_eq!(
             left,
-            [older.clone()],
+            std::slice::from_ref(&older),
             "the half-written checkpoint was not removed"
         );
         CheckpointDir::new(&older).verify().unwrap();

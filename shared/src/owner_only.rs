@@ -7,10 +7,9 @@
 ///
 /// iceoryx2 sets its own modes: its files (shared memory, sockets, node records) are `0600`;
 /// the folders it shares between all the runs on a host are its own.
-pub fn owner_only() -> u32 {
+pub fn owner_only() -> libc::mode_t {
     // SAFETY: umask(2) only swaps the calling process's creation mask and cannot fail.
-    let previous = unsafe { libc::umask(0o077) };
-    u32::from(previous)
+    unsafe { libc::umask(0o077) }
 }
 
 #[cfg(test)]

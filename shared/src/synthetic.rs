@@ -166,7 +166,7 @@ impl SyntheticFrames {
             ((seed >> 8) & 0xFF) as f32 * 0.05,
             ((seed >> 16) & 0xFF) as f32 * 0.02,
         ];
-        h.checksum = frame_checksum(&h, &body);
+        h.checksum = frame_checksum(&h, body);
         *header = h;
     }
 }

@@ -1,11 +1,12 @@
 //! `sacnav-hostile`: a publisher that sends deliberately invalid frames on a collector
-//! service, to check that the replay counts and drops every one of them.
+//! service, to check that the replay counts and drops every one of them, or (`--weights`) bad
+//! policy-weight blobs, to check that collectors refuse them and act on.
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use clap::Parser;
-use sacnav_shared::{Config, FrameHeader, RunIpc, frame_checksum};
+use sacnav_shared::{Config, FrameHeader, RunIpc, WeightsHeader, frame_checksum};
 use sacnav_shared::{FramePublisher, SplitMix64, SyntheticSource};
 
 /// Kinds of corruption, one per frame in turn.
@@ -44,6 +45,81 @@ struct Args {
     /// Seed of the mutations.
     #[arg(long, default_value_t = 0xBAD)]
     seed: u64,
+    /// Instead of frames, send `--count` bad policy-weight blobs to the run's collectors, one
+    /// every 100 ms, once the run's own weights have been seen (their network hash is reused):
+    /// in turn a changed copy of the real blob under its old checksum, a truncated copy sealed
+    /// anew, and random bytes sealed anew.
+    #[arg(long)]
+    weights: bool,
+}
+
+/// Kinds of bad weight blobs, one per blob in turn.
+const BAD_WEIGHTS: [&str; 3] = ["changed", "truncated_sealed", "random_sealed"];
+
+/// Sends `count` bad weight blobs on run `run`'s weights service (see `--weights`).
+fn attack_weights(
+    run: &RunIpc,
+    count: u64,
+    seed: u64,
+) -> anyhow::Result<std::collections::BTreeMap<&'static str, u64>> {
+    use iceoryx2::port::update_connections::UpdateConnections;
+    use iceoryx2::prelude::AllocationStrategy;
+    let node = run.node("hostile-weights")?;
+    let service = RunIpc::weights_service(&node)?;
+    let subscriber = service.subscriber_builder().buffer_size(1).create()?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let (real, blob) = loop {
+        if let Some(sample) = subscriber.receive()? {
+            break (*sample.user_header(), sample.payload().to_vec());
+        }
+        anyhow::ensure!(
+            std::time::Instant::now() < deadline,
+            "no weights were published within 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    anyhow::ensure!(
+        blob.len() > 1,
+        "the run's weights blob is too short to spoil"
+    );
+    let publisher = service
+        .publisher_builder()
+        .initial_max_slice_len(blob.len())
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .max_loaned_samples(1)
+        .create()?;
+    let mut rng = SplitMix64::new(seed);
+    let mut by_kind = std::collections::BTreeMap::new();
+    for i in 0..count {
+        let kind = BAD_WEIGHTS[(i % BAD_WEIGHTS.len() as u64) as usize];
+        let version = real.version + 1 + i;
+        let (header, payload) = match kind {
+            "changed" => {
+                let mut changed = blob.clone();
+                let at = rng.below(changed.len() as u64) as usize;
+                changed[at] ^= (rng.next_u64() as u8) | 1;
+                (
+                    WeightsHeader::new(version, &blob, real.config_hash),
+                    changed,
+                )
+            }
+            "truncated_sealed" => {
+                let cut = blob[..1 + rng.below(blob.len() as u64 - 1) as usize].to_vec();
+                (WeightsHeader::new(version, &cut, real.config_hash), cut)
+            }
+            _ => {
+                let junk: Vec<u8> = (0..blob.len()).map(|_| rng.next_u64() as u8).collect();
+                (WeightsHeader::new(version, &junk, real.config_hash), junk)
+            }
+        };
+        let _ = publisher.update_connections();
+        let mut sample = publisher.loan_slice_uninit(payload.len())?;
+        *sample.user_header_mut() = header;
+        sample.write_from_slice(&payload).send()?;
+        *by_kind.entry(kind).or_insert(0u64) += 1;
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    Ok(by_kind)
 }
 
 /// Kinds of random mutation of a valid frame, one chosen per frame.
@@ -116,6 +192,14 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let config = Config::load(args.config.as_deref())?;
     let run = RunIpc::for_dir(&args.dir)?;
+    if args.weights {
+        let by_kind = attack_weights(&run, args.count, args.seed)?;
+        println!(
+            "{}",
+            serde_json::json!({ "sent": args.count, "by_kind": by_kind })
+        );
+        return Ok(());
+    }
     let mut publisher = FramePublisher::connect(&run, &config, args.id)?;
     let mut source = SyntheticSource::new(&config.layout, args.id, 1, (5, 50));
     let stop = AtomicBool::new(false);
@@ -169,7 +253,7 @@ fn main() -> anyhow::Result<()> {
                     } else {
                         h.reward = f32::INFINITY;
                     }
-                    h.checksum = frame_checksum(&h, &body);
+                    h.checksum = frame_checksum(h, body);
                 }
             }
         })?;

@@ -1,16 +1,15 @@
 //! The launcher: restarts killed collectors and a killed replay, stops a crash loop, stops in
 //! order, leaves nothing behind.
 
-use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 use sacnav_shared::{RunDir, RunIpc};
-use sacnav_store::{UnrollSummary, committed_unrolls};
+use sacnav_store::committed_unrolls;
 use sacnav_tests::{Proc, bin, read_status, wait_for_status};
 
-use crate::run::Run;
+use crate::run::{Run, assert_still_stored};
 
 /// `scripts/launch.sh` with `args`, then the run's directory and config, on the built binaries.
 fn launch_command(run: &Run, args: &[&str]) -> Command {
@@ -222,15 +221,17 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
 
     for kill in 1..=2 {
         let replay = pid_of(&run, "replay").expect("replay pid");
-        wait_for_status(run.path(), Duration::from_secs(60), |s| {
-            s["pid"].as_i64() == Some(i64::from(replay)) && s["frames"].as_u64() > Some(200)
+        // Unrolls are committed at episode ends and every 100 steps: wait for a few of this
+        // replay's own.
+        wait_for_status(run.path(), Duration::from_secs(90), |s| {
+            s["pid"].as_i64() == Some(i64::from(replay)) && s["unrolls"].as_u64() >= Some(6)
         })
-        .unwrap_or_else(|| panic!("the replay stored no frames before kill {kill}"));
+        .unwrap_or_else(|| panic!("the replay committed too few unrolls before kill {kill}"));
         // SAFETY: kill(2) with a pid the launcher wrote for a process it started.
         unsafe { libc::kill(replay, libc::SIGKILL) };
         let snapshot = committed_unrolls(run.path()).expect("store readable without a replay");
         assert!(
-            snapshot.len() > 5,
+            snapshot.len() >= 6,
             "only {} unrolls before kill {kill}",
             snapshot.len()
         );
@@ -242,19 +243,7 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
         })
         .unwrap_or_else(|| panic!("no restarted replay took new frames after kill {kill}"));
         assert_eq!(restarted["discarded_on_recovery"], 0, "{restarted}");
-        let after: HashMap<u64, UnrollSummary> = committed_unrolls(run.path())
-            .expect("store")
-            .into_iter()
-            .map(|u| (u.seq, u))
-            .collect();
-        for u in &snapshot {
-            assert_eq!(
-                after.get(&u.seq),
-                Some(u),
-                "unroll {} committed before kill {kill} changed or vanished",
-                u.seq
-            );
-        }
+        assert_still_stored(run.path(), &snapshot, &format!("before kill {kill}"));
     }
     let deadline = Instant::now() + Duration::from_secs(60);
     while learner_updates(&run).last().copied().unwrap_or(0) < updates_at_first_kill + 10 {
@@ -291,12 +280,7 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
         .rev()
         .find_map(|l| serde_json::from_str(l).ok())
         .unwrap_or_else(|| panic!("no collector summary: {collector_log}"));
-    let versions: Vec<u64> = summary["policy_versions"]
-        .as_array()
-        .expect("versions")
-        .iter()
-        .filter_map(serde_json::Value::as_u64)
-        .collect();
+    let versions = crate::learner_run::policy_versions(&summary);
     assert!(
         versions.len() == 2 && versions.iter().all(|&v| v > 0 && v % 2 == 0),
         "the collector lost the learner's weights: {summary}"

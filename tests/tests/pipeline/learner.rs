@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use sacnav_shared::{CheckpointDir, RunDir, SplitMix64};
 
-use crate::learner_run::{LEARNER_CONFIG, LearnerRun, complete_checkpoints};
+use crate::learner_run::{LEARNER_CONFIG, LearnerRun, complete_checkpoints, policy_versions};
 
 #[test]
 fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
@@ -124,17 +124,19 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
             "1500",
         ],
     );
+    // About 2 s on an idle machine, 23 s with six copies of this test at once; a collector
+    // once stalled here while the replay slept on a wake-up with no timeout (since fixed).
     let (status, out) = collector
         .wait_timeout(Duration::from_secs(240))
-        .expect("collector finishes");
+        .unwrap_or_else(|| {
+            panic!(
+                "the learned collector did not finish in 240 s; the replay's status: {:?}",
+                sacnav_tests::read_status(&run.run_dir)
+            )
+        });
     assert!(status.success(), "{out}");
     let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
-    let versions: Vec<u64> = summary["policy_versions"]
-        .as_array()
-        .expect("versions")
-        .iter()
-        .filter_map(serde_json::Value::as_u64)
-        .collect();
+    let versions = policy_versions(&summary);
     assert_eq!(versions.len(), 2, "{summary}");
     assert!(
         versions.iter().all(|&v| v > 0 && v % 2 == 0),
@@ -392,4 +394,63 @@ fn damaged_checkpoints_are_refused_and_a_full_disk_leaves_the_newest_intact() {
         "a half-written checkpoint was left: {left:?}"
     );
     collector.stop(Duration::from_secs(10));
+}
+
+/// Bad policy-weight blobs sent to a learned collector (a changed copy under its old checksum,
+/// truncated copies and random bytes sealed anew, all for the collector's network) are refused
+/// and counted, and the collector acts on with the weights it had.
+#[test]
+fn a_collector_refuses_bad_weight_blobs_and_acts_on_with_the_weights_it_had() {
+    let run = LearnerRun::start(LEARNER_CONFIG);
+    let mut server = run.spawn("sacnav-learner", &["publish"]);
+    let mut collector = run.spawn(
+        "sacnav-collector",
+        &[
+            "--source",
+            "sim",
+            "--policy",
+            "learned",
+            "--no-camera",
+            "--envs",
+            "2",
+            "--seconds",
+            "12",
+        ],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    let bad = 30;
+    let mut cmd = std::process::Command::new(sacnav_tests::bin("sacnav-hostile"));
+    cmd.arg("--dir")
+        .arg(&run.run_dir)
+        .arg("--config")
+        .arg(&run.config_path)
+        .args(["--weights", "--seed", "3", "--count", &bad.to_string()]);
+    let mut hostile = sacnav_tests::Proc::spawn("hostile", &mut cmd).expect("spawn hostile");
+    let (status, out) = hostile
+        .wait_timeout(Duration::from_secs(90))
+        .expect("hostile finishes");
+    assert!(status.success(), "{out}");
+    let sent: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
+    for kind in ["changed", "truncated_sealed", "random_sealed"] {
+        assert_eq!(sent["by_kind"][kind], bad / 3, "{sent}");
+    }
+    let (status, out) = collector
+        .wait_timeout(Duration::from_secs(120))
+        .expect("collector finishes");
+    assert!(status.success(), "{out}");
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    assert_eq!(
+        summary["policy_versions"],
+        serde_json::json!([1, 1]),
+        "a bad blob was taken for weights: {summary}"
+    );
+    // Every blob the collector saw was refused (it looks for new weights at every step, far
+    // more often than one every 100 ms).
+    assert!(
+        summary["weights_refused"].as_u64() >= Some(bad * 9 / 10),
+        "{summary}"
+    );
+    assert!(summary["frames"].as_u64() > Some(500), "{summary}");
+    let (status, _) = server.stop(Duration::from_secs(20)).expect("server stops");
+    assert!(status.success());
 }

@@ -27,6 +27,16 @@ keep_checkpoints = 2
 metrics_every = 1
 "#;
 
+/// The `policy_versions` of a collector's summary.
+pub fn policy_versions(summary: &serde_json::Value) -> Vec<u64> {
+    summary["policy_versions"]
+        .as_array()
+        .expect("policy_versions")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect()
+}
+
 /// Complete checkpoints (with their marker) under `root`, by update count.
 pub fn complete_checkpoints(root: &Path) -> Vec<(u64, std::path::PathBuf)> {
     let mut found: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(root)

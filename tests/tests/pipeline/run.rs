@@ -1,10 +1,12 @@
 //! A run directory in a temp dir with the tests' small config, and its processes.
 
+use std::collections::HashMap;
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::Command;
 
 use sacnav_shared::Config;
+use sacnav_store::{UnrollSummary, committed_unrolls};
 use sacnav_tests::{Proc, bin, read_status};
 
 /// A small layout keeps the test's memory and CPU modest; capacity is large enough that
@@ -91,6 +93,24 @@ impl Run {
         read_status(self.path())
             .and_then(|s| s["frames"].as_u64())
             .unwrap_or(0)
+    }
+}
+
+/// Asserts that every unroll of `before` is still committed in the store of `run_dir`,
+/// unchanged (`when`: the moment `before` was taken, for the message).
+pub fn assert_still_stored(run_dir: &Path, before: &[UnrollSummary], when: &str) {
+    let after: HashMap<u64, UnrollSummary> = committed_unrolls(run_dir)
+        .expect("store")
+        .into_iter()
+        .map(|u| (u.seq, u))
+        .collect();
+    for u in before {
+        assert_eq!(
+            after.get(&u.seq),
+            Some(u),
+            "unroll {} committed {when} changed or vanished",
+            u.seq
+        );
     }
 }
 

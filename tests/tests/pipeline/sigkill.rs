@@ -12,7 +12,7 @@ use sacnav_store::committed_unrolls;
 use sacnav_tests::{Proc, ProcUsage, bin, read_status, wait_for_status};
 
 use crate::checking_sampler::checking_sampler;
-use crate::run::Run;
+use crate::run::{Run, assert_still_stored};
 
 #[test]
 fn pipeline_survives_sigkill_of_collectors_and_replay() {
@@ -110,18 +110,7 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
                 s["frames"].as_u64() > Some(300)
             })
             .expect("collectors reconnect to the restarted replay");
-            let after: HashMap<u64, _> = committed_unrolls(run.path())
-                .expect("store")
-                .into_iter()
-                .map(|u| (u.seq, u))
-                .collect();
-            for u in &snapshot {
-                assert_eq!(
-                    after.get(&u.seq),
-                    Some(u),
-                    "unroll committed before the replay kill changed or vanished"
-                );
-            }
+            assert_still_stored(run.path(), &snapshot, "before the replay kill");
             snapshot_checked = true;
             before_replay_kill = snapshot;
         }

@@ -93,7 +93,7 @@ impl Env {
         } else if info.truncated {
             h.flags |= FrameFlags::TRUNCATED;
         }
-        h.checksum = frame_checksum(&h, &body);
+        h.checksum = frame_checksum(&h, body);
         *header = h;
         true
     }
