@@ -6,6 +6,22 @@ use sacnav_shared::{CheckpointDir, RunDir, SplitMix64};
 
 use crate::learner_run::{LEARNER_CONFIG, LearnerRun, complete_checkpoints, policy_versions};
 
+/// A sim collector of two environments, no camera, acting with the weights the run publishes,
+/// until `limit` (`["--frames", N]` or `["--seconds", S]`).
+fn learned_collector(run: &LearnerRun, limit: [&str; 2]) -> sacnav_tests::Proc {
+    let mut args = vec![
+        "--source",
+        "sim",
+        "--policy",
+        "learned",
+        "--no-camera",
+        "--envs",
+        "2",
+    ];
+    args.extend(limit);
+    run.spawn("sacnav-collector", &args)
+}
+
 #[test]
 fn a_learner_killed_mid_run_resumes_from_its_newest_complete_checkpoint() {
     let run = LearnerRun::start(LEARNER_CONFIG);
@@ -110,20 +126,7 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
     }
     // Two environments acting with the learned policy: random until the first weights come,
     // then the newest weights at every episode start.
-    let mut collector = run.spawn(
-        "sacnav-collector",
-        &[
-            "--source",
-            "sim",
-            "--policy",
-            "learned",
-            "--no-camera",
-            "--envs",
-            "2",
-            "--frames",
-            "1500",
-        ],
-    );
+    let mut collector = learned_collector(&run, ["--frames", "1500"]);
     // About 2 s on an idle machine, 23 s with six copies of this test at once; a collector
     // once stalled here while the replay slept on a wake-up with no timeout (since fixed).
     let (status, out) = collector
@@ -403,20 +406,7 @@ fn damaged_checkpoints_are_refused_and_a_full_disk_leaves_the_newest_intact() {
 fn a_collector_refuses_bad_weight_blobs_and_acts_on_with_the_weights_it_had() {
     let run = LearnerRun::start(LEARNER_CONFIG);
     let mut server = run.spawn("sacnav-learner", &["publish"]);
-    let mut collector = run.spawn(
-        "sacnav-collector",
-        &[
-            "--source",
-            "sim",
-            "--policy",
-            "learned",
-            "--no-camera",
-            "--envs",
-            "2",
-            "--seconds",
-            "12",
-        ],
-    );
+    let mut collector = learned_collector(&run, ["--seconds", "12"]);
     std::thread::sleep(Duration::from_secs(3));
     let bad = 30;
     let mut cmd = std::process::Command::new(sacnav_tests::bin("sacnav-hostile"));
