@@ -2,13 +2,12 @@
 //! the replay's service of a collector: every one is counted as invalid with its reason, none
 //! is stored, and the replay goes on storing a good collector's frames.
 
-use std::process::Command;
 use std::time::Duration;
 
 use sacnav_store::committed_unrolls;
-use sacnav_tests::{Proc, bin, read_status, wait_for_status};
+use sacnav_tests::{read_status, wait_for_status};
 
-use crate::run::Run;
+use crate::run::{Run, run_hostile};
 
 /// Mutated frames sent.
 const MUTATED: u64 = 3000;
@@ -19,19 +18,20 @@ fn thousands_of_mutated_frames_are_each_refused_with_a_reason_and_none_is_stored
     let mut replay = run.replay();
     wait_for_status(run.path(), Duration::from_secs(20), |_| true).expect("replay status");
     let mut good = run.collector(0, 1000);
-    let mut cmd = Command::new(bin("sacnav-hostile"));
-    cmd.arg("--dir")
-        .arg(run.path())
-        .arg("--config")
-        .arg(&run.config_path)
-        .args(["--id", "5", "--mutate", "--seed", "7", "--count"])
-        .arg(MUTATED.to_string());
-    let mut hostile = Proc::spawn("hostile", &mut cmd).expect("spawn hostile");
-    let (status, out) = hostile
-        .wait_timeout(Duration::from_secs(120))
-        .expect("hostile finishes");
-    assert!(status.success(), "hostile failed: {out}");
-    let sent: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
+    let sent = run_hostile(
+        run.path(),
+        &run.config_path,
+        &[
+            "--id",
+            "5",
+            "--mutate",
+            "--seed",
+            "7",
+            "--count",
+            &MUTATED.to_string(),
+        ],
+        Duration::from_secs(120),
+    );
     assert_eq!(sent["sent"], MUTATED, "{sent}");
     for kind in [
         "bit_flips",

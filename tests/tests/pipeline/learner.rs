@@ -409,18 +409,12 @@ fn a_collector_refuses_bad_weight_blobs_and_acts_on_with_the_weights_it_had() {
     let mut collector = learned_collector(&run, ["--seconds", "12"]);
     std::thread::sleep(Duration::from_secs(3));
     let bad = 30;
-    let mut cmd = std::process::Command::new(sacnav_tests::bin("sacnav-hostile"));
-    cmd.arg("--dir")
-        .arg(&run.run_dir)
-        .arg("--config")
-        .arg(&run.config_path)
-        .args(["--weights", "--seed", "3", "--count", &bad.to_string()]);
-    let mut hostile = sacnav_tests::Proc::spawn("hostile", &mut cmd).expect("spawn hostile");
-    let (status, out) = hostile
-        .wait_timeout(Duration::from_secs(90))
-        .expect("hostile finishes");
-    assert!(status.success(), "{out}");
-    let sent: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
+    let sent = crate::run::run_hostile(
+        &run.run_dir,
+        &run.config_path,
+        &["--weights", "--seed", "3", "--count", &bad.to_string()],
+        Duration::from_secs(90),
+    );
     for kind in ["changed", "truncated_sealed", "random_sealed"] {
         assert_eq!(sent["by_kind"][kind], bad / 3, "{sent}");
     }

@@ -96,6 +96,26 @@ impl Run {
     }
 }
 
+/// Runs `sacnav-hostile --dir RUN_DIR --config CONFIG ARGS` to the end (within `timeout`),
+/// asserts that it succeeded and returns its JSON report.
+pub fn run_hostile(
+    run_dir: &Path,
+    config: &Path,
+    args: &[&str],
+    timeout: std::time::Duration,
+) -> serde_json::Value {
+    let mut cmd = Command::new(bin("sacnav-hostile"));
+    cmd.arg("--dir")
+        .arg(run_dir)
+        .arg("--config")
+        .arg(config)
+        .args(args);
+    let mut hostile = Proc::spawn("hostile", &mut cmd).expect("spawn hostile");
+    let (status, out) = hostile.wait_timeout(timeout).expect("hostile finishes");
+    assert!(status.success(), "hostile failed: {out}");
+    serde_json::from_str(out.trim()).expect("hostile report")
+}
+
 /// Asserts that every unroll of `before` is still committed in the store of `run_dir`,
 /// unchanged (`when`: the moment `before` was taken, for the message).
 pub fn assert_still_stored(run_dir: &Path, before: &[UnrollSummary], when: &str) {

@@ -12,7 +12,7 @@ use sacnav_store::committed_unrolls;
 use sacnav_tests::{Proc, ProcUsage, bin, read_status, wait_for_status};
 
 use crate::checking_sampler::checking_sampler;
-use crate::run::{Run, assert_still_stored};
+use crate::run::{Run, assert_still_stored, run_hostile};
 
 #[test]
 fn pipeline_survives_sigkill_of_collectors_and_replay() {
@@ -125,19 +125,12 @@ fn pipeline_survives_sigkill_of_collectors_and_replay() {
         invalid_before, 0,
         "valid collectors produced invalid frames"
     );
-    let mut hostile_cmd = Command::new(bin("sacnav-hostile"));
-    hostile_cmd
-        .arg("--dir")
-        .arg(run.path())
-        .arg("--config")
-        .arg(&run.config_path)
-        .args(["--id", "99", "--count", "70"]);
-    let mut hostile = Proc::spawn("hostile", &mut hostile_cmd).expect("spawn hostile");
-    let (status, out) = hostile
-        .wait_timeout(Duration::from_secs(30))
-        .expect("hostile finishes");
-    assert!(status.success(), "hostile failed: {out}");
-    let report: serde_json::Value = serde_json::from_str(out.trim()).expect("hostile report");
+    let report = run_hostile(
+        run.path(),
+        &run.config_path,
+        &["--id", "99", "--count", "70"],
+        Duration::from_secs(30),
+    );
     assert_eq!(report["sent"], 70);
     let s = wait_for_status(run.path(), Duration::from_secs(10), |s| {
         s["invalid"].as_u64() >= Some(70)
