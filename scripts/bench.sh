@@ -5,7 +5,7 @@
 #   scripts/bench.sh [--json FILE] [--frames N] [--sample-seconds S]
 #
 # Prints a table; with --json also writes the figures (keys: memcpy_gbps, frame_bytes,
-# publish, ingest, ingest_disk, sample, socket_baseline, ratios, targets_met).
+# publish, ingest, ingest_disk, bridge, sample, socket_baseline, ratios, targets_met).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.

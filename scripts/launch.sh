@@ -3,6 +3,8 @@
 #
 #   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic|sim] [--dir DIR]
 #                     [--config FILE] [--rate HZ] [--envs E] [--learner] [--policy P]
+#                     [--listen tcp/ADDR:PORT | --remote-collectors tcp/HOST:PORT [--first-id F]]
+#                     [--run NAME]
 #
 # Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any process that dies (and logs
 # it), prints a status line every second, and on exit stops the collectors, the learner (which
@@ -14,10 +16,16 @@
 # and the exit status is 1, as it is when the run stored no frame. The run directory keeps the
 # shards (or a `shards` symlink to /dev/shm), logs/, learner/ (metrics and checkpoints), the
 # pid of every process while it runs (pids/), and the replay's status files.
+#
+# Across machines: `--listen` also runs `sacnav-bridge import` next to the replay, so that
+# collector machines can feed it; `--remote-collectors` runs, on a collector machine, only the
+# collectors and `sacnav-bridge export`, which carries their frames to the import at that
+# address and the learner's weights back (no replay, no learner there). Both sides need the
+# same config (its [layout] at least) and the same --run name.
 set -euo pipefail
 
 usage() {
-  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'
   cat <<'TXT'
 
 Options:
@@ -35,6 +43,15 @@ Options:
                    with its published weights
   --policy P       policy of sim collectors: random, roomba or learned (default: learned
                    with --learner, else random)
+  --listen EP      also run the bridge's import on endpoint EP (tcp/ADDR:PORT, e.g.
+                   tcp/0.0.0.0:7447) for collectors on other machines; --collectors may be 0
+  --remote-collectors EP
+                   a collector machine: run the collectors and the bridge's export to the
+                   import at EP (tcp/HOST:PORT); with --policy learned they act with the
+                   weights of the learner on the replay's machine
+  --first-id F     with --remote-collectors: the first collector id of this machine; its
+                   collectors use ids F .. F+N*E-1, which no other machine may use (default 1000)
+  --run NAME       the run's name on the network, the same on both sides (default sacnav)
   -h, --help       this text
 
 Environment: SACNAV_BIN, a directory with prebuilt sacnav binaries (default: build
@@ -43,6 +60,7 @@ TXT
 }
 
 collectors=3 seconds=0 source=synthetic dir=runs/latest config="" rate=0 envs=1 with_learner=0 policy=""
+listen="" remote="" first_id=1000 run_name=sacnav
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --collectors) collectors=${2:?--collectors needs a value}; shift 2 ;;
@@ -54,16 +72,25 @@ while [[ $# -gt 0 ]]; do
     --envs) envs=${2:?--envs needs a value}; shift 2 ;;
     --learner) with_learner=1; shift ;;
     --policy) policy=${2:?--policy needs a value}; shift 2 ;;
+    --listen) listen=${2:?--listen needs a value}; shift 2 ;;
+    --remote-collectors) remote=${2:?--remote-collectors needs a value}; shift 2 ;;
+    --first-id) first_id=${2:?--first-id needs a value}; shift 2 ;;
+    --run) run_name=${2:?--run needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "launch.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-[[ $collectors =~ ^[0-9]+$ && $collectors -ge 1 ]] || { echo "launch.sh: --collectors must be a positive integer, got '$collectors'" >&2; exit 2; }
+[[ -z $listen || -z $remote ]] || { echo "launch.sh: --listen (the replay's machine) and --remote-collectors (a collector machine) exclude each other" >&2; exit 2; }
+[[ $first_id =~ ^[0-9]+$ ]] || { echo "launch.sh: --first-id must be a whole number, got '$first_id'" >&2; exit 2; }
+min_collectors=1
+[[ -n $listen ]] && min_collectors=0
+[[ $collectors =~ ^[0-9]+$ && $collectors -ge $min_collectors ]] || { echo "launch.sh: --collectors must be an integer of at least $min_collectors, got '$collectors'" >&2; exit 2; }
 [[ $envs =~ ^[0-9]+$ && $envs -ge 1 ]] || { echo "launch.sh: --envs must be a positive integer, got '$envs'" >&2; exit 2; }
 [[ $envs -eq 1 || $source == sim ]] || { echo "launch.sh: --envs $envs needs --source sim" >&2; exit 2; }
 [[ -z $policy ]] && { if (( with_learner )); then policy=learned; else policy=random; fi; }
 [[ $policy =~ ^(random|roomba|learned)$ ]] || { echo "launch.sh: --policy must be random, roomba or learned, got '$policy'" >&2; exit 2; }
-[[ $policy != learned || $with_learner -eq 1 ]] || { echo "launch.sh: --policy learned needs --learner" >&2; exit 2; }
+[[ -z $remote || $with_learner -eq 0 ]] || { echo "launch.sh: --learner runs on the replay's machine, not with --remote-collectors" >&2; exit 2; }
+[[ $policy != learned || $with_learner -eq 1 || -n $remote ]] || { echo "launch.sh: --policy learned needs --learner (or --remote-collectors, to act with a remote learner's weights)" >&2; exit 2; }
 policy_args=()
 [[ $source == sim ]] && policy_args=(--policy "$policy")
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "launch.sh: --seconds must be a whole number of seconds, got '$seconds'" >&2; exit 2; }
@@ -83,7 +110,7 @@ fi
 mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
 # Every path of the run directory, from the one place that names them (RunDir).
-names=(replay learner)
+names=(replay learner bridge)
 for ((i = 0; i < collectors; i++)); do names+=("collector-$i"); done
 declare -A log out pid_file
 process_args=()
@@ -96,6 +123,9 @@ cfg=()
 log() { printf '%s launch: %s\n' "$(date +%H:%M:%S)" "$*" | tee -a "$launch_log" >&2; }
 
 declare -a cpid
+# Collector ids: 0.. on the replay's machine, --first-id.. on a collector machine.
+id_base=0
+[[ -n $remote ]] && id_base=$first_id
 restarts=0
 stop=0
 # Crash-loop detection: start time and deaths in a row soon after the start, by process name.
@@ -106,7 +136,7 @@ trap 'stop=1' INT TERM
 start_collector() {
   local i=$1
   # setsid: a terminal's Ctrl-C reaches only this script, which stops everything in order.
-  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((i * envs))" --envs "$envs" --rate "$rate" "${policy_args[@]}" "${cfg[@]}" \
+  setsid "$bin/sacnav-collector" --source "$source" --dir "$dir" --id "$((id_base + i * envs))" --envs "$envs" --rate "$rate" "${policy_args[@]}" "${cfg[@]}" \
     >>"${log[collector-$i]}" 2>&1 &
   cpid[$i]=$!
   started[collector-$i]=$SECONDS
@@ -181,6 +211,36 @@ stop_pid() {  # stop_pid PID GRACE_SECONDS
   wait "$pid" 2>/dev/null || true
 }
 
+# The bridge: the import next to the replay (--listen), or the export on a collector machine.
+bpid=""
+start_bridge() {
+  if [[ -n $listen ]]; then
+    setsid "$bin/sacnav-bridge" import --dir "$dir" --listen "$listen" --run "$run_name" "${cfg[@]}" \
+      2>>"${log[bridge]}" &
+  else
+    setsid "$bin/sacnav-bridge" export --dir "$dir" --connect "$remote" --run "$run_name" \
+      --ids "$id_base..$((id_base + collectors * envs))" "${cfg[@]}" 2>>"${log[bridge]}" &
+  fi
+  bpid=$!
+  started[bridge]=$SECONDS
+  echo "$bpid" >"${pid_file[bridge]}"
+}
+bridged() { [[ -n $listen || -n $remote ]]; }
+
+# A collector machine's status line: what its export has passed on.
+export_status() {
+  local m
+  m=$(cat "$bridge_export_json" 2>/dev/null) || { echo "export: starting"; return; }
+  local state frames fps connected wv
+  state=$(grep -o '"state":"[a-z]*"' <<<"$m" | cut -d'"' -f4)
+  frames=$(grep -o '"frames":[0-9]*' <<<"$m" | head -n 1 | cut -d: -f2)
+  fps=$(grep -o '"frames_per_s":[0-9.e+-]*' <<<"$m" | cut -d: -f2)
+  connected=$(grep -o '"connected":[a-z]*' <<<"$m" | cut -d: -f2)
+  wv=$(grep -o '"weights_version":[0-9a-z]*' <<<"$m" | cut -d: -f2)
+  printf 'export %s: %s frames, %.0f frames/s, import connected %s, weights %s' \
+    "${state:-?}" "${frames:-0}" "${fps:-0}" "${connected:-false}" "${wv:-none}"
+}
+
 rpid=""
 start_replay() {
   setsid "$bin/sacnav-replay" run --dir "$dir" "${cfg[@]}" 2>>"${log[replay]}" &
@@ -189,21 +249,31 @@ start_replay() {
   echo "$rpid" >"${pid_file[replay]}"
 }
 
-rm -f "$status_json"
-start_replay
-for _ in $(seq 600); do
-  [[ -f $status_json ]] && break
-  alive "$rpid" || break
-  sleep 0.1
-done
-if ! alive "$rpid" || [[ ! -f $status_json ]]; then
-  log "the replay did not start; its log (${log[replay]}) ends with:"
-  tail -n 5 "${log[replay]}" >&2 || true
-  stop_pid "$rpid" 5
-  rm -f "${pid_file[replay]}"
-  exit 1
+if [[ -n $remote ]]; then
+  rm -f "$bridge_export_json"
+  start_bridge
+  log "bridge export running (pid $bpid): collector ids $id_base..$((id_base + collectors * envs)) to $remote (run $run_name)"
+else
+  rm -f "$status_json"
+  start_replay
+  for _ in $(seq 600); do
+    [[ -f $status_json ]] && break
+    alive "$rpid" || break
+    sleep 0.1
+  done
+  if ! alive "$rpid" || [[ ! -f $status_json ]]; then
+    log "the replay did not start; its log (${log[replay]}) ends with:"
+    tail -n 5 "${log[replay]}" >&2 || true
+    stop_pid "$rpid" 5
+    rm -f "${pid_file[replay]}"
+    exit 1
+  fi
+  log "replay running (pid $rpid) in $dir"
+  if [[ -n $listen ]]; then
+    start_bridge
+    log "bridge import running (pid $bpid) on $listen (run $run_name)"
+  fi
 fi
-log "replay running (pid $rpid) in $dir"
 (( with_learner )) && { start_learner; log "learner running (pid $lpid)"; }
 for ((i = 0; i < collectors; i++)); do start_collector "$i"; done
 log "$collectors collectors started (source $source, $envs environment(s) each)"
@@ -215,7 +285,7 @@ while (( stop == 0 )); do
   # outside would otherwise go to the terminal; the launcher logs each death itself.
   sleep 1 & wait $! 2>/dev/null || true
   (( stop == 0 )) || break
-  if ! alive "$rpid"; then
+  if [[ -z $remote ]] && ! alive "$rpid"; then
     wait "$rpid" 2>/dev/null && code=0 || code=$?
     if died replay "$code"; then crash_loop "the replay" "${log[replay]}"; break; fi
     restarts=$((restarts + 1))
@@ -238,7 +308,24 @@ while (( stop == 0 )); do
     log "the learner (pid $lpid) died (exit code $code); restarting it from its newest checkpoint"
     start_learner
   fi
-  line=$(cat "$status_txt" 2>/dev/null || echo "no status yet")
+  if bridged && ! alive "$bpid"; then
+    wait "$bpid" 2>/dev/null && code=0 || code=$?
+    if (( code == 2 )); then
+      log "the import refused this machine's collector ids; from the bridge's log (${log[bridge]}):"
+      tail -n 3 "${log[bridge]}" | sed 's/^/    /' | tee -a "$launch_log" >&2
+      status=1
+      break
+    fi
+    if died bridge "$code"; then crash_loop "the bridge" "${log[bridge]}"; break; fi
+    restarts=$((restarts + 1))
+    log "the bridge (pid $bpid) died (exit code $code); restarting it"
+    start_bridge
+  fi
+  if [[ -n $remote ]]; then
+    line=$(export_status)
+  else
+    line=$(cat "$status_txt" 2>/dev/null || echo "no status yet")
+  fi
   extra=""
   (( with_learner )) && extra=" | $(learner_status)$(heldout_status)"
   printf '[%4ds] %s%s | restarts %d\n' "$((SECONDS - start))" "${line%$'\n'}" "$extra" "$restarts"
@@ -248,6 +335,17 @@ done
 log "stopping"
 for ((i = 0; i < collectors; i++)); do stop_pid "${cpid[$i]}" 10; rm -f "${pid_file[collector-$i]}"; done
 if (( with_learner )); then stop_pid "$lpid" 60; rm -f "${pid_file[learner]}"; fi
+if bridged; then stop_pid "$bpid" 10; rm -f "${pid_file[bridge]}"; fi
+if [[ -n $remote ]]; then
+  "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1
+  log "final: $(export_status) | restarts $restarts"
+  sent=$(grep -o '"frames":[0-9]*' "$bridge_export_json" 2>/dev/null | head -n 1 | cut -d: -f2)
+  if [[ ${sent:-0} == 0 ]]; then
+    log "the export passed on no frame; see the logs in $logs"
+    status=1
+  fi
+  exit "$status"
+fi
 stop_pid "$rpid" 30
 rm -f "${pid_file[replay]}"
 "$bin/sacnav-replay" clean --keep-shards --dir "$dir" || status=1

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use iceoryx2::port::listener::{Listener, ListenerCreateError};
 use iceoryx2::prelude::*;
 use sacnav_shared::{
-    Config, FrameError, FrameFlags, FrameHeader, FrameSubscribeError, FrameSubscriber, RunIpc,
-    RunIpcError, WakeService, validate_frame,
+    Config, FrameError, FrameFlags, FrameHeader, FrameSubscribeError, FrameSubscriber,
+    PublisherPresence, RunIpc, RunIpcError, WakeService, validate_frame,
 };
 
 use crate::replay_status::{IngestCounters, RECENT_EPISODES, ReplayStatus};
@@ -19,8 +19,6 @@ use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 
 /// Frames taken from one collector before the others get a turn.
 const BATCH_PER_STREAM: usize = 64;
-/// How long a discovered service may stay without a publisher before it is dropped.
-const PUBLISHER_GRACE: Duration = Duration::from_secs(2);
 /// The shortest wait for a wake-up between drains.
 const MIN_WAIT: Duration = Duration::from_millis(1);
 /// Invalid frames of each kind described in the log before going quiet.
@@ -58,8 +56,7 @@ struct Stream {
     frames_in: FrameSubscriber,
     open: Option<OpenUnroll>,
     expect: Expect,
-    seen_publisher: bool,
-    discovered: Instant,
+    presence: PublisherPresence,
     frames: u64,
     invalid: u64,
     /// Sum of the rewards of the stream's episode so far.
@@ -390,12 +387,7 @@ impl Ingest {
         let now = Instant::now();
         let mut gone = Vec::new();
         for (id, stream) in &mut self.streams {
-            let publishers = stream.frames_in.publishers();
-            if publishers > 0 {
-                stream.seen_publisher = true;
-            } else if stream.seen_publisher
-                || now.duration_since(stream.discovered) > PUBLISHER_GRACE
-            {
+            if stream.presence.is_gone(stream.frames_in.publishers(), now) {
                 gone.push(*id);
             }
         }
@@ -414,8 +406,7 @@ impl Ingest {
             frames_in: FrameSubscriber::open(&self.node, id, &self.config)?,
             open: None,
             expect: Expect::Any,
-            seen_publisher: false,
-            discovered: Instant::now(),
+            presence: PublisherPresence::new(Instant::now()),
             frames: 0,
             invalid: 0,
             // Not known until an episode's first step is seen.

@@ -148,6 +148,16 @@ impl RunDir {
         self.root.join("soak.json")
     }
 
+    /// The status of this run's `sacnav-bridge export` (JSON, rewritten every status period).
+    pub fn bridge_export_json(&self) -> PathBuf {
+        self.root.join("bridge-export-status.json")
+    }
+
+    /// The status of this run's `sacnav-bridge import` (JSON, rewritten every status period).
+    pub fn bridge_import_json(&self) -> PathBuf {
+        self.root.join("bridge-import-status.json")
+    }
+
     /// The training report's directory.
     pub fn report(&self) -> PathBuf {
         self.root.join("report")
@@ -202,7 +212,8 @@ impl RunDir {
     /// The directory's paths as POSIX shell assignments, one a line, each value single-quoted:
     /// `run_dir`, `config_file`, `layout_file`, `status_json`, `status_txt`, `shards`,
     /// `learner`, `metrics_file`, `checkpoints`, `logs`, `launch_log`, `pids`, `report_dir`,
-    /// `progress_file`, `heldout_file`, `report_index` and `soak_json`; then, for each
+    /// `progress_file`, `heldout_file`, `report_index`, `soak_json`, `bridge_export_json` and
+    /// `bridge_import_json`; then, for each
     /// of `processes`, the associative-array entries `log[NAME]`, `out[NAME]` and
     /// `pid_file[NAME]`. Fails on a path that is not UTF-8 (a shell script could not spell it).
     pub fn shell_assignments(&self, processes: &[String]) -> Result<String, NotUtf8Path> {
@@ -225,6 +236,8 @@ impl RunDir {
             ("heldout_file", self.heldout_file()),
             ("report_index", self.report_index()),
             ("soak_json", self.soak_json()),
+            ("bridge_export_json", self.bridge_export_json()),
+            ("bridge_import_json", self.bridge_import_json()),
         ];
         for (key, path) in named {
             out.push_str(&format!("{key}={}\n", shell_quote(&path)?));

@@ -63,16 +63,28 @@ impl WeightsPublisher {
         let _ = self.publisher.update_connections();
     }
 
-    /// Publishes `record` (the actor's burn record) as `version`; returns how many collectors
-    /// received it now (the newest also waits for those that attach later).
-    pub fn publish(&mut self, version: u64, record: &[u8]) -> Result<usize, WeightsPublishError> {
+    /// Publishes `record` under `header` as it came (from another host's learner, through a
+    /// bridge): the header is not made anew, so the collectors check the learner's own
+    /// checksum and network hash. Returns how many collectors received it now.
+    pub fn forward(
+        &mut self,
+        header: &WeightsHeader,
+        record: &[u8],
+    ) -> Result<usize, WeightsPublishError> {
         let _ = self.publisher.update_connections();
         let mut sample = self
             .publisher
             .loan_slice_uninit(record.len())
             .map_err(WeightsPublishError::Loan)?;
-        *sample.user_header_mut() = WeightsHeader::new(version, record, self.config_hash);
+        *sample.user_header_mut() = *header;
         let sample = sample.write_from_slice(record);
         sample.send().map_err(WeightsPublishError::Send)
+    }
+
+    /// Publishes `record` (the actor's burn record) as `version`; returns how many collectors
+    /// received it now (the newest also waits for those that attach later).
+    pub fn publish(&mut self, version: u64, record: &[u8]) -> Result<usize, WeightsPublishError> {
+        let header = WeightsHeader::new(version, record, self.config_hash);
+        self.forward(&header, record)
     }
 }

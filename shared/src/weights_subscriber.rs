@@ -54,12 +54,30 @@ impl WeightsSubscriber {
     /// The newest intact blob received since the last call, as (version, bytes); blobs that
     /// fail their checks are counted in [`WeightsSubscriber::refused`] and skipped.
     pub fn newest(&mut self) -> Option<(u64, Vec<u8>)> {
+        let hash = self.config_hash;
+        self.newest_where(|_| hash)
+            .map(|(header, bytes)| (header.version, bytes))
+    }
+
+    /// The newest blob received since the last call that is intact (its magic, length and
+    /// checksum hold), whatever network it is for, with its header as the learner wrote it:
+    /// what a bridge passes on to another host, whose collectors check the network.
+    pub fn newest_sealed(&mut self) -> Option<(WeightsHeader, Vec<u8>)> {
+        self.newest_where(|header| header.config_hash)
+    }
+
+    /// The newest blob that matches its header for the network hash `network` gives for it;
+    /// the others are counted as refused.
+    fn newest_where(
+        &mut self,
+        network: impl Fn(&WeightsHeader) -> u64,
+    ) -> Option<(WeightsHeader, Vec<u8>)> {
         let mut newest = None;
         while let Ok(Some(sample)) = self.subscriber.receive() {
             let header = *sample.user_header();
             let bytes: &[u8] = sample.payload();
-            if header.matches(bytes, self.config_hash) {
-                newest = Some((header.version, bytes.to_vec()));
+            if header.matches(bytes, network(&header)) {
+                newest = Some((header, bytes.to_vec()));
             } else {
                 self.refused += 1;
             }

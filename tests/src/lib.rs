@@ -14,10 +14,12 @@
 //! ```
 
 pub mod bench;
+mod net;
 mod proc_usage;
 mod procs;
 mod status;
 
+pub use net::{free_tcp_port, read_json};
 pub use proc_usage::ProcUsage;
 pub use procs::{Proc, bin};
 pub use status::{read_status, wait_for_status};

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use sacnav_shared::Config;
 
+use super::bridge::bridge_run;
 use super::ingest::{clean, fill_store, ingest_run};
 use super::learner::learner_bench;
 use super::machine::{last_level_cache_bytes, memcpy_gbps};
@@ -75,6 +76,13 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     eprintln!(
         "ingest to the run directory's file system, 2 collectors: {:.2} GB/s",
         disk.gbps
+    );
+    let mut bridge = bridge_run(base, opts.frames)?;
+    bridge.vs_direct_ingest =
+        bridge.frames_per_s / ingest.first().map_or(f64::NAN, |r| r.frames_per_s);
+    eprintln!(
+        "bridge (export → zenoh on loopback TCP → import → replay), 1 collector: {:.0} frames/s, {:.2} GB/s, lost {}, {:.2} × direct ingest",
+        bridge.frames_per_s, bridge.gbps, bridge.lost, bridge.vs_direct_ingest
     );
 
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
@@ -152,12 +160,16 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let lost: u64 = ingest.iter().map(|r| r.lost).sum();
     let ratios = Ratios {
         ingest_vs_memcpy: best_ingest / memcpy,
+        bridge_vs_direct_ingest: bridge.vs_direct_ingest,
         sample_vs_memcpy: sample.gbps / memcpy,
         large_vs_small_ms_per_batch: sample.ms_per_batch_large / sample.ms_per_batch_small,
         zero_copy_vs_socket_frames: zero_copy_fps / socket.frames_per_s,
     };
     let targets = Targets {
         ingest_at_least_0_5_memcpy_no_loss: ratios.ingest_vs_memcpy >= 0.5 && lost == 0,
+        bridge_at_least_10000_frames_no_loss: bridge.frames_per_s >= 10_000.0
+            && bridge.lost == 0
+            && bridge.invalid == 0,
         sample_at_least_0_7_memcpy: ratios.sample_vs_memcpy >= 0.7,
         large_batch_within_1_25_small: ratios.large_vs_small_ms_per_batch <= 1.25,
         zero_copy_at_least_3x_socket: ratios.zero_copy_vs_socket_frames >= 3.0,
@@ -186,6 +198,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
             gbps: disk.gbps,
             lost: disk.lost,
         },
+        bridge,
         sample,
         socket_baseline: socket,
         home_generation: home,

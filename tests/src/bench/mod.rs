@@ -2,6 +2,7 @@
 //! run beside the machine's memcpy and a socket + serializer baseline, as a typed
 //! [`BenchReport`].
 
+mod bridge;
 mod ingest;
 mod learner;
 mod machine;
@@ -13,6 +14,7 @@ mod sim_figures;
 mod socket;
 mod table;
 
+pub use bridge::bridge_run;
 pub use ingest::{clean, fill_store, ingest_run};
 pub use measure::{BenchOptions, measure_all};
 pub use render::render_worker;

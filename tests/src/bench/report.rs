@@ -26,6 +26,23 @@ pub struct IngestFigures {
     pub invalid: u64,
 }
 
+/// Frames through the bridge: export → zenoh over loopback TCP → import → replay.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BridgeFigures {
+    /// Collectors on the export's side.
+    pub collectors: u32,
+    /// Frames stored per second.
+    pub frames_per_s: f64,
+    /// The same in GB/s.
+    pub gbps: f64,
+    /// Frames sent but not stored.
+    pub lost: u64,
+    /// Frames the replay refused.
+    pub invalid: u64,
+    /// Over direct ingest with one collector, measured in the same run.
+    pub vs_direct_ingest: f64,
+}
+
 /// Sampling a store that fits in the last-level cache, for reference.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CachedSampleFigures {
@@ -232,6 +249,8 @@ pub struct DiskIngestFigures {
 pub struct Ratios {
     /// Best ingest (2+ collectors) over memcpy.
     pub ingest_vs_memcpy: f64,
+    /// Frames/s through the bridge over direct ingest (one collector each).
+    pub bridge_vs_direct_ingest: f64,
     /// Sampler GB/s over memcpy.
     pub sample_vs_memcpy: f64,
     /// Large-store over small-store milliseconds per batch.
@@ -245,6 +264,8 @@ pub struct Ratios {
 pub struct Targets {
     /// Ingest at least half of memcpy, nothing lost.
     pub ingest_at_least_0_5_memcpy_no_loss: bool,
+    /// At least 10,000 frames/s through the bridge, nothing lost.
+    pub bridge_at_least_10000_frames_no_loss: bool,
     /// Sampling at least 0.7 of memcpy.
     pub sample_at_least_0_7_memcpy: bool,
     /// A store ten times larger costs at most 1.25× per batch.
@@ -283,6 +304,8 @@ pub struct BenchReport {
     pub ingest: Vec<IngestFigures>,
     /// Ingest to the run directory's file system.
     pub ingest_disk: DiskIngestFigures,
+    /// Frames from another iceoryx2 domain through the bridge.
+    pub bridge: BridgeFigures,
     /// The sampler.
     pub sample: SampleFigures,
     /// The socket baseline.

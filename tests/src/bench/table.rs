@@ -35,6 +35,11 @@ impl BenchReport {
             self.ingest_disk.frames_per_s,
             self.ingest_disk.gbps,
         );
+        row(
+            "bridge: export, zenoh TCP, import (1 coll.)",
+            self.bridge.frames_per_s,
+            self.bridge.gbps,
+        );
         let s = &self.sample;
         row(
             "sampler B=32 T=20 (crops/s), other process",

@@ -295,3 +295,81 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
     // Logs, pid files, metrics, checkpoints, status files and shards: the owner's alone.
     crate::permissions::assert_owner_only(run.path());
 }
+
+#[test]
+fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
+    let replay_side = Run::new();
+    let collector_side = Run::new();
+    let endpoint = format!(
+        "tcp/127.0.0.1:{}",
+        sacnav_tests::free_tcp_port().expect("port")
+    );
+    let name = format!("launch-{}", std::process::id());
+    let bridge_args = |flag: &'static str| [flag, endpoint.as_str(), "--run", name.as_str()];
+    let mut args = vec!["--collectors", "1", "--seconds", "16", "--rate", "300"];
+    args.extend(bridge_args("--listen"));
+    let mut here = Proc::spawn("launch.sh", &mut launch_command(&replay_side, &args))
+        .expect("spawn launch.sh");
+    wait_for_status(replay_side.path(), Duration::from_secs(20), |_| true).expect("replay");
+    let mut args = vec!["--collectors", "2", "--seconds", "9", "--rate", "300"];
+    args.extend(["--first-id", "500"]);
+    args.extend(bridge_args("--remote-collectors"));
+    let mut there = Proc::spawn("launch.sh", &mut launch_command(&collector_side, &args))
+        .expect("spawn launch.sh");
+
+    // A second collector machine whose ids overlap the first's is refused, and says so.
+    std::thread::sleep(Duration::from_secs(3));
+    let third = Run::new();
+    let mut args = vec!["--collectors", "1", "--seconds", "9", "--first-id", "501"];
+    args.extend(bridge_args("--remote-collectors"));
+    let out = launch_command(&third, &args)
+        .output()
+        .expect("third launcher");
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("refused") && text.contains("overlap"),
+        "{text}"
+    );
+
+    // The export SIGKILLed mid-run is restarted, and frames flow again.
+    let pid_file = RunDir::new(collector_side.path()).pid_file("bridge");
+    let pid: i32 = std::fs::read_to_string(&pid_file)
+        .expect("bridge pid file")
+        .trim()
+        .parse()
+        .expect("pid");
+    // SAFETY: kill(2) of the export the launcher under test started.
+    unsafe { libc::kill(pid, libc::SIGKILL) };
+    let (status, out) = there
+        .wait_timeout(Duration::from_secs(60))
+        .expect("collector-side launcher ends");
+    assert!(status.success(), "{out}");
+    let log = std::fs::read_to_string(RunDir::new(collector_side.path()).launch_log())
+        .expect("launch log");
+    assert!(log.contains("the bridge (pid"), "{log}");
+    let (status, out) = here
+        .wait_timeout(Duration::from_secs(60))
+        .expect("replay-side launcher ends");
+    assert!(status.success(), "{out}");
+
+    let unrolls = committed_unrolls(replay_side.path()).expect("store");
+    for id in [0, 500, 501] {
+        assert!(
+            unrolls.iter().any(|u| u.collector_id == id),
+            "no unroll of collector {id}"
+        );
+    }
+    let frames_500: u64 = unrolls
+        .iter()
+        .filter(|u| u.collector_id == 500)
+        .map(|u| u64::from(u.len))
+        .sum();
+    // 300 steps/s for about 9 s, less the restart: far more than what came before the kill.
+    assert!(frames_500 > 1200, "{frames_500} frames of collector 500");
+    let (ok, report) = replay_side.verify();
+    assert!(ok, "verify failed: {report}");
+    assert_eq!(report["bad_frames"], 0);
+    assert_nothing_left(&replay_side);
+    assert_nothing_left(&collector_side);
+}

@@ -4,7 +4,9 @@ use std::time::{Duration, Instant};
 
 use sacnav_shared::{CheckpointDir, RunDir, SplitMix64};
 
-use crate::learner_run::{LEARNER_CONFIG, LearnerRun, complete_checkpoints, policy_versions};
+use crate::learner_run::{
+    LEARNER_CONFIG, LearnerRun, assert_acted_with_published_weights, complete_checkpoints,
+};
 
 /// A sim collector of two environments, no camera, acting with the weights the run publishes,
 /// until `limit` (`["--frames", N]` or `["--seconds", S]`).
@@ -138,22 +140,7 @@ fn collectors_act_with_the_weights_the_learner_publishes() {
             )
         });
     assert!(status.success(), "{out}");
-    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
-    let versions = policy_versions(&summary);
-    assert_eq!(versions.len(), 2, "{summary}");
-    assert!(
-        versions.iter().all(|&v| v > 0 && v % 2 == 0),
-        "every environment took published weights: {summary}"
-    );
-    let (status, out) = learner
-        .stop(Duration::from_secs(60))
-        .expect("learner stops");
-    assert!(status.success(), "{out}");
-    let learned: serde_json::Value = serde_json::from_str(out.trim()).expect("learner summary");
-    assert!(
-        learned["updates"].as_u64() >= versions.iter().max().copied(),
-        "{learned}"
-    );
+    assert_acted_with_published_weights(&out, &mut learner);
 }
 
 #[test]

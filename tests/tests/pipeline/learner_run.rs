@@ -37,6 +37,28 @@ pub fn policy_versions(summary: &serde_json::Value) -> Vec<u64> {
         .collect()
 }
 
+/// Checks a learned collector's summary `out` (two environments) against the learner that
+/// published its weights every second update: each environment acted with a published
+/// version, and `learner`, stopped now, made at least that many updates.
+pub fn assert_acted_with_published_weights(out: &str, learner: &mut Proc) {
+    let summary: serde_json::Value = serde_json::from_str(out.trim()).expect("summary");
+    let versions = policy_versions(&summary);
+    assert_eq!(versions.len(), 2, "{summary}");
+    assert!(
+        versions.iter().all(|&v| v > 0 && v % 2 == 0),
+        "every environment took published weights: {summary}"
+    );
+    let (status, out) = learner
+        .stop(Duration::from_secs(60))
+        .expect("learner stops");
+    assert!(status.success(), "{out}");
+    let learned: serde_json::Value = serde_json::from_str(out.trim()).expect("learner summary");
+    assert!(
+        learned["updates"].as_u64() >= versions.iter().max().copied(),
+        "{learned}"
+    );
+}
+
 /// Complete checkpoints (with their marker) under `root`, by update count.
 pub fn complete_checkpoints(root: &Path) -> Vec<(u64, std::path::PathBuf)> {
     let mut found: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(root)

@@ -80,13 +80,7 @@ impl Run {
 
     /// Runs `sacnav-replay verify`; returns whether it passed and its JSON report.
     pub fn verify(&self) -> (bool, serde_json::Value) {
-        let out = Command::new(bin("sacnav-replay"))
-            .args(["verify", "--dir"])
-            .arg(self.path())
-            .output()
-            .expect("verify");
-        let report = serde_json::from_slice(&out.stdout).expect("verify json");
-        (out.status.success(), report)
+        verify_dir(self.path())
     }
 
     pub fn frames(&self) -> u64 {
@@ -94,6 +88,18 @@ impl Run {
             .and_then(|s| s["frames"].as_u64())
             .unwrap_or(0)
     }
+}
+
+/// Runs `sacnav-replay verify` on run directory `dir`; returns whether it passed and its JSON
+/// report.
+pub fn verify_dir(dir: &Path) -> (bool, serde_json::Value) {
+    let out = Command::new(bin("sacnav-replay"))
+        .args(["verify", "--dir"])
+        .arg(dir)
+        .output()
+        .expect("verify");
+    let report = serde_json::from_slice(&out.stdout).expect("verify json");
+    (out.status.success(), report)
 }
 
 /// Runs `sacnav-hostile --dir RUN_DIR --config CONFIG ARGS` to the end (within `timeout`),
