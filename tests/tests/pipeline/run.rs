@@ -42,6 +42,10 @@ impl Run {
     /// A run whose processes all read config `text`.
     pub fn with_config(text: &str) -> Self {
         let dir = tempfile::tempdir().expect("temp dir");
+        // The run directory is the temp dir itself: owner-only, as sacnav makes the folders
+        // it creates, whatever the umask the tests run under.
+        std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o700))
+            .expect("chmod run dir");
         let config_path = dir.path().join("test-config.toml");
         std::fs::write(&config_path, text).expect("write config");
         // The run's own files are owner-only; so is the config the test puts there.
