@@ -296,6 +296,31 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
     crate::permissions::assert_owner_only(run.path());
 }
 
+/// Frames of collector `id` in committed unrolls of the run in `dir`.
+fn committed_frames_of(dir: &Path, id: u32) -> u64 {
+    committed_unrolls(dir)
+        .map(|u| {
+            u.iter()
+                .filter(|u| u.collector_id == id)
+                .map(|u| u64::from(u.len))
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
+/// Waits up to a minute until collector `id` has at least `frames` committed frames.
+fn wait_committed(dir: &Path, id: u32, frames: u64, what: &str) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while committed_frames_of(dir, id) < frames {
+        assert!(
+            Instant::now() < deadline,
+            "{what}: collector {id} has {} committed frames, not {frames}",
+            committed_frames_of(dir, id)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 #[test]
 fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
     let replay_side = Run::new();
@@ -306,21 +331,26 @@ fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
     );
     let name = format!("launch-{}", std::process::id());
     let bridge_args = |flag: &'static str| [flag, endpoint.as_str(), "--run", name.as_str()];
-    let mut args = vec!["--collectors", "1", "--seconds", "16", "--rate", "300"];
+    // Both run until stopped (SIGTERM, as Ctrl-C would).
+    let mut args = vec!["--collectors", "1", "--rate", "300"];
     args.extend(bridge_args("--listen"));
     let mut here = Proc::spawn("launch.sh", &mut launch_command(&replay_side, &args))
         .expect("spawn launch.sh");
     wait_for_status(replay_side.path(), Duration::from_secs(20), |_| true).expect("replay");
-    let mut args = vec!["--collectors", "2", "--seconds", "9", "--rate", "300"];
-    args.extend(["--first-id", "500"]);
+    let mut args = vec!["--collectors", "2", "--rate", "300", "--first-id", "500"];
     args.extend(bridge_args("--remote-collectors"));
     let mut there = Proc::spawn("launch.sh", &mut launch_command(&collector_side, &args))
         .expect("spawn launch.sh");
+    wait_committed(
+        replay_side.path(),
+        500,
+        300,
+        "frames from the collector machine",
+    );
 
     // A second collector machine whose ids overlap the first's is refused, and says so.
-    std::thread::sleep(Duration::from_secs(3));
     let third = Run::new();
-    let mut args = vec!["--collectors", "1", "--seconds", "9", "--first-id", "501"];
+    let mut args = vec!["--collectors", "1", "--seconds", "30", "--first-id", "501"];
     args.extend(bridge_args("--remote-collectors"));
     let out = launch_command(&third, &args)
         .output()
@@ -341,17 +371,22 @@ fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
         .expect("pid");
     // SAFETY: kill(2) of the export the launcher under test started.
     unsafe { libc::kill(pid, libc::SIGKILL) };
-    let (status, out) = there
-        .wait_timeout(Duration::from_secs(60))
-        .expect("collector-side launcher ends");
-    assert!(status.success(), "{out}");
+    let before = committed_frames_of(replay_side.path(), 500);
+    wait_committed(
+        replay_side.path(),
+        500,
+        before + 300,
+        "after the export's SIGKILL",
+    );
     let log = std::fs::read_to_string(RunDir::new(collector_side.path()).launch_log())
         .expect("launch log");
     assert!(log.contains("the bridge (pid"), "{log}");
-    let (status, out) = here
-        .wait_timeout(Duration::from_secs(60))
-        .expect("replay-side launcher ends");
-    assert!(status.success(), "{out}");
+    for launcher in [&mut there, &mut here] {
+        let (status, out) = launcher
+            .stop(Duration::from_secs(60))
+            .expect("launcher stops on SIGTERM");
+        assert!(status.success(), "{out}");
+    }
 
     let unrolls = committed_unrolls(replay_side.path()).expect("store");
     for id in [0, 500, 501] {
@@ -360,13 +395,6 @@ fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
             "no unroll of collector {id}"
         );
     }
-    let frames_500: u64 = unrolls
-        .iter()
-        .filter(|u| u.collector_id == 500)
-        .map(|u| u64::from(u.len))
-        .sum();
-    // 300 steps/s for about 9 s, less the restart: far more than what came before the kill.
-    assert!(frames_500 > 1200, "{frames_500} frames of collector 500");
     let (ok, report) = replay_side.verify();
     assert!(ok, "verify failed: {report}");
     assert_eq!(report["bad_frames"], 0);
