@@ -146,6 +146,22 @@ pub fn assert_still_stored(run_dir: &Path, before: &[UnrollSummary], when: &str)
 
 impl Drop for Run {
     fn drop(&mut self) {
+        // A launcher test that failed part way leaves the launcher's processes running (they
+        // are in sessions of their own): the pid files the launcher keeps name them.
+        if let Ok(entries) = std::fs::read_dir(sacnav_shared::RunDir::new(self.path()).pids()) {
+            for entry in entries.flatten() {
+                if let Some(pid) = std::fs::read_to_string(entry.path())
+                    .ok()
+                    .and_then(|t| t.trim().parse::<i32>().ok())
+                    .filter(|&pid| pid > 0)
+                {
+                    // SAFETY: kill(2) of a process the launcher under test started and
+                    // named in its run directory (it removes the files of the processes it
+                    // stopped); one that has exited meanwhile makes the call fail harmlessly.
+                    unsafe { libc::kill(pid, libc::SIGKILL) };
+                }
+            }
+        }
         let _ = Command::new(bin("sacnav-replay"))
             .args(["clean", "--dir"])
             .arg(self.path())
