@@ -3,13 +3,13 @@
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::port::listener::{Listener, ListenerCreateError};
 use iceoryx2::prelude::*;
 use sacnav_shared::{
     Config, FrameError, FrameFlags, FrameHeader, FrameSubscribeError, FrameSubscriber,
-    PublisherPresence, RunIpc, RunIpcError, WakeService, validate_frame,
+    PublisherPresence, RateMeter, RunIpc, RunIpcError, WakeService, validate_frame,
 };
 
 use crate::replay_status::{IngestCounters, RECENT_EPISODES, ReplayStatus};
@@ -19,8 +19,6 @@ use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 
 /// Frames taken from one collector before the others get a turn.
 const BATCH_PER_STREAM: usize = 64;
-/// The shortest wait for a wake-up between drains.
-const MIN_WAIT: Duration = Duration::from_millis(1);
 /// Invalid frames of each kind described in the log before going quiet.
 const LOGGED_PER_KIND: u64 = 5;
 
@@ -97,7 +95,7 @@ pub struct Ingest {
     recent: std::collections::VecDeque<(f64, bool)>,
     counters: IngestCounters,
     started: Instant,
-    last_status: (Instant, u64),
+    rate: RateMeter,
     refused_logged: bool,
 }
 
@@ -129,6 +127,7 @@ impl Ingest {
             .create()
             .map_err(IngestError::Listener)?;
         let now = Instant::now();
+        let rate = RateMeter::new(now, config.layout.frame_bytes());
         Ok(Self {
             node,
             run,
@@ -141,7 +140,7 @@ impl Ingest {
             recent: std::collections::VecDeque::new(),
             counters: IngestCounters::default(),
             started: now,
-            last_status: (now, 0),
+            rate,
             refused_logged: false,
         })
     }
@@ -167,13 +166,8 @@ impl Ingest {
                 next_tick = now + interval;
             }
             if self.drain()? == 0 {
-                // At least a millisecond: iceoryx2 waits on a socket whose receive timeout
-                // of zero (or of under a microsecond, rounded down) means no timeout at all,
-                // and with every collector blocked nothing would ever wake the replay again.
-                let wait = next_tick
-                    .saturating_duration_since(Instant::now())
-                    .clamp(MIN_WAIT, interval.max(MIN_WAIT));
                 // Sleeps until a collector signals a frame (or the next tick): no spinning.
+                let wait = RunIpc::wake_wait(next_tick, interval);
                 let _ = self.listener.timed_wait(|_| {}, wait);
             }
         }
@@ -416,10 +410,7 @@ impl Ingest {
 
     fn status(&mut self, state: &'static str) -> ReplayStatus {
         let now = Instant::now();
-        let (then, frames_then) = self.last_status;
-        let dt = now.duration_since(then).as_secs_f64().max(1e-9);
-        let df = self.counters.frames - frames_then;
-        self.last_status = (now, self.counters.frames);
+        let (frames_per_s, gbps) = self.rate.tick(self.counters.frames, now);
         let counters = self.store.counters();
         let live_frames = counters.live_frames;
         let total = self.store.total_slots();
@@ -428,8 +419,8 @@ impl Ingest {
             pid: std::process::id(),
             uptime_s: now.duration_since(self.started).as_secs_f64(),
             counters: self.counters.clone(),
-            frames_per_s: df as f64 / dt,
-            gbps: df as f64 * self.config.layout.frame_bytes() as f64 / dt / 1e9,
+            frames_per_s,
+            gbps,
             live_unrolls: counters.live_unrolls,
             live_frames,
             total_slots: total,

@@ -1,6 +1,5 @@
 //! `sacnav-replay`: the replay process, and tools for its run directories.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -8,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_replay::{Ingest, ReplayStatus};
-use sacnav_shared::{Config, RunDir, RunIpc};
+use sacnav_shared::{Config, RunDir, RunIpc, write_atomic};
 use sacnav_store::{ShardStore, verify_run_dir};
 
 /// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
@@ -217,13 +216,4 @@ fn process_name(s: &str) -> Result<String, String> {
             "{s:?} is not a process name (letters, digits, '-' and '_' only)"
         ))
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename, so readers never see half.
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    drop(f);
-    std::fs::rename(tmp, path)
 }

@@ -37,6 +37,7 @@ mod layout;
 mod learner_config;
 mod owner_only;
 mod publisher_presence;
+mod rate_meter;
 mod rng;
 mod run;
 mod run_dir;
@@ -47,6 +48,7 @@ mod views;
 mod weights_header;
 mod weights_publisher;
 mod weights_subscriber;
+mod write_atomic;
 
 pub use checkpoint_dir::{
     CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
@@ -65,6 +67,7 @@ pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
 pub use owner_only::owner_only;
 pub use publisher_presence::PublisherPresence;
+pub use rate_meter::RateMeter;
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
 pub use run_dir::{NotUtf8Path, RunDir};
@@ -75,3 +78,4 @@ pub use views::{BodyMut, BodyRef};
 pub use weights_header::WeightsHeader;
 pub use weights_publisher::{WeightsPublishError, WeightsPublisher};
 pub use weights_subscriber::{WeightsSubscribeError, WeightsSubscriber};
+pub use write_atomic::write_atomic;

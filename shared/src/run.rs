@@ -1,6 +1,7 @@
 //! Naming and isolation of one run's iceoryx2 resources.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::event_id::EventId;
@@ -24,6 +25,8 @@ const WEIGHTS_SERVICE: &str = "sacnav/weights";
 const FRAME_ALIGNMENT: usize = 64;
 /// Name of the event service collectors notify after each frame.
 const WAKE_SERVICE: &str = "sacnav/wake";
+/// The shortest wait for a wake-up (see [`RunIpc::wake_wait`]).
+const MIN_WAKE_WAIT: Duration = Duration::from_millis(1);
 
 /// A failure to set up a run's iceoryx2 resources.
 #[derive(Debug, thiserror::Error)]
@@ -284,6 +287,16 @@ impl RunIpc {
             })
     }
 
+    /// How long a frame listener may sleep on its wake-up event before `next_tick`: until
+    /// then, but at most `interval`, and at least a millisecond. iceoryx2 waits on a socket
+    /// whose receive timeout of zero (or of under a microsecond, rounded down) means no
+    /// timeout at all, and with every collector blocked nothing would wake the listener again.
+    pub fn wake_wait(next_tick: Instant, interval: Duration) -> Duration {
+        next_tick
+            .saturating_duration_since(Instant::now())
+            .clamp(MIN_WAKE_WAIT, interval.max(MIN_WAKE_WAIT))
+    }
+
     /// The event id collectors send after a frame.
     pub fn frame_event() -> EventId {
         EventId::new(1)
@@ -316,5 +329,22 @@ impl RunIpc {
         }
         found.sort();
         found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wake_wait_is_never_zero_and_never_past_the_interval() {
+        let interval = Duration::from_millis(50);
+        let past = Instant::now();
+        std::thread::sleep(Duration::from_millis(2));
+        assert_eq!(RunIpc::wake_wait(past, interval), MIN_WAKE_WAIT);
+        let far = Instant::now() + Duration::from_secs(10);
+        assert_eq!(RunIpc::wake_wait(far, interval), interval);
+        // A zero interval still waits a millisecond.
+        assert_eq!(RunIpc::wake_wait(far, Duration::ZERO), MIN_WAKE_WAIT);
     }
 }

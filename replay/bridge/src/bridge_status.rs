@@ -1,7 +1,6 @@
 //! What each bridge reports every status period (written as JSON into its run directory).
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
@@ -72,15 +71,10 @@ pub struct ImportStatus {
     pub weights_served: u64,
 }
 
-/// Writes `value` as JSON to `path` through a temporary file and a rename (readers never see
-/// half a file). Best effort: a status that cannot be written is retried next period.
+/// Writes `value` as JSON to `path`, replaced whole (readers never see half a file). Best
+/// effort: a status that cannot be written is retried next period.
 pub fn write_status(path: &Path, value: &impl Serialize) {
-    let Ok(json) = serde_json::to_vec(value) else {
-        return;
-    };
-    let tmp = path.with_extension("tmp");
-    let written = std::fs::File::create(&tmp).and_then(|mut f| f.write_all(&json));
-    if written.is_ok() {
-        let _ = std::fs::rename(&tmp, path);
+    if let Ok(json) = serde_json::to_vec(value) {
+        let _ = sacnav_shared::write_atomic(path, &json);
     }
 }

@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::listener::{Listener, ListenerCreateError};
 use iceoryx2::prelude::*;
 use sacnav_shared::{
-    Config, FrameHeader, FrameSubscribeError, FrameSubscriber, PublisherPresence, RunDir, RunIpc,
-    RunIpcError, WakeService, WeightsPublisher,
+    Config, FrameHeader, FrameSubscribeError, FrameSubscriber, PublisherPresence, RateMeter,
+    RunDir, RunIpc, RunIpcError, WakeService, WeightsPublisher,
 };
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Publisher;
@@ -22,15 +22,12 @@ use crate::bridge_keys::{BridgeKeys, NameError, check_name};
 use crate::bridge_session::{Role, SessionError, open_session};
 use crate::bridge_status::{ExportStatus, write_status};
 use crate::id_range::IdRange;
-use crate::rate_meter::RateMeter;
 use crate::registration::{RegisterAnswer, RegisterError, Registration};
 use crate::wire::{frame_message, split_weights};
 use crate::worker::Worker;
 
 /// Frames taken from one collector before the others get a turn.
 const BATCH_PER_STREAM: usize = 64;
-/// The shortest wait for a wake-up (iceoryx2 takes a zero timeout as none).
-const MIN_WAIT: Duration = Duration::from_millis(1);
 /// How long one registration query waits for the import's answer.
 const REGISTER_TIMEOUT: Duration = Duration::from_secs(2);
 /// How often the export asks the import for newer weights.
@@ -175,8 +172,7 @@ impl Export {
             run.clone(),
             Arc::clone(&weights),
         );
-        let now = Instant::now();
-        let opts_frame_bytes = opts.config.layout.frame_bytes();
+        let rate = RateMeter::new(Instant::now(), opts.config.layout.frame_bytes());
         Ok(Self {
             status: ExportStatus {
                 state: "running",
@@ -195,7 +191,7 @@ impl Export {
             streams: BTreeMap::new(),
             outside: Vec::new(),
             started,
-            rate: RateMeter::new(now, opts_frame_bytes),
+            rate,
             weights,
             _weights_worker: weights_worker,
         })
@@ -215,9 +211,7 @@ impl Export {
                 next_tick = now + interval;
             }
             if self.drain()? == 0 {
-                let wait = next_tick
-                    .saturating_duration_since(Instant::now())
-                    .clamp(MIN_WAIT, interval.max(MIN_WAIT));
+                let wait = RunIpc::wake_wait(next_tick, interval);
                 let _ = self.listener.timed_wait(|_| {}, wait);
             }
         }

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use sacnav_shared::{
-    Config, FramePublisher, PublishError, RunDir, RunIpc, RunIpcError, WeightsSubscriber,
+    Config, FramePublisher, PublishError, RateMeter, RunDir, RunIpc, RunIpcError, WeightsSubscriber,
 };
 use zenoh::handlers::{FifoChannel, FifoChannelHandler};
 use zenoh::pubsub::Subscriber;
@@ -21,7 +21,6 @@ use crate::bridge_keys::{BridgeKeys, NameError};
 use crate::bridge_session::{Role, SessionError, open_session};
 use crate::bridge_status::{ImportStatus, write_status};
 use crate::id_range::IdRange;
-use crate::rate_meter::RateMeter;
 use crate::registration::{RegisterAnswer, RegisterError, Registration};
 use crate::registry::Registry;
 use crate::wire::{split_frame, weights_message};
@@ -156,10 +155,7 @@ impl Import {
             if let Ok(sample) = reply.result()
                 && let Some((name, ids)) = keys.export_of_token(sample.key_expr().as_str())
             {
-                match registry.token_up(&name, ids, started) {
-                    Ok(()) => eprintln!("bridge import: export {name:?} (ids {ids}) is connected"),
-                    Err(e) => eprintln!("bridge import: not carrying export {name:?}: {e}"),
-                }
+                token_up(&mut registry, &name, ids, started);
             }
         }
         let registrations = session
@@ -186,7 +182,7 @@ impl Import {
             .with(FifoChannel::new(FRAME_QUEUE))
             .wait()
             .map_err(zenoh_error("the frames subscriber"))?;
-        let frame_bytes = opts.config.layout.frame_bytes();
+        let rate = RateMeter::new(started, opts.config.layout.frame_bytes());
         Ok(Self {
             status: ImportStatus {
                 state: "running",
@@ -206,7 +202,7 @@ impl Import {
             leaving: VecDeque::new(),
             publishers: BTreeMap::new(),
             started,
-            rate: RateMeter::new(started, frame_bytes),
+            rate,
             newest,
             served,
             _weights_worker: weights_worker,
@@ -284,10 +280,7 @@ impl Import {
                 continue;
             };
             match sample.kind() {
-                SampleKind::Put => match self.registry.token_up(&name, ids, now) {
-                    Ok(()) => eprintln!("bridge import: export {name:?} (ids {ids}) is connected"),
-                    Err(e) => eprintln!("bridge import: not carrying export {name:?}: {e}"),
-                },
+                SampleKind::Put => token_up(&mut self.registry, &name, ids, now),
                 SampleKind::Delete => {
                     eprintln!("bridge import: export {name:?} (ids {ids}) is gone");
                     self.leaving.push_back((name, ids, now + LEAVE_GRACE));
@@ -444,6 +437,14 @@ impl Import {
             ..std::mem::take(&mut self.status)
         };
         self.status.clone()
+    }
+}
+
+/// Admits export `name`'s token for `ids`, seen at `now`, and says whether it is carried.
+fn token_up(registry: &mut Registry, name: &str, ids: IdRange, now: Instant) {
+    match registry.token_up(name, ids, now) {
+        Ok(()) => eprintln!("bridge import: export {name:?} (ids {ids}) is connected"),
+        Err(e) => eprintln!("bridge import: not carrying export {name:?}: {e}"),
     }
 }
 

@@ -1,6 +1,6 @@
 //! `sacnav-bridge`: collectors on other machines, through zenoh.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
@@ -78,12 +78,17 @@ fn host_name() -> String {
         .unwrap_or_else(|| "export".to_string())
 }
 
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+/// Creates the run directory, loads the config (`explicit`, else the run's `config.toml`, else
+/// the defaults) and returns it with the flag SIGINT and SIGTERM set.
+fn prepare(dir: &Path, explicit: Option<PathBuf>) -> anyhow::Result<(Config, Arc<AtomicBool>)> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating run directory {}", dir.display()))?;
+    let config = Config::load(RunDir::new(dir).config_or(explicit).as_deref())?;
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
-    Ok(stop)
+    Ok((config, stop))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -98,10 +103,7 @@ fn main() -> anyhow::Result<()> {
             run,
             name,
         } => {
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("creating run directory {}", dir.display()))?;
-            let config = Config::load(RunDir::new(&dir).config_or(config).as_deref())?;
-            let stop = stop_flag()?;
+            let (config, stop) = prepare(&dir, config)?;
             let opts = ExportOptions {
                 dir,
                 config,
@@ -129,10 +131,7 @@ fn main() -> anyhow::Result<()> {
             config,
             run,
         } => {
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("creating run directory {}", dir.display()))?;
-            let config = Config::load(RunDir::new(&dir).config_or(config).as_deref())?;
-            let stop = stop_flag()?;
+            let (config, stop) = prepare(&dir, config)?;
             let mut import = Import::start(ImportOptions {
                 dir,
                 config,
