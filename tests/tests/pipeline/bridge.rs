@@ -13,8 +13,10 @@ use sacnav_shared::RunDir;
 use sacnav_store::committed_unrolls;
 use sacnav_tests::{Proc, bin, free_tcp_port, read_json};
 
-use crate::learner_run::{LEARNER_CONFIG, LearnerRun, assert_acted_with_published_weights};
-use crate::run::{assert_still_stored, verify_dir};
+use crate::learner_run::{
+    LEARNED_COLLECTOR, LEARNER_CONFIG, LearnerRun, assert_acted_with_published_weights,
+};
+use crate::run::{assert_still_stored, committed_frames_of, verify_dir, wait_committed};
 
 /// The remote side: a run directory of its own, its shared memory removed on drop.
 struct Remote {
@@ -118,29 +120,6 @@ fn run_to_end(cmd: &mut Command, timeout: Duration) -> (ExitStatus, String) {
     (status, err)
 }
 
-/// Frames of collector `id` in committed unrolls of the run in `dir`.
-fn committed_frames_of(dir: &Path, id: u32) -> u64 {
-    committed_unrolls(dir)
-        .expect("store")
-        .iter()
-        .filter(|u| u.collector_id == id)
-        .map(|u| u64::from(u.len))
-        .sum()
-}
-
-/// Waits until collector `id` has `more` committed frames beyond `from`.
-fn wait_committed(dir: &Path, id: u32, from: u64, more: u64, what: &str) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while committed_frames_of(dir, id) < from + more {
-        assert!(
-            Instant::now() < deadline,
-            "{what}: collector {id} stayed at {} committed frames (from {from})",
-            committed_frames_of(dir, id)
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
 #[test]
 fn remote_collectors_feed_the_replay_through_the_bridge_and_survive_its_sigkill() {
     let config = format!(
@@ -176,7 +155,7 @@ fn remote_collectors_feed_the_replay_through_the_bridge_and_survive_its_sigkill(
     // All of them are committed: once the collector has exited, the export tells the import,
     // and the replay ends its stream and commits the unroll it was writing, as it does for a
     // local collector.
-    wait_committed(&a, 100, 0, 1500, "the finished remote collector");
+    wait_committed(&a, 100, 1500, "the finished remote collector");
     assert_eq!(committed_frames_of(&a, 100), 1500);
     let s = sacnav_tests::read_status(&a).expect("replay status");
     assert_eq!(s["invalid"], 0, "{s}");
@@ -200,18 +179,8 @@ fn remote_collectors_feed_the_replay_through_the_bridge_and_survive_its_sigkill(
     // synthetic collector and two learned environments on the remote side.
     let mut learner = run.spawn("sacnav-learner", &["run"]);
     let mut steady = bridge.remote_collector(&["--id", "101", "--rate", "400"]);
-    let mut learned = bridge.remote_collector(&[
-        "--source",
-        "sim",
-        "--policy",
-        "learned",
-        "--no-camera",
-        "--envs",
-        "2",
-        "--id",
-        "102",
-    ]);
-    wait_committed(&a, 101, 0, 300, "the steady remote collector");
+    let mut learned = bridge.remote_collector(&[&LEARNED_COLLECTOR[..], &["--id", "102"]].concat());
+    wait_committed(&a, 101, 300, "the steady remote collector");
 
     // SIGKILL of either bridge mid-run: every unroll committed before stays, unchanged, and
     // the same remote collector processes carry on once the bridge is back.
@@ -235,7 +204,12 @@ fn remote_collectors_feed_the_replay_through_the_bridge_and_survive_its_sigkill(
         } else {
             import = Proc::spawn("import", &mut bridge.import()).expect("respawn import");
         }
-        wait_committed(&a, 101, from, 300, &format!("after the {victim}'s SIGKILL"));
+        wait_committed(
+            &a,
+            101,
+            from + 300,
+            &format!("after the {victim}'s SIGKILL"),
+        );
         assert_still_stored(&a, &snapshot, &format!("before the {victim}'s SIGKILL"));
         assert!(steady.is_running() && learned.is_running() && local.is_running());
     }

@@ -9,7 +9,7 @@ use sacnav_shared::{RunDir, RunIpc};
 use sacnav_store::committed_unrolls;
 use sacnav_tests::{Proc, bin, read_status, wait_for_status};
 
-use crate::run::{Run, assert_still_stored};
+use crate::run::{Run, assert_still_stored, committed_frames_of, wait_committed};
 
 /// `scripts/launch.sh` with `args`, then the run's directory and config, on the built binaries.
 fn launch_command(run: &Run, args: &[&str]) -> Command {
@@ -294,31 +294,6 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
     assert_nothing_left(&run);
     // Logs, pid files, metrics, checkpoints, status files and shards: the owner's alone.
     crate::permissions::assert_owner_only(run.path());
-}
-
-/// Frames of collector `id` in committed unrolls of the run in `dir`.
-fn committed_frames_of(dir: &Path, id: u32) -> u64 {
-    committed_unrolls(dir)
-        .map(|u| {
-            u.iter()
-                .filter(|u| u.collector_id == id)
-                .map(|u| u64::from(u.len))
-                .sum()
-        })
-        .unwrap_or(0)
-}
-
-/// Waits up to a minute until collector `id` has at least `frames` committed frames.
-fn wait_committed(dir: &Path, id: u32, frames: u64, what: &str) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while committed_frames_of(dir, id) < frames {
-        assert!(
-            Instant::now() < deadline,
-            "{what}: collector {id} has {} committed frames, not {frames}",
-            committed_frames_of(dir, id)
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 #[test]

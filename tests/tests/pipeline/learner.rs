@@ -5,21 +5,14 @@ use std::time::{Duration, Instant};
 use sacnav_shared::{CheckpointDir, RunDir, SplitMix64};
 
 use crate::learner_run::{
-    LEARNER_CONFIG, LearnerRun, assert_acted_with_published_weights, complete_checkpoints,
+    LEARNED_COLLECTOR, LEARNER_CONFIG, LearnerRun, assert_acted_with_published_weights,
+    complete_checkpoints,
 };
 
 /// A sim collector of two environments, no camera, acting with the weights the run publishes,
 /// until `limit` (`["--frames", N]` or `["--seconds", S]`).
 fn learned_collector(run: &LearnerRun, limit: [&str; 2]) -> sacnav_tests::Proc {
-    let mut args = vec![
-        "--source",
-        "sim",
-        "--policy",
-        "learned",
-        "--no-camera",
-        "--envs",
-        "2",
-    ];
+    let mut args = LEARNED_COLLECTOR.to_vec();
     args.extend(limit);
     run.spawn("sacnav-collector", &args)
 }

@@ -27,6 +27,18 @@ keep_checkpoints = 2
 metrics_every = 1
 "#;
 
+/// A sim collector's arguments for two environments, no camera, acting with the weights the
+/// run publishes.
+pub const LEARNED_COLLECTOR: [&str; 7] = [
+    "--source",
+    "sim",
+    "--policy",
+    "learned",
+    "--no-camera",
+    "--envs",
+    "2",
+];
+
 /// The `policy_versions` of a collector's summary.
 pub fn policy_versions(summary: &serde_json::Value) -> Vec<u64> {
     summary["policy_versions"]

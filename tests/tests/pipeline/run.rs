@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 use sacnav_shared::Config;
 use sacnav_store::{UnrollSummary, committed_unrolls};
@@ -112,7 +113,7 @@ pub fn run_hostile(
     run_dir: &Path,
     config: &Path,
     args: &[&str],
-    timeout: std::time::Duration,
+    timeout: Duration,
 ) -> serde_json::Value {
     let mut cmd = Command::new(bin("sacnav-hostile"));
     cmd.arg("--dir")
@@ -124,6 +125,31 @@ pub fn run_hostile(
     let (status, out) = hostile.wait_timeout(timeout).expect("hostile finishes");
     assert!(status.success(), "hostile failed: {out}");
     serde_json::from_str(out.trim()).expect("hostile report")
+}
+
+/// Frames of collector `id` in committed unrolls of the run in `dir`.
+pub fn committed_frames_of(dir: &Path, id: u32) -> u64 {
+    committed_unrolls(dir)
+        .map(|u| {
+            u.iter()
+                .filter(|u| u.collector_id == id)
+                .map(|u| u64::from(u.len))
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
+/// Waits up to a minute until collector `id` has at least `frames` committed frames.
+pub fn wait_committed(dir: &Path, id: u32, frames: u64, what: &str) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while committed_frames_of(dir, id) < frames {
+        assert!(
+            Instant::now() < deadline,
+            "{what}: collector {id} has {} committed frames, not {frames}",
+            committed_frames_of(dir, id)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 /// Asserts that every unroll of `before` is still committed in the store of `run_dir`,
