@@ -8,7 +8,7 @@ use super::bridge::bridge_run;
 use super::ingest::{clean, fill_store, ingest_run};
 use super::learner::learner_bench;
 use super::machine::{last_level_cache_bytes, memcpy_gbps};
-use super::render::render_throughput;
+use super::render::{CollectorRuns, render_throughput};
 use super::report::{
     BenchReport, CachedSampleFigures, DiskIngestFigures, IngestFigures, PublishFigures, Ratios,
     SampleFigures, SampleWorkerFigures, Targets,
@@ -140,8 +140,13 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
 
     let home = home_generation(&config.home);
     eprintln!("home generation: {home:?}");
-    let (render, collector, collector_learned) = render_throughput(base)?;
-    eprintln!("render: {render:?}, collector: {collector:?}, learned: {collector_learned:?}");
+    let (render, collectors) = render_throughput(base)?;
+    eprintln!("render: {render:?}, collectors: {collectors:?}");
+    let CollectorRuns {
+        random: collector,
+        learned: collector_learned,
+        learned_paper: collector_learned_paper,
+    } = collectors;
     let sim = sim_throughput(&config, &home);
     eprintln!("simulator: {sim:?}");
     let socket = socket_baseline(base, &layout, opts.frames)?;
@@ -208,6 +213,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         render,
         collector,
         collector_learned,
+        collector_learned_paper,
         ratios,
         targets_met: targets,
     })

@@ -19,12 +19,22 @@ use crate::{Proc, bin, wait_for_status};
 /// Environments a collector steps together in the batched collector measurement (`--envs`).
 const COLLECTOR_BATCH: u32 = 16;
 
+/// The collector figures of one bench run: the random policy, and the learned one with the
+/// `small` and the `paper` network.
+#[derive(Debug)]
+pub struct CollectorRuns {
+    /// The random policy.
+    pub random: CollectorFigures,
+    /// The learned policy, `small` preset.
+    pub learned: CollectorLearnedFigures,
+    /// The learned policy, `paper` preset.
+    pub learned_paper: CollectorLearnedFigures,
+}
+
 /// Renders per second (RGB + depth + mask at the default 64×64, read back into a frame) in a
 /// separate process, with lavapipe on one thread and on all; and the full simulated collector
 /// step (physics, LiDAR, render, publish) against a replay.
-pub fn render_throughput(
-    base: &Path,
-) -> anyhow::Result<(RenderFigures, CollectorFigures, CollectorLearnedFigures)> {
+pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, CollectorRuns)> {
     let exe = std::env::current_exe()?;
     let run = |threads: Option<&str>, tiles: u32| -> anyhow::Result<RenderWorkerFigures> {
         let mut cmd = Process::new(&exe);
@@ -68,48 +78,67 @@ pub fn render_throughput(
     };
     let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
     wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
-    let collector_fps = |envs: u32, policy: &str| -> anyhow::Result<CollectorOutput> {
-        let mut c = if pinned {
-            let mut c = Process::new("taskset");
-            c.args(["-c", "0"]).arg(bin("sacnav-collector"));
-            c
-        } else {
-            Process::new(bin("sacnav-collector"))
+    let collector_fps =
+        |envs: u32, policy: &str, config: Option<&Path>| -> anyhow::Result<CollectorOutput> {
+            let mut c = if pinned {
+                let mut c = Process::new("taskset");
+                c.args(["-c", "0"]).arg(bin("sacnav-collector"));
+                c
+            } else {
+                Process::new(bin("sacnav-collector"))
+            };
+            c.args([
+                "--source", "sim", "--policy", policy, "--id", "100", "--envs",
+            ])
+            .arg(envs.to_string())
+            .arg("--frames")
+            .arg((6000 / envs).to_string())
+            .arg("--dir")
+            .arg(&dir)
+            .env("LP_NUM_THREADS", "1");
+            if let Some(config) = config {
+                c.arg("--config").arg(config);
+            }
+            let mut p = Proc::spawn("collector", &mut c)?;
+            let (status, out) = p
+                .wait_timeout(Duration::from_secs(300))
+                .context("collector hung")?;
+            ensure!(status.success(), "sim collector failed: {out}");
+            Ok(serde_json::from_str(out.trim())?)
         };
-        c.args([
-            "--source", "sim", "--policy", policy, "--id", "100", "--envs",
-        ])
-        .arg(envs.to_string())
-        .arg("--frames")
-        .arg((6000 / envs).to_string())
-        .arg("--dir")
-        .arg(&dir)
-        .env("LP_NUM_THREADS", "1");
-        let mut p = Proc::spawn("collector", &mut c)?;
-        let (status, out) = p
-            .wait_timeout(Duration::from_secs(300))
-            .context("collector hung")?;
-        ensure!(status.success(), "sim collector failed: {out}");
-        Ok(serde_json::from_str(out.trim())?)
+    let single = collector_fps(1, "random", None)?.frames_per_s;
+    let batched = collector_fps(COLLECTOR_BATCH, "random", None)?.frames_per_s;
+    // The learned policy: an untrained network of each preset, served as the learner would
+    // serve its weights. The frame layout is the same for both, so one replay takes them.
+    let learned = |preset: &str| -> anyhow::Result<CollectorLearnedFigures> {
+        let config = dir.join(format!("{preset}.toml"));
+        std::fs::write(&config, format!("[learner]\npreset = \"{preset}\"\n"))?;
+        let mut server = Proc::spawn(
+            "policy server",
+            Process::new(bin("sacnav-learner"))
+                .args(["publish", "--dir"])
+                .arg(&dir)
+                .arg("--config")
+                .arg(&config),
+        )?;
+        let out = collector_fps(COLLECTOR_BATCH, "learned", Some(&config));
+        server.stop(Duration::from_secs(10));
+        let out = out?;
+        ensure!(
+            !out.policy_versions.is_empty() && out.policy_versions.iter().all(|&v| v == 1),
+            "the learned collector ({preset} preset) did not act with the served weights: versions {:?}",
+            out.policy_versions
+        );
+        Ok(CollectorLearnedFigures {
+            preset: preset.to_owned(),
+            steps_per_s: out.frames_per_s,
+            envs: COLLECTOR_BATCH,
+            vs_random: out.frames_per_s / batched,
+            pinned_to_one_core: pinned,
+        })
     };
-    let single = collector_fps(1, "random")?.frames_per_s;
-    let batched = collector_fps(COLLECTOR_BATCH, "random")?.frames_per_s;
-    // The learned policy: an untrained network of the default `small` preset, served as the
-    // learner would serve its weights.
-    let mut server = Proc::spawn(
-        "policy server",
-        Process::new(bin("sacnav-learner"))
-            .args(["publish", "--dir"])
-            .arg(&dir),
-    )?;
-    let learned = collector_fps(COLLECTOR_BATCH, "learned");
-    server.stop(Duration::from_secs(10));
-    let learned = learned?;
-    ensure!(
-        !learned.policy_versions.is_empty() && learned.policy_versions.iter().all(|&v| v == 1),
-        "the learned collector did not act with the served weights: versions {:?}",
-        learned.policy_versions
-    );
+    let learned_small = learned("small")?;
+    let learned_paper = learned("paper")?;
     replay.stop(Duration::from_secs(20));
     let render = RenderFigures {
         adapter: one.adapter.clone(),
@@ -120,12 +149,6 @@ pub fn render_throughput(
         tiled_16_views_per_s_one_thread: tiled.renders_per_s,
         batched_steps_per_s_one_thread: tiled.renders_per_s,
     };
-    let collector_learned = CollectorLearnedFigures {
-        steps_per_s: learned.frames_per_s,
-        envs: COLLECTOR_BATCH,
-        vs_random: learned.frames_per_s / batched,
-        pinned_to_one_core: pinned,
-    };
     let collector = CollectorFigures {
         steps_per_s: batched,
         envs: COLLECTOR_BATCH,
@@ -133,7 +156,14 @@ pub fn render_throughput(
         lavapipe_threads: 1,
         pinned_to_one_core: pinned,
     };
-    Ok((render, collector, collector_learned))
+    Ok((
+        render,
+        CollectorRuns {
+            random: collector,
+            learned: learned_small,
+            learned_paper,
+        },
+    ))
 }
 
 /// The worker: renders `tiles` views at a time into frames for `seconds`.

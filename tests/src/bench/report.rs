@@ -184,10 +184,12 @@ pub struct CollectorFigures {
     pub pinned_to_one_core: bool,
 }
 
-/// The full simulated collector step with the learned policy: one batched forward pass of the
-/// `small` preset's actor for every environment per step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// The full simulated collector step with the learned policy: one batched forward pass of a
+/// preset's actor for every environment per step, on the collector's CPU core.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CollectorLearnedFigures {
+    /// The network preset (`small` or `paper`).
+    pub preset: String,
     /// Steps per second of every environment, batched.
     pub steps_per_s: f64,
     /// Environments batched.
@@ -322,8 +324,11 @@ pub struct BenchReport {
     pub render: RenderFigures,
     /// The full collector step.
     pub collector: CollectorFigures,
-    /// The full collector step with the learned policy.
+    /// The full collector step with the learned policy, `small` preset.
     pub collector_learned: CollectorLearnedFigures,
+    /// The same with the `paper` preset's network (reported, not judged: on a GPU machine
+    /// it says how many collector cores one learner needs).
+    pub collector_learned_paper: CollectorLearnedFigures,
     /// Ratios.
     pub ratios: Ratios,
     /// Targets.

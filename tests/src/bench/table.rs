@@ -83,11 +83,12 @@ impl BenchReport {
             "full sim collector step (physics, LiDAR, render, publish), one lavapipe thread: {:.0} steps/s with {} environments batched, {:.0} with one",
             c.steps_per_s, c.envs, c.single_env_steps_per_s,
         );
-        let cl = &self.collector_learned;
-        println!(
-            "the same with the learned policy (small preset, one batched forward pass per step): {:.0} steps/s with {} environments, {:.2} x the random policy",
-            cl.steps_per_s, cl.envs, cl.vs_random,
-        );
+        for cl in [&self.collector_learned, &self.collector_learned_paper] {
+            println!(
+                "the same with the learned policy ({} preset, one batched forward pass per step): {:.0} steps/s with {} environments, {:.2} x the random policy",
+                cl.preset, cl.steps_per_s, cl.envs, cl.vs_random,
+            );
+        }
         let l = &self.learner;
         println!(
             "learner, small preset, B={} T={} on {}: {:.0} ms per SAC update, {:.2} updates/s, {:.0} sampled steps/s, waiting for batches {:.1} % of the time",
