@@ -84,6 +84,16 @@ impl Proc {
         ))
     }
 
+    /// Waits up to `timeout` for it to exit and returns its stdout; an error if it is still
+    /// running then ("NAME hung") or exited unsuccessfully ("NAME failed: STDOUT").
+    pub fn wait_success(&mut self, timeout: Duration) -> anyhow::Result<String> {
+        let (status, out) = self
+            .wait_timeout(timeout)
+            .ok_or_else(|| anyhow::anyhow!("{} hung", self.name))?;
+        anyhow::ensure!(status.success(), "{} failed ({status}): {out}", self.name);
+        Ok(out)
+    }
+
     /// SIGTERM, then the exit status and stdout (SIGKILL after `timeout`).
     pub fn stop(&mut self, timeout: Duration) -> Option<(ExitStatus, String)> {
         self.signal(libc::SIGTERM);

@@ -67,10 +67,7 @@ pub fn bridge_run(base: &Path, frames: u64) -> anyhow::Result<BridgeFigures> {
             .arg(&remote_dir)
             .args(["--id", "0", "--frames", &frames.to_string()]),
     )?;
-    let (status, out) = collector
-        .wait_timeout(Duration::from_secs(600))
-        .context("collector hung")?;
-    ensure!(status.success(), "collector failed: {out}");
+    let out = collector.wait_success(Duration::from_secs(600))?;
     let sent = serde_json::from_str::<CollectorOutput>(out.trim())?.frames;
     let stored = wait_for_status(&replay_dir, Duration::from_secs(60), |s| {
         s["frames"].as_u64() >= Some(sent)

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 use std::time::Duration;
 
-use anyhow::{Context, bail, ensure};
+use anyhow::{Context, bail};
 use sacnav_shared::{Config, FrameHeader, SplitMix64, SyntheticFrames};
 use sacnav_store::format::UnrollFlags;
 use sacnav_store::{OpenUnroll, ShardStore};
@@ -77,10 +77,7 @@ pub fn ingest_run(
     let mut sent = 0;
     let mut publish_fps = 0.0;
     for c in &mut collectors {
-        let (status, out) = c
-            .wait_timeout(Duration::from_secs(600))
-            .context("collector hung")?;
-        ensure!(status.success(), "collector failed: {out}");
+        let out = c.wait_success(Duration::from_secs(600))?;
         let summary: CollectorOutput = serde_json::from_str(out.trim())?;
         sent += summary.frames;
         publish_fps += summary.frames_per_s;

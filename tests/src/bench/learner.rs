@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::Command as Process;
 use std::time::Duration;
 
-use anyhow::{Context, ensure};
+use anyhow::Context;
 
 use super::report::LearnerFigures;
 use crate::{Proc, bin};
@@ -27,11 +27,8 @@ pub fn learner_bench(
         .arg(crop_len.to_string())
         .arg("--dir")
         .arg(dir);
-    let mut p = Proc::spawn("learner", &mut cmd)?;
-    let (status, out) = p
-        .wait_timeout(Duration::from_secs(600))
-        .context("learner bench hung")?;
-    ensure!(status.success(), "learner bench ({preset}) failed: {out}");
+    let out = Proc::spawn(&format!("learner bench ({preset})"), &mut cmd)?
+        .wait_success(Duration::from_secs(600))?;
     let line = out
         .lines()
         .rev()

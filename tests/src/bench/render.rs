@@ -48,11 +48,7 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
         if let Some(t) = threads {
             cmd.env("LP_NUM_THREADS", t);
         }
-        let mut p = Proc::spawn("render", &mut cmd)?;
-        let (status, out) = p
-            .wait_timeout(Duration::from_secs(120))
-            .context("render worker hung")?;
-        ensure!(status.success(), "render worker failed: {out}");
+        let out = Proc::spawn("render worker", &mut cmd)?.wait_success(Duration::from_secs(120))?;
         Ok(serde_json::from_str(out.trim())?)
     };
     let one = run(Some("1"), 1)?;
@@ -69,24 +65,22 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
             .arg("-V")
             .output()
             .is_ok_and(|o| o.status.success());
-    let mut replay_cmd = if pinned {
-        let mut c = Process::new("taskset");
-        c.args(["-c", "1-1023"]).arg(bin("sacnav-replay"));
-        c
-    } else {
-        Process::new(bin("sacnav-replay"))
+    // A workspace binary, on `cores` (a taskset list) when pinning.
+    let on_cores = |cores: &str, name: &str| -> Process {
+        if pinned {
+            let mut c = Process::new("taskset");
+            c.args(["-c", cores]).arg(bin(name));
+            c
+        } else {
+            Process::new(bin(name))
+        }
     };
+    let mut replay_cmd = on_cores("1-1023", "sacnav-replay");
     let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
     wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
     let collector_fps =
         |envs: u32, policy: &str, config: Option<&Path>| -> anyhow::Result<CollectorOutput> {
-            let mut c = if pinned {
-                let mut c = Process::new("taskset");
-                c.args(["-c", "0"]).arg(bin("sacnav-collector"));
-                c
-            } else {
-                Process::new(bin("sacnav-collector"))
-            };
+            let mut c = on_cores("0", "sacnav-collector");
             c.args([
                 "--source", "sim", "--policy", policy, "--id", "100", "--envs",
             ])
@@ -99,11 +93,8 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
             if let Some(config) = config {
                 c.arg("--config").arg(config);
             }
-            let mut p = Proc::spawn("collector", &mut c)?;
-            let (status, out) = p
-                .wait_timeout(Duration::from_secs(300))
-                .context("collector hung")?;
-            ensure!(status.success(), "sim collector failed: {out}");
+            let out =
+                Proc::spawn("sim collector", &mut c)?.wait_success(Duration::from_secs(300))?;
             Ok(serde_json::from_str(out.trim())?)
         };
     let single = collector_fps(1, "random", None)?.frames_per_s;

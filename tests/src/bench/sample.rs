@@ -4,7 +4,6 @@ use std::path::Path;
 use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, ensure};
 use sacnav_store::{CropBatch, CropSampler};
 
 use super::report::SampleWorkerFigures;
@@ -27,11 +26,8 @@ pub fn run_sample_worker(
         "--seconds",
         &seconds.to_string(),
     ]);
-    let mut p = Proc::spawn("sampler", &mut cmd)?;
-    let (status, out) = p
-        .wait_timeout(Duration::from_secs_f64(seconds + 120.0))
-        .context("sampler hung")?;
-    ensure!(status.success(), "sampler failed: {out}");
+    let out =
+        Proc::spawn("sampler", &mut cmd)?.wait_success(Duration::from_secs_f64(seconds + 120.0))?;
     Ok(serde_json::from_str(out.trim())?)
 }
 

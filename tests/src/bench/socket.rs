@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, ensure};
+use anyhow::ensure;
 use sacnav_shared::{Config, FrameHeader, FrameLayout, SyntheticSource, frame_checksum};
 use serde::{Deserialize, Serialize};
 
@@ -103,10 +103,7 @@ pub fn socket_baseline(
     }
     out.flush()?;
     drop(out);
-    let (status, text) = sink
-        .wait_timeout(Duration::from_secs(600))
-        .context("socket sink hung")?;
-    ensure!(status.success(), "socket sink failed: {text}");
+    let text = sink.wait_success(Duration::from_secs(600))?;
     let sunk: SinkFigures = serde_json::from_str(text.trim())?;
     Ok(SocketFigures {
         frames_per_s: sunk.frames_per_s,
