@@ -54,7 +54,7 @@ impl NavTraining for NavNetSpec {
         let obs = NavInput::from_crops(crops, layout, input, device)?.with_burn_in(self.burn_in);
         Ok(Transitions::with_burn_in(
             crops,
-            &input.act_scale,
+            &input.actions,
             obs,
             device,
             self.burn_in,

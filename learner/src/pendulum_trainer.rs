@@ -6,7 +6,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::{Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, frame_checksum};
+use sacnav_shared::{
+    ActionBound, Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, frame_checksum,
+};
 use sacnav_store::{
     CropBatch, CropSampler, OpenUnroll, SampleError, ShardStore, StoreOpenError, StoreWriteError,
 };
@@ -16,6 +18,9 @@ use crate::pendulum::{MAX_TORQUE, OBS_DIM, Pendulum};
 use crate::sac::{Sac, SacConfig, SacStats};
 use crate::transitions::{TransitionError, Transitions};
 use sacnav_policy::StateInput;
+
+/// The pendulum's one action component, the torque.
+const TORQUE: ActionBound = ActionBound::symmetric(MAX_TORQUE);
 
 /// Episodes the reported mean return is taken over.
 const RETURN_WINDOW: usize = 10;
@@ -147,7 +152,7 @@ pub fn train_pendulum(
             let (a, _) = policy.sample(&StateInput { obs: o }, noise);
             a.into_scalar::<f32>()
         };
-        let torque = action * MAX_TORQUE;
+        let torque = TORQUE.to_env(action);
         let out = env.step(torque);
         episode_return += out.reward;
 
@@ -190,7 +195,7 @@ pub fn train_pendulum(
             learning_since.get_or_insert_with(Instant::now);
             for _ in 0..config.updates_per_step {
                 sampler.sample(&mut crops)?;
-                let batch = Transitions::from_crops(&crops, &[MAX_TORQUE], sac.device())?;
+                let batch = Transitions::from_crops(&crops, &[TORQUE], sac.device())?;
                 last = sac.update(&batch);
             }
             policy = sac.policy();

@@ -2,7 +2,7 @@
 //! once per modality.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::FrameFlags;
+use sacnav_shared::{ActionBound, FrameFlags};
 use sacnav_store::CropBatch;
 
 use sacnav_policy::StateInput;
@@ -13,9 +13,9 @@ pub enum TransitionError {
     /// The frame layout carries no state vector.
     #[error("the frame layout has no state vector (set layout.state)")]
     NoState,
-    /// The action scale does not fit the header's two action components.
-    #[error("action scale {0:?}: give 1 or 2 positive, finite limits")]
-    BadScale(Vec<f32>),
+    /// The action ranges do not fit the header's two action components.
+    #[error("action ranges {0:?}: give 1 or 2 finite ranges with low < high")]
+    BadBounds(Vec<ActionBound>),
     /// A crop holds no transition after its burn-in.
     #[error(
         "crops of {steps} step(s) with a burn-in of {burn_in} hold no transition: \
@@ -67,46 +67,44 @@ impl<I> Transitions<I> {
     }
 
     /// Actions, rewards, episode ends and weights of `crops` on `device`, with `input` as the
-    /// observations. `act_scale[i]` is the largest magnitude of action component `i` (the
-    /// header holds the action in the environment's units).
+    /// observations. `bounds[i]` is the range of action component `i` (the header holds the
+    /// action in the environment's units; it is mapped into [−1, 1] by
+    /// [`ActionBound::normalize`], the inverse of the map the policy acts through).
     pub fn with_input(
         crops: &CropBatch,
-        act_scale: &[f32],
+        bounds: &[ActionBound],
         input: I,
         device: &Device,
     ) -> Result<Self, TransitionError> {
-        Self::with_burn_in(crops, act_scale, input, device, 0)
+        Self::with_burn_in(crops, bounds, input, device, 0)
     }
 
     /// The same, the first `burn_in` steps of each crop weighted 0: they only warm up a
     /// recurrent encoder (which must be told so, e.g. [`sacnav_policy::NavInput::with_burn_in`]).
     pub fn with_burn_in(
         crops: &CropBatch,
-        act_scale: &[f32],
+        bounds: &[ActionBound],
         input: I,
         device: &Device,
         burn_in: usize,
     ) -> Result<Self, TransitionError> {
-        if act_scale.is_empty()
-            || act_scale.len() > 2
-            || act_scale.iter().any(|s| !s.is_finite() || *s <= 0.0)
-        {
-            return Err(TransitionError::BadScale(act_scale.to_vec()));
+        if bounds.is_empty() || bounds.len() > 2 || bounds.iter().any(|b| !b.is_valid()) {
+            return Err(TransitionError::BadBounds(bounds.to_vec()));
         }
         let (b, t) = (crops.batch(), crops.crop_len());
         if t < burn_in + 2 {
             return Err(TransitionError::CropTooShort { steps: t, burn_in });
         }
         let n = b * t;
-        let a = act_scale.len();
+        let a = bounds.len();
         let mut act = Vec::with_capacity(n * a);
         let mut reward = Vec::with_capacity(n);
         let mut not_done = Vec::with_capacity(n);
         let mut weight = Vec::with_capacity(n);
         for i in 0..n {
             let h = &crops.headers[i];
-            for (k, scale) in act_scale.iter().enumerate() {
-                act.push((h.action[k] / scale).clamp(-1.0, 1.0));
+            for (k, bound) in bounds.iter().enumerate() {
+                act.push(bound.normalize(h.action[k]));
             }
             reward.push(h.reward);
             let real = crops.valid[i] == 1;
@@ -140,7 +138,7 @@ impl Transitions<StateInput> {
     /// Transitions over the state vectors of `crops` (one upload of the state buffer).
     pub fn from_crops(
         crops: &CropBatch,
-        act_scale: &[f32],
+        bounds: &[ActionBound],
         device: &Device,
     ) -> Result<Self, TransitionError> {
         let n = crops.batch() * crops.crop_len();
@@ -149,7 +147,7 @@ impl Transitions<StateInput> {
         }
         let s = crops.state.len() / n;
         let obs = Tensor::<2>::from_data(TensorData::new(crops.state.clone(), [n, s]), device);
-        Self::with_input(crops, act_scale, StateInput { obs }, device)
+        Self::with_input(crops, bounds, StateInput { obs }, device)
     }
 }
 

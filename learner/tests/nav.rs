@@ -61,7 +61,12 @@ fn crops_become_pooled_stacked_images_and_scaled_vectors() {
     assert_eq!(at(0, 4, 0, 4), 0.0);
     assert_eq!(input.lidar.clone().unwrap().dims(), [6, 3, 222]);
     assert_eq!(values(input.lidar.clone().unwrap())[0], 0.5);
-    assert_eq!(values(input.prev_action.clone())[..2], [0.5, -0.5]);
+    // 0.25 m/s on [−0.1, 0.5] is 1/6 of the way up from the middle; −0.75 rad/s on ±1.5 is −0.5.
+    let prev = values(input.prev_action.clone());
+    assert!(
+        (prev[0] - 1.0 / 6.0).abs() < 1e-6 && prev[1] == -0.5,
+        "{prev:?}"
+    );
     assert_eq!(values(input.bumped.clone())[..3], [0.0, 1.0, 0.0]);
     let goal = values(input.goal.clone());
     assert_eq!(goal[9 + 1], 1.0, "row 1 has goal 1");
@@ -127,7 +132,7 @@ fn a_navigation_update_gives_finite_losses_and_changes_the_policy() {
     };
     let mut sac = Sac::new(sac_config, 2, &device, 5, |d, s| cfg.init_seeded(d, s));
     let obs = NavInput::from_crops(&c, &config.layout, &cfg.input, sac.device()).unwrap();
-    let batch = Transitions::with_input(&c, &cfg.input.act_scale, obs, sac.device()).unwrap();
+    let batch = Transitions::with_input(&c, &cfg.input.actions, obs, sac.device()).unwrap();
     let inner = sac.device().clone().inner();
     let probe = NavInput::from_crops(&c, &config.layout, &cfg.input, &inner).unwrap();
     let before = values(sac.policy().mode(&probe));
@@ -165,8 +170,7 @@ fn navigation_learners_with_one_seed_agree_bit_for_bit_even_when_built_concurren
             };
             let mut sac = Sac::new(sac_config, 2, &device, seed, |d, s| cfg.init_seeded(d, s));
             let obs = NavInput::from_crops(&c, &config.layout, &cfg.input, sac.device()).unwrap();
-            let batch =
-                Transitions::with_input(&c, &cfg.input.act_scale, obs, sac.device()).unwrap();
+            let batch = Transitions::with_input(&c, &cfg.input.actions, obs, sac.device()).unwrap();
             let mut losses = Vec::new();
             for _ in 0..2 {
                 let s = sac.update(&batch);
@@ -273,14 +277,14 @@ fn burn_in_steps_warm_up_the_state_without_gradients_or_loss() {
         }
     }
 
-    let plain_w = Transitions::with_input(&c, &cfg.input.act_scale, (), &device).unwrap();
-    let warm_w = Transitions::with_burn_in(&c, &cfg.input.act_scale, (), &device, 2).unwrap();
+    let plain_w = Transitions::with_input(&c, &cfg.input.actions, (), &device).unwrap();
+    let warm_w = Transitions::with_burn_in(&c, &cfg.input.actions, (), &device, 2).unwrap();
     let (pw, ww) = (values(plain_w.weight), values(warm_w.weight));
     for row in 0..12 {
         let expected = if row % 6 < 2 { 0.0 } else { pw[row] };
         assert_eq!(ww[row], expected, "row {row}");
     }
-    assert!(Transitions::with_burn_in(&c, &cfg.input.act_scale, (), &device, 5).is_err());
+    assert!(Transitions::with_burn_in(&c, &cfg.input.actions, (), &device, 5).is_err());
 }
 
 /// Lane `k`'s body of a recognisable observation: images and LiDAR that differ per lane.
@@ -307,14 +311,62 @@ fn lane_frame(config: &Config, k: usize, step: usize) -> (sacnav_shared::FrameHe
     (header, words)
 }
 
-#[test]
-fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
-    use sacnav_policy::{NavPolicy, policy_to_bytes};
+/// The default config, its network, the CPU device and the weights of an untrained actor
+/// drawn from `seed`.
+fn untrained_actor(seed: u64) -> (Config, NavNetSpec, burn::tensor::Device, Vec<u8>) {
     let config = Config::load(None).unwrap();
     let spec = NavNetSpec::from_config(&config);
     let device = select_device("flex").unwrap();
-    let sac = spec.sac(&config.learner, &device, 11);
-    let blob = policy_to_bytes(&sac.policy()).unwrap();
+    let sac = spec.sac(&config.learner, &device, seed);
+    let blob = sacnav_policy::policy_to_bytes(&sac.policy()).unwrap();
+    (config, spec, device, blob)
+}
+
+#[test]
+fn a_stochastic_policys_actions_stay_inside_the_robots_asymmetric_speed_range() {
+    use sacnav_policy::NavPolicy;
+    let (config, spec, device, blob) = untrained_actor(3);
+    let lanes = 64;
+    let mut policy = NavPolicy::with_lanes(&spec, &config, &device, 9, lanes);
+    policy.load(&blob, 1).unwrap();
+    let frames: Vec<_> = (0..lanes).map(|k| lane_frame(&config, k, 0)).collect();
+    let views: Vec<(&sacnav_shared::FrameHeader, &[u8])> = frames
+        .iter()
+        .map(|(h, b)| (h, bytemuck::cast_slice::<u64, u8>(b)))
+        .collect();
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    for _ in 0..4 {
+        for a in policy.act_lanes(&views).unwrap() {
+            for d in 0..2 {
+                lo[d] = lo[d].min(a[d]);
+                hi[d] = hi[d].max(a[d]);
+            }
+        }
+    }
+    let c = &config.sim;
+    // The untrained actor's samples spread over a good part of [−1, 1] (a symmetric ±0.5 m/s
+    // scale would send the lower ones below −0.1 m/s); on the robot's ranges they all fall
+    // inside the limits: no mass of the actor's distribution lands on actions the robot cannot
+    // take (and the critics never see).
+    let (linear, angular) = ((lo[0], hi[0]), (lo[1], hi[1]));
+    assert!(
+        hi[0] - lo[0] > 0.2 && hi[1] - lo[1] > 1.0,
+        "{linear:?} {angular:?}"
+    );
+    assert!(
+        lo[0] >= -c.max_reverse && hi[0] <= c.max_linear,
+        "linear {linear:?}"
+    );
+    assert!(
+        lo[1] >= -c.max_angular && hi[1] <= c.max_angular,
+        "angular {angular:?}"
+    );
+}
+
+#[test]
+fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
+    use sacnav_policy::NavPolicy;
+    let (config, spec, device, blob) = untrained_actor(11);
     let lanes = 3;
     let mut batched = NavPolicy::with_lanes(&spec, &config, &device, 5, lanes);
     batched.load(&blob, 1).unwrap();

@@ -9,7 +9,7 @@ use sacnav_learner::{
     select_device, train_pendulum,
 };
 use sacnav_policy::{StateInput, TwinCriticConfig};
-use sacnav_shared::{Config, FrameFlags};
+use sacnav_shared::{ActionBound, Config, FrameFlags};
 use sacnav_store::CropBatch;
 
 fn state_layout(crop_len: usize) -> Config {
@@ -42,7 +42,7 @@ fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
     crops.headers[2].flags = FrameFlags::TERMINAL | FrameFlags::SUCCESS;
     crops.headers[5].flags = FrameFlags::TRUNCATED;
     let device = select_device("flex").unwrap();
-    let t = Transitions::from_crops(&crops, &[2.0], &device).unwrap();
+    let t = Transitions::from_crops(&crops, &[ActionBound::symmetric(2.0)], &device).unwrap();
     assert_eq!(t.len(), 8);
     // Step 3 is the crop's last step (no next); 5 is truncated; 6 and 7 are padding.
     assert_eq!(values(t.weight), [1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
@@ -60,10 +60,40 @@ fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
     assert_eq!(act[1], 0.125);
     assert_eq!(act[7], 0.875);
     assert_eq!(values(t.reward)[4], 14.0);
-    // One-step crops hold no transition; a bad scale is refused.
+    // One-step crops hold no transition; an empty or inverted range is refused.
     let short = CropBatch::new(&state_layout(1).layout, 2, 1);
-    assert!(Transitions::from_crops(&short, &[1.0], &device).is_err());
-    assert!(Transitions::from_crops(&crops, &[0.0], &device).is_err());
+    let unit = ActionBound::symmetric(1.0);
+    assert!(Transitions::from_crops(&short, &[unit], &device).is_err());
+    for bad in [ActionBound::symmetric(0.0), ActionBound::new(1.0, -1.0)] {
+        assert!(Transitions::from_crops(&crops, &[bad], &device).is_err());
+    }
+}
+
+#[test]
+fn stored_twists_map_back_to_the_actions_the_policy_chose() {
+    // The robot's default ranges: forward to 0.5 m/s, backward to 0.1 m/s, turns to 1.5 rad/s.
+    let config = Config::load(None).unwrap();
+    let bounds = config.sim.action_bounds();
+    assert_eq!(bounds[0], ActionBound::new(-0.1, 0.5));
+    let layout = state_layout(4);
+    let mut crops = CropBatch::new(&layout.layout, 16, 4);
+    let chosen: Vec<[f32; 2]> = (0..64)
+        .map(|i| [-1.0 + i as f32 / 31.5, 1.0 - i as f32 / 31.5])
+        .collect();
+    for (i, a) in chosen.iter().enumerate() {
+        // What the environment applies and stores: the policy's action on the robot's ranges.
+        crops.headers[i].action = [bounds[0].to_env(a[0]), bounds[1].to_env(a[1])];
+        assert!((-0.1..=0.5).contains(&crops.headers[i].action[0]));
+        crops.valid[i] = 1;
+    }
+    let device = select_device("flex").unwrap();
+    let t = Transitions::from_crops(&crops, &bounds, &device).unwrap();
+    for (got, want) in values(t.act).chunks_exact(2).zip(&chosen) {
+        assert!(
+            (got[0] - want[0]).abs() < 1e-5 && (got[1] - want[1]).abs() < 1e-5,
+            "{want:?} came back as {got:?}"
+        );
+    }
 }
 
 #[test]
@@ -224,7 +254,7 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
         ..SacConfig::default()
     };
     let batch = |sac: &Sac<sacnav_policy::StateEncoder>| {
-        Transitions::from_crops(&crops, &[1.0], sac.device()).unwrap()
+        Transitions::from_crops(&crops, &[ActionBound::symmetric(1.0)], sac.device()).unwrap()
     };
     let bits = |s: sacnav_learner::SacStats| {
         [

@@ -26,6 +26,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod action_bound;
 mod checkpoint_dir;
 mod checksum;
 mod config;
@@ -50,6 +51,7 @@ mod weights_publisher;
 mod weights_subscriber;
 mod write_atomic;
 
+pub use action_bound::ActionBound;
 pub use checkpoint_dir::{
     CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
     remove_incomplete, write_checkpoint,

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::action_bound::ActionBound;
 use crate::config::ConfigError;
 
 /// What happens when the robot drives into an obstacle.
@@ -113,6 +114,15 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
+    /// The ranges of the two action components, linear `[−max_reverse, max_linear]` m/s and
+    /// angular `[−max_angular, max_angular]` rad/s: what a policy's [−1, 1]² maps onto.
+    pub fn action_bounds(&self) -> [ActionBound; 2] {
+        [
+            ActionBound::new(-self.max_reverse, self.max_linear),
+            ActionBound::symmetric(self.max_angular),
+        ]
+    }
+
     /// Checks raw values.
     pub fn from_raw(r: &RawSimConfig) -> Result<Self, ConfigError> {
         let check = |field: &'static str, v: f32, lo: f32, hi: f32| {

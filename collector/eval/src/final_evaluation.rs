@@ -8,9 +8,14 @@ use sacnav_sim::home::Split;
 
 use crate::episode_pages::{EpisodePagesError, write_episode_pages};
 use crate::episode_set::episode_set;
-use crate::held_out::{HeldOutError, load_policy, newest_checkpoint};
+use crate::final_report::FinalReport;
+use crate::held_out::{HeldOutError, HeldOutPoint, load_policy, newest_checkpoint};
+use crate::json_lines::{JsonLinesError, read_json_lines};
 use crate::metrics::EvalReport;
+use crate::report_index::report_start_unix_s;
 use crate::runner::{EvalError, EvalPolicyName, run_eval, run_eval_learned};
+use crate::time_to_sr::TimeToSr;
+use crate::train_progress::ProgressSample;
 
 /// The baselines of the final table, in its order (after the learned policy).
 pub const FINAL_POLICIES: [EvalPolicyName; 4] = [
@@ -44,6 +49,9 @@ pub enum FinalEvaluationError {
     /// The episode pictures could not be written.
     #[error(transparent)]
     Pages(#[from] EpisodePagesError),
+    /// The run's progress or held-out evaluations could not be read.
+    #[error(transparent)]
+    Lines(#[from] JsonLinesError),
 }
 
 /// Evaluates the learned policy and the baselines ([`FINAL_POLICIES`]) on
@@ -51,10 +59,10 @@ pub enum FinalEvaluationError {
 /// policy is the checkpoint that scored best on the held-out evaluations
 /// (`report/best/`, see [`HeldOutPoint::keep_if_best`](crate::HeldOutPoint::keep_if_best)),
 /// or the newest complete one where there were none; when the newest is another one, it is
-/// evaluated too, as `learned-last`. Writes `report/final.json` (the reports, each as
-/// `sacnav-eval --json` writes it), `report/final.md` and pictures of the learned policy's
-/// first `pictures` episodes in `report/episodes/`. Returns the reports, the learned
-/// policy's first.
+/// evaluated too, as `learned-last`. Writes `report/final.json` (a [`FinalReport`]: the
+/// reports, each as `sacnav-eval --json` writes it, and when the held-out success rate first
+/// reached each of [`SR_THRESHOLDS`](crate::SR_THRESHOLDS)), `report/final.md` and pictures
+/// of the learned policy's first `pictures` episodes in `report/episodes/`.
 pub fn final_evaluation(
     run: &RunDir,
     config: &Config,
@@ -62,7 +70,7 @@ pub fn final_evaluation(
     episodes_per_floor: usize,
     threads: usize,
     pictures: usize,
-) -> Result<Vec<EvalReport>, FinalEvaluationError> {
+) -> Result<FinalReport, FinalEvaluationError> {
     let newest = newest_checkpoint(run)?;
     let best = latest_checkpoint(&run.best_checkpoints()).map_err(HeldOutError::from)?;
     let updates = |c: &Path| CheckpointDir::new(c).updates();
@@ -106,9 +114,27 @@ pub fn final_evaluation(
     let write = |path: PathBuf, text: String| {
         std::fs::write(&path, text).map_err(|source| FinalEvaluationError::Io { path, source })
     };
-    write(run.final_json(), serde_json::to_string_pretty(&reports)?)?;
-    write(run.final_md(), final_markdown(&reports))?;
-    Ok(reports)
+    let final_report = FinalReport {
+        time_to_sr: time_to_sr(run)?,
+        reports,
+    };
+    write(
+        run.final_json(),
+        serde_json::to_string_pretty(&final_report)?,
+    )?;
+    write(run.final_md(), final_report.markdown())?;
+    Ok(final_report)
+}
+
+/// When the held-out success rate of the run in `run` first reached each threshold, from its
+/// held-out evaluations and progress samples.
+fn time_to_sr(run: &RunDir) -> Result<Vec<TimeToSr>, JsonLinesError> {
+    let progress: Vec<ProgressSample> = read_json_lines(&run.progress_file())?;
+    let held_out: Vec<HeldOutPoint> = read_json_lines(&run.heldout_file())?;
+    Ok(TimeToSr::of_run(
+        &held_out,
+        report_start_unix_s(&progress, &held_out),
+    ))
 }
 
 /// The final table: one row per policy, then the first report's (the learned policy's) rows by

@@ -27,6 +27,7 @@ mod episode_png;
 mod episode_set;
 mod eval_policy;
 mod final_evaluation;
+mod final_report;
 mod held_out;
 mod json_lines;
 mod metrics;
@@ -34,6 +35,7 @@ mod plot_font;
 mod report_index;
 mod runner;
 mod split_arg;
+mod time_to_sr;
 mod train_progress;
 
 pub use curve_png::{
@@ -47,9 +49,12 @@ pub use eval_policy::{BeelineWhenSeen, EvalPolicy, LearnedPolicy, OraclePolicy, 
 pub use final_evaluation::{
     FINAL_POLICIES, FinalEvaluationError, final_evaluation, final_markdown,
 };
+pub use final_report::FinalReport;
 pub use held_out::{HeldOutError, HeldOutPoint};
 pub use json_lines::{JsonLinesError, append_json_line, read_json_lines};
-pub use metrics::{DistanceGroup, EpisodeResult, EvalReport, Group, soft_spl, spl};
+pub use metrics::{
+    DistanceGroup, EpisodeResult, EvalReport, Group, SPL_SHORTEST_PATH, soft_spl, spl,
+};
 pub use plot_font::{PlotFontError, register_plot_font};
 pub use report_index::{ReportError, ReportSummary, write_report};
 pub use runner::{
@@ -57,4 +62,5 @@ pub use runner::{
     threads_or_every_core,
 };
 pub use split_arg::SplitArg;
+pub use time_to_sr::{SR_THRESHOLDS, SrReached, TimeToSr};
 pub use train_progress::{ProgressError, ProgressSample, now_unix_s, run_start_unix_s};

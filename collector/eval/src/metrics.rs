@@ -14,8 +14,11 @@ pub struct EpisodeResult {
     pub spec: EpisodeSpec,
     /// Goal class.
     pub goal_class: u32,
-    /// Geodesic distance from the start to the success region: o_i.
+    /// Geodesic distance from the start to the success region on the distance field (8-connected
+    /// Dijkstra): what starts are drawn by and distance buckets group by.
     pub start_distance: f32,
+    /// Length of the any-angle shortest path from the start to the success region: SPL's o_i.
+    pub shortest_path: f32,
     /// Geodesic distance left at the end.
     pub final_distance: f32,
     /// Path length driven: l_i.
@@ -68,7 +71,7 @@ fn group<'a>(results: impl Iterator<Item = &'a EpisodeResult>) -> Group {
     for r in results {
         n += 1;
         s += f64::from(u8::from(r.success));
-        p += f64::from(spl(r.success, r.start_distance, r.path_length));
+        p += f64::from(spl(r.success, r.shortest_path, r.path_length));
     }
     if n == 0 {
         Group::default()
@@ -106,7 +109,11 @@ pub struct EvalReport {
     pub sr: f64,
     /// Mean SPL.
     pub spl: f64,
-    /// Mean soft SPL.
+    /// The shortest path SPL divides by: [`SPL_SHORTEST_PATH`] for reports made now; reports
+    /// written before it was named divided by the 8-connected grid's geodesic.
+    #[serde(default = "grid_shortest_path")]
+    pub spl_shortest_path: String,
+    /// Mean soft SPL (on the distance field's geodesic: progress and the path's denominator).
     pub soft_spl: f64,
     /// Mean collisions per episode.
     pub collisions_per_episode: f64,
@@ -114,6 +121,14 @@ pub struct EvalReport {
     pub by_class: BTreeMap<String, Group>,
     /// By start distance, nearest range first: "0-5", "5-10", "10-15" metres.
     pub by_distance: Vec<DistanceGroup>,
+}
+
+/// What SPL divides by: the any-angle shortest path (Lazy Theta* over the navigation grid,
+/// pulled taut; `sacnav_sim::home::ShortestPath`).
+pub const SPL_SHORTEST_PATH: &str = "any-angle";
+
+fn grid_shortest_path() -> String {
+    "8-connected grid".into()
 }
 
 /// Start-distance buckets.
@@ -153,6 +168,7 @@ impl EvalReport {
             episodes: results.len(),
             sr: all.sr,
             spl: all.spl,
+            spl_shortest_path: SPL_SHORTEST_PATH.into(),
             soft_spl: results
                 .iter()
                 .map(|r| f64::from(soft_spl(r.start_distance, r.final_distance, r.path_length)))

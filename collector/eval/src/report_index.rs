@@ -7,9 +7,10 @@ use sacnav_shared::RunDir;
 
 use crate::curve_png::{CurvePngError, write_curve_png};
 use crate::final_evaluation::final_markdown;
+use crate::final_report::FinalReport;
 use crate::held_out::HeldOutPoint;
 use crate::json_lines::{JsonLinesError, read_json_lines};
-use crate::metrics::EvalReport;
+use crate::time_to_sr::TimeToSr;
 use crate::train_progress::{ProgressSample, run_start_unix_s};
 
 /// Why the report could not be written.
@@ -55,23 +56,18 @@ pub struct ReportSummary {
 
 /// Draws `report/curve.png` from the run's progress and held-out files and writes
 /// `report/index.md`, which shows the curve, the final table (from `report/final.json`, if
-/// the final evaluation has been made), every held-out evaluation and the learned policy's
-/// episode pictures.
+/// the final evaluation has been made), when the held-out success rate first reached 0.3, 0.5
+/// and 0.6, every held-out evaluation and the learned policy's episode pictures.
 pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
     let io = |path: PathBuf| move |source| ReportError::Io { path, source };
     let progress: Vec<ProgressSample> = read_json_lines(&run.progress_file())?;
     let mut held_out: Vec<HeldOutPoint> = read_json_lines(&run.heldout_file())?;
     held_out.sort_by(|a, b| a.unix_s.total_cmp(&b.unix_s));
-    let finals = read_final(run)?;
+    let finals = read_final(run)?.map_or_else(Vec::new, |f| f.reports);
     std::fs::create_dir_all(run.report()).map_err(io(run.report()))?;
     write_curve_png(&progress, &held_out, &run.curve_png())?;
 
-    let t0 = run_start_unix_s(
-        progress
-            .iter()
-            .map(|p| p.unix_s)
-            .chain(held_out.iter().map(|p| p.unix_s)),
-    );
+    let t0 = report_start_unix_s(&progress, &held_out);
     let name = run.root().file_name().map_or_else(
         || run.root().display().to_string(),
         |n| n.to_string_lossy().into_owned(),
@@ -98,6 +94,10 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
         )),
         None => page.push_str("## Final evaluation\n\nNot made yet.\n\n"),
     }
+    page.push_str(&format!(
+        "## Time to a held-out success rate\n\nThe first held-out evaluation at or above each rate; minutes from the start of the run.\n\n{}\n",
+        TimeToSr::markdown(&TimeToSr::of_run(&held_out, t0))
+    ));
     page.push_str("## Held-out evaluations while training\n\n");
     if held_out.is_empty() {
         page.push_str("None yet.\n\n");
@@ -136,11 +136,22 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
     })
 }
 
-fn read_final(run: &RunDir) -> Result<Vec<EvalReport>, ReportError> {
+/// Where the wall-time axis of a run's report starts: its first progress sample or held-out
+/// evaluation.
+pub(crate) fn report_start_unix_s(progress: &[ProgressSample], held_out: &[HeldOutPoint]) -> f64 {
+    run_start_unix_s(
+        progress
+            .iter()
+            .map(|p| p.unix_s)
+            .chain(held_out.iter().map(|p| p.unix_s)),
+    )
+}
+
+fn read_final(run: &RunDir) -> Result<Option<FinalReport>, ReportError> {
     let path = run.final_json();
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => {
             return Err(ReportError::Final {
                 path,
@@ -148,10 +159,12 @@ fn read_final(run: &RunDir) -> Result<Vec<EvalReport>, ReportError> {
             });
         }
     };
-    serde_json::from_str(&text).map_err(|e| ReportError::Final {
-        path,
-        reason: e.to_string(),
-    })
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| ReportError::Final {
+            path,
+            reason: e.to_string(),
+        })
 }
 
 /// The episode pictures in `report/episodes`, by name.

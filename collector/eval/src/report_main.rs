@@ -7,8 +7,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use sacnav_eval::{
-    HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, final_markdown,
-    register_plot_font, threads_or_every_core, write_report,
+    HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, register_plot_font,
+    threads_or_every_core, write_report,
 };
 use sacnav_shared::{Config, RunDir};
 use sacnav_sim::home::Split;
@@ -119,7 +119,7 @@ fn main() -> anyhow::Result<()> {
         Command::Final { eval, pictures } => {
             let (run, config, split, threads) = eval.setup(Split::Test)?;
             let start = Instant::now();
-            let reports = final_evaluation(
+            let report = final_evaluation(
                 &run,
                 &config,
                 split,
@@ -128,10 +128,10 @@ fn main() -> anyhow::Result<()> {
                 pictures,
             )
             .context("the final evaluation")?;
-            println!("{}", final_markdown(&reports));
+            println!("{}", report.markdown());
             eprintln!(
                 "final evaluation: {} policies in {:.1} s; {}",
-                reports.len(),
+                report.reports.len(),
                 start.elapsed().as_secs_f64(),
                 run.final_json().display()
             );

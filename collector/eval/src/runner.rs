@@ -87,6 +87,11 @@ pub fn run_episode(
     weights: Option<(&[u8], &[Modality])>,
 ) -> Result<EpisodeResult, EvalError> {
     let start = env.reset_home(spec.home, Some(spec.floor), spec.seed)?;
+    // SPL's o_i: the any-angle shortest path, or the field's geodesic where the start is off
+    // the grid (it never is for a drawn start).
+    let shortest_path = env
+        .shortest_path()
+        .map_or(start.start_distance, |p| p.length);
     let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
     agent.begin(env);
     let mut path = vec![[start.pose.x, start.pose.y]];
@@ -104,6 +109,7 @@ pub fn run_episode(
         spec: *spec,
         goal_class: start.goal_class,
         start_distance: start.start_distance,
+        shortest_path,
         final_distance,
         path_length: env.path_length(),
         success: last.is_some_and(|i| i.success),

@@ -3,9 +3,13 @@
 
 #![allow(clippy::unwrap_used)]
 
-use sacnav_eval::{EvalPolicyName, EvalReport, episode_set, run_eval, soft_spl, spl};
-use sacnav_shared::Config;
+use sacnav_eval::{
+    EpisodeSpec, EvalPolicy, EvalPolicyName, EvalReport, FinalReport, HeldOutPoint, OraclePolicy,
+    SR_THRESHOLDS, TgtPolicy, TimeToSr, episode_set, run_eval, soft_spl, spl,
+};
+use sacnav_shared::{Config, FrameHeader};
 use sacnav_sim::home::Split;
+use sacnav_sim::{Env, EpisodeMode, StepInfo};
 
 /// A command for this crate's `sacnav-eval` binary.
 fn eval_command() -> std::process::Command {
@@ -33,6 +37,52 @@ fn spl_of_hand_made_cases() {
     // Soft SPL: half the distance covered on the shortest path.
     assert!((soft_spl(6.0, 3.0, 3.0) - 0.5).abs() < 1e-6);
     assert_eq!(soft_spl(6.0, 9.0, 20.0), 0.0);
+}
+
+#[test]
+fn time_to_sr_takes_the_first_evaluation_at_or_above_each_threshold() {
+    let point = |minutes: f64, sr: f64, updates: u64| HeldOutPoint {
+        sr,
+        spl: sr / 2.0,
+        updates,
+        frames: updates * 400,
+        unix_s: 1000.0 + 60.0 * minutes,
+        checkpoint: format!("ckpt-{updates}").into(),
+        best: false,
+        report: EvalReport::new("learned", "validation", "stuck", &[]),
+    };
+    // Out of time order on purpose: the earliest in time counts, not the first line.
+    let points = [
+        point(30.0, 0.65, 3000),
+        point(10.0, 0.2, 1000),
+        point(20.0, 0.5, 2000),
+        point(40.0, 0.4, 4000),
+    ];
+    let times = TimeToSr::of_run(&points, 1000.0);
+    assert_eq!(
+        times.iter().map(|t| t.sr).collect::<Vec<_>>(),
+        SR_THRESHOLDS
+    );
+    let reached: Vec<_> = times
+        .iter()
+        .map(|t| t.reached.as_ref().map(|r| (r.minutes, r.frames, r.updates)))
+        .collect();
+    assert_eq!(
+        reached,
+        [
+            Some((20.0, 800_000, 2000)),
+            Some((20.0, 800_000, 2000)),
+            Some((30.0, 1_200_000, 3000))
+        ]
+    );
+    let never = TimeToSr::of_run(&points[1..2], 1000.0);
+    assert!(never.iter().all(|t| t.reached.is_none()));
+    let table = TimeToSr::markdown(&times);
+    assert!(
+        table.contains("| ≥ 0.6 | 30.0 | 1200000 | 3000 | 0.650 |"),
+        "{table}"
+    );
+    assert!(TimeToSr::markdown(&never).contains("| ≥ 0.3 | not reached |"));
 }
 
 #[test]
@@ -104,6 +154,83 @@ fn results_do_not_depend_on_the_thread_count() {
             "{policy:?}: an episode did not run to completion"
         );
     }
+}
+
+/// Every step of `spec` driven by `policy` in `env`; with `render`, each step's frame is also
+/// rendered and written, as a collector does.
+fn drive(
+    env: &mut Env,
+    spec: &EpisodeSpec,
+    policy: &mut dyn EvalPolicy,
+    render: bool,
+) -> Vec<StepInfo> {
+    env.reset_home(spec.home, Some(spec.floor), spec.seed)
+        .unwrap();
+    policy.begin(env);
+    let mut body = vec![0u64; env.layout().body_bytes() / 8];
+    let mut header = FrameHeader::new(env.layout());
+    let mut steps = Vec::new();
+    while env.running() {
+        let action = policy.act(env);
+        steps.push(env.step(action).unwrap());
+        if render {
+            assert!(
+                env.write_frame(0, 0, &mut header, bytemuck::cast_slice_mut(&mut body))
+                    .unwrap()
+            );
+        }
+    }
+    steps
+}
+
+#[test]
+fn turning_the_camera_on_changes_no_episode() {
+    // One success rule for every policy: rendering the camera (as the learned policy's
+    // episodes do) must not change a pose, a reward or an outcome.
+    let config = Config::load(None).unwrap();
+    let specs = episode_set(Split::Validation, 2, &config.home);
+    let mut blind = Env::new(&config, EpisodeMode::Eval);
+    let mut seeing = Env::new(&config, EpisodeMode::Eval);
+    seeing.enable_camera().unwrap();
+    let (mut successes, mut failures) = (0, 0);
+    for spec in &specs {
+        let policies: [fn(&Config) -> Box<dyn EvalPolicy>; 2] = [
+            |c| Box::new(OraclePolicy::new(&c.sim)),
+            |c| Box::new(TgtPolicy::new(&c.sim)),
+        ];
+        for make in policies {
+            let a = drive(&mut blind, spec, make(&config).as_mut(), false);
+            let b = drive(&mut seeing, spec, make(&config).as_mut(), true);
+            assert_eq!(
+                a.len(),
+                b.len(),
+                "episode {}: step counts differ",
+                spec.index
+            );
+            for (x, y) in a.iter().zip(&b) {
+                let bits = |i: &StepInfo| {
+                    [i.pose.x, i.pose.y, i.pose.yaw, i.reward, i.distance].map(f32::to_bits)
+                };
+                assert_eq!(bits(x), bits(y), "episode {} step {}", spec.index, x.step);
+                assert_eq!(
+                    (x.success, x.truncated, x.collision),
+                    (y.success, y.truncated, y.collision),
+                    "episode {} step {}",
+                    spec.index,
+                    x.step
+                );
+            }
+            match a.last().is_some_and(|i| i.success) {
+                true => successes += 1,
+                false => failures += 1,
+            }
+        }
+    }
+    // Both outcomes were compared.
+    assert!(
+        successes >= specs.len() && failures >= 1,
+        "{successes} successes, {failures} failures"
+    );
 }
 
 #[test]
@@ -325,8 +452,12 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
         "--pictures",
         "2",
     ]));
-    let finals: Vec<EvalReport> =
+    let final_report: FinalReport =
         serde_json::from_slice(&std::fs::read(run.final_json()).unwrap()).unwrap();
+    let finals = &final_report.reports;
+    // The untrained checkpoints reached no threshold, and the report says so.
+    assert_eq!(final_report.time_to_sr.len(), SR_THRESHOLDS.len());
+    assert!(final_report.time_to_sr.iter().all(|t| t.reached.is_none()));
     // The untrained checkpoints score alike, so the first one stays the best; the newest is
     // evaluated beside it.
     assert_eq!(
@@ -383,6 +514,8 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
         "| learned-last | test | stuck | 12 |",
         "| oracle | test | stuck | 12 |",
         "episodes/episode-000.png",
+        "## Time to a held-out success rate",
+        "| ≥ 0.5 | not reached |",
     ] {
         assert!(
             index.contains(needle),

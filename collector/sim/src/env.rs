@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use sacnav_shared::{Config, FrameLayout, LIDAR_RAYS, SplitMix64};
 
-use crate::home::{DistanceField, Floor, FloorNav, Split, generate_home};
+use crate::home::{DistanceField, Floor, FloorNav, ShortestPath, Split, generate_home};
 use crate::observation::{EpisodeMode, EpisodeStart, Observation, ResetError, StepInfo};
 use crate::reward::RewardParts;
 use crate::world::{CAMERA_FOV, Pose2, World, wrap_angle};
@@ -18,6 +18,12 @@ use camera::Camera;
 const CACHED_FLOORS: usize = 8;
 /// Fraction of the image width, centred, in which the goal must appear for success.
 const SUCCESS_IMAGE_FRACTION: f32 = 0.2;
+
+/// Half-angle, horizontally from the optical axis, of the central [`SUCCESS_IMAGE_FRACTION`]
+/// of the image width.
+fn success_half_angle() -> f32 {
+    (SUCCESS_IMAGE_FRACTION * (CAMERA_FOV / 2.0).tan()).atan()
+}
 /// Random cells tried per goal class when drawing a start.
 const START_TRIES: usize = 400;
 /// Homes tried before `reset` gives up.
@@ -248,6 +254,14 @@ impl Env {
         geodesic(&e.field, &e.sim, p)
     }
 
+    /// The any-angle shortest path from the current episode's start to its goal's success
+    /// region (what SPL divides by), if the start is on the navigation grid.
+    pub fn shortest_path(&self) -> Option<ShortestPath> {
+        let e = self.episode.as_ref()?;
+        let p = e.start.pose;
+        ShortestPath::search(&e.sim.nav.grid, &e.field, [p.x, p.y])
+    }
+
     /// The navigation grid of the current floor.
     pub fn nav_grid(&self) -> Option<&crate::home::NavGrid> {
         self.episode.as_ref().map(|e| &e.sim.nav.grid)
@@ -321,32 +335,15 @@ impl Env {
         let p = [out.pose.x, out.pose.y];
         let before = e.obs.distance;
         let after = geodesic(&e.field, &sim, p).unwrap_or(before);
-        let half = (SUCCESS_IMAGE_FRACTION * (CAMERA_FOV / 2.0).tan()).atan();
-        // Near: inside the success region of the distance field (within 1 m of a goal's box on
-        // the navigation grid, no wall between); then the goal must be in view.
-        let near = after <= 0.0;
-        let goal = e.obs.goal_class;
-        // Copied only when near (an empty Vec does not allocate): `mask_success` borrows `self`.
-        let goals = if near { e.goals.clone() } else { Vec::new() };
-        let geometric = || {
-            goals
-                .iter()
-                .any(|&g| sim.world.object_visible(&sim.floor, g, out.pose, half))
-        };
-        // The geometric test runs only when it decides: camera off, or the render failed.
-        let success = near
-            && match self.camera.is_some() {
-                true => match self.mask_success(out.pose, goal) {
-                    Ok(seen) => seen,
-                    Err(e) => {
-                        eprintln!(
-                            "sim: rendering for the success test failed ({e}); using geometric visibility"
-                        );
-                        geometric()
-                    }
-                },
-                false => geometric(),
-            };
+        // One rule decides success for every policy, camera on or off: inside the success
+        // region of the distance field (within 1 m of a goal's box on the navigation grid, no
+        // wall between), and some goal object geometrically visible in the central 20 % of the
+        // image width, unoccluded. The camera's pictures never decide it.
+        let success = after <= 0.0
+            && e.goals.iter().any(|&g| {
+                sim.world
+                    .object_visible(&sim.floor, g, out.pose, success_half_angle())
+            });
         let e = self.episode.as_mut()?;
         let parts = RewardParts::new(&self.config.sim, out.collided, before, after, success);
         let info = StepInfo {

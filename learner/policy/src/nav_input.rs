@@ -2,7 +2,7 @@
 //! LiDAR, previous action, bump bit and goal one-hot, each uploaded once.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::{FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
+use sacnav_shared::{ActionBound, FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
 use sacnav_store::CropBatch;
 
 use crate::encoder::EncoderInput;
@@ -25,8 +25,9 @@ pub struct NavInputConfig {
     pub max_depth: f32,
     /// LiDAR points are divided by this (metres).
     pub lidar_range: f32,
-    /// Largest |linear| and |angular| speed: actions are divided by these.
-    pub act_scale: [f32; 2],
+    /// Ranges of the linear and angular speed: the policy's [−1, 1]² maps onto them, and
+    /// previous actions are mapped back into [−1, 1]² by them.
+    pub actions: [ActionBound; 2],
 }
 
 impl Default for NavInputConfig {
@@ -39,7 +40,7 @@ impl Default for NavInputConfig {
             image_scale: 4,
             max_depth: 10.0,
             lidar_range: 8.0,
-            act_scale: [0.5, 1.5],
+            actions: [ActionBound::new(-0.1, 0.5), ActionBound::symmetric(1.5)],
         }
     }
 }
@@ -74,7 +75,7 @@ pub struct NavInput {
     pub images: Option<Tensor<4>>,
     /// `[N, 3, 222]`: agent-relative LiDAR points / range, channels x, y, z.
     pub lidar: Option<Tensor<3>>,
-    /// `[N, 2]`: previous action / limits.
+    /// `[N, 2]`: previous action, mapped into [−1, 1] by the action ranges.
     pub prev_action: Tensor<2>,
     /// `[N, 1]`: the previous step collided.
     pub bumped: Tensor<2>,
@@ -161,8 +162,8 @@ impl NavInput {
         let mut bumped = Vec::with_capacity(n);
         let mut goal = vec![0.0f32; n * classes];
         for (i, hd) in crops.headers.iter().enumerate().take(n) {
-            prev.push((hd.prev_action[0] / config.act_scale[0]).clamp(-1.0, 1.0));
-            prev.push((hd.prev_action[1] / config.act_scale[1]).clamp(-1.0, 1.0));
+            prev.push(config.actions[0].normalize(hd.prev_action[0]));
+            prev.push(config.actions[1].normalize(hd.prev_action[1]));
             bumped.push(f32::from(u8::from(hd.flags & FrameFlags::BUMPED != 0)));
             if crops.valid[i] == 1 && (hd.goal_class as usize) < classes {
                 goal[i * classes + hd.goal_class as usize] = 1.0;

@@ -33,7 +33,7 @@ impl NavNetSpec {
             lidar: lc.lidar,
             image_scale: lc.image_scale,
             lidar_range: config.sim.lidar_range,
-            act_scale: [config.sim.max_linear, config.sim.max_angular],
+            actions: config.sim.action_bounds(),
             ..NavInputConfig::default()
         };
         let (w, _) = config.layout.image_size();

@@ -199,9 +199,10 @@ impl NavPolicy {
             .map_err(|e| NavPolicyError::Record(format!("{e:?}")))?;
         Ok((0..lanes)
             .map(|k| {
+                let [linear, angular] = self.input.actions;
                 [
-                    a.get(2 * k).copied().unwrap_or(0.0) * self.input.act_scale[0],
-                    a.get(2 * k + 1).copied().unwrap_or(0.0) * self.input.act_scale[1],
+                    linear.to_env(a.get(2 * k).copied().unwrap_or(0.0)),
+                    angular.to_env(a.get(2 * k + 1).copied().unwrap_or(0.0)),
                 ]
             })
             .collect())

@@ -60,7 +60,12 @@ fn train_sh_trains_evaluates_and_leaves_a_report() {
     let finals: serde_json::Value =
         serde_json::from_slice(&std::fs::read(run.final_json()).expect("final.json"))
             .expect("final.json is JSON");
-    let policies: Vec<&str> = finals
+    assert_eq!(
+        finals["time_to_sr"].as_array().map(Vec::len),
+        Some(3),
+        "final.json times 3 held-out success rates"
+    );
+    let policies: Vec<&str> = finals["reports"]
         .as_array()
         .expect("a list of reports")
         .iter()

@@ -2,23 +2,21 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use super::{Env, SUCCESS_IMAGE_FRACTION};
+use super::Env;
 use crate::render::{RenderError, Renderer, View};
 use crate::world::Pose2;
 
 /// The renderer of an environment (its own, or one shared by the environments of a batch),
-/// the floor slot it draws this environment's floor from, the floor that slot holds, and a
-/// scratch frame body.
+/// the floor slot it draws this environment's floor from, and the floor that slot holds.
 pub(super) struct Camera {
     pub(super) renderer: Arc<Mutex<Renderer>>,
     pub(super) slot: usize,
     pub(super) floor: Option<(u64, u32)>,
-    pub(super) scratch: Vec<u64>,
 }
 
 impl Env {
-    /// Turns the camera on: frames get rendered RGB, depth and goal mask, and success is
-    /// decided on the rendered mask (goal pixels in the central 20 % of the image columns).
+    /// Turns the camera on: frames get rendered RGB, depth and goal mask. What happens in an
+    /// episode (poses, rewards, success) is the same with the camera on or off.
     pub fn enable_camera(&mut self) -> Result<(), RenderError> {
         let (w, h) = self.config.layout.image_size();
         let renderer = Renderer::new(w as u32, h as u32)?;
@@ -33,7 +31,6 @@ impl Env {
             renderer,
             slot,
             floor: None,
-            scratch: vec![0; self.config.layout.body_bytes() / 8],
         });
     }
 
@@ -81,28 +78,6 @@ impl Env {
             goal_class: obs.goal_class,
             slot,
         })
-    }
-
-    /// Whether the rendered goal mask at `pose` has a goal pixel in the central columns.
-    pub(super) fn mask_success(&mut self, pose: Pose2, goal: u32) -> Result<bool, RenderError> {
-        let Some(mut scratch) = self.camera.as_mut().map(|c| std::mem::take(&mut c.scratch)) else {
-            return Ok(false);
-        };
-        let rendered = self.render_view(pose, goal, bytemuck::cast_slice_mut(&mut scratch));
-        let layout = &self.config.layout;
-        let seen = rendered.map(|()| {
-            let body: &[u8] = bytemuck::cast_slice(&scratch);
-            let (w, h) = layout.image_size();
-            let lo = ((1.0 - SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).floor() as usize;
-            let hi = ((1.0 + SUCCESS_IMAGE_FRACTION) / 2.0 * w as f32).ceil() as usize;
-            layout.body(body).mask().is_some_and(|mask| {
-                (0..h).any(|y| mask[y * w + lo..y * w + hi.min(w)].contains(&1))
-            })
-        });
-        if let Some(c) = self.camera.as_mut() {
-            c.scratch = scratch;
-        }
-        seen
     }
 
     /// Renders the camera's view from `pose`, with the mask of `goal_class`, straight into

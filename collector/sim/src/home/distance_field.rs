@@ -1,9 +1,9 @@
 //! Geodesic distance to a goal class over the navigation grid.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::floor::Floor;
+use super::min_entry::MinEntry;
 use super::nav_grid::NavGrid;
 
 /// How close (metres, to the bounding box) counts as having reached a goal object.
@@ -49,27 +49,6 @@ fn segment_crosses(a: [f32; 2], b: [f32; 2], r: &super::geometry::Rect) -> bool 
     true
 }
 
-#[derive(PartialEq)]
-struct Entry(f32, usize);
-
-impl Eq for Entry {}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // A min-heap on distance.
-        other
-            .0
-            .total_cmp(&self.0)
-            .then_with(|| other.1.cmp(&self.1))
-    }
-}
-
 impl DistanceField {
     /// Computes the field of `class` on `floor` (Dijkstra over 8-connected cells).
     pub fn compute(grid: &NavGrid, floor: &Floor, class: u32) -> Self {
@@ -109,10 +88,10 @@ impl DistanceField {
         for &i in sources {
             if i < distance.len() && grid.navigable[i] {
                 distance[i] = 0.0;
-                heap.push(Entry(0.0, i));
+                heap.push(MinEntry(0.0, i));
             }
         }
-        while let Some(Entry(d, i)) = heap.pop() {
+        while let Some(MinEntry(d, i)) = heap.pop() {
             if d > distance[i] {
                 continue;
             }
@@ -122,7 +101,7 @@ impl DistanceField {
                 let nd = d + len;
                 if nd < distance[j] {
                     distance[j] = nd;
-                    heap.push(Entry(nd, j));
+                    heap.push(MinEntry(nd, j));
                 }
             }
         }

@@ -9,10 +9,12 @@ mod floor_walls;
 mod geometry;
 mod home_gen;
 mod home_png;
+mod min_entry;
 mod nav_grid;
 mod object;
 mod path_png;
 mod room;
+mod shortest_path;
 
 pub use distance_field::{DistanceField, SUCCESS_DISTANCE};
 pub use floor::{Door, Floor, Home, Room, Split, WALL_HEIGHT, WALL_THICKNESS, Wall};
@@ -24,3 +26,4 @@ pub use nav_grid::{GRID_RESOLUTION, NavGrid, ROBOT_RADIUS};
 pub use object::{Object, ObjectKind, goal};
 pub use path_png::{EpisodePath, write_path_png};
 pub use room::{RoomLook, RoomType};
+pub use shortest_path::{ShortestPath, line_of_sight};

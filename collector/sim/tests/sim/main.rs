@@ -8,4 +8,5 @@ mod env;
 mod home;
 mod render;
 mod run;
+mod shortest_path;
 mod world;
