@@ -1,4 +1,4 @@
-//! Learning itself: on a tiny navigation task, 1,200 SAC updates of the real pipeline
+//! Learning itself: on a tiny navigation task, 1,600 SAC updates of the real pipeline
 //! (replay, learned collectors, learner) give a policy that finds the goal far more often
 //! than the random one, on homes it never trained in.
 //!
@@ -22,10 +22,13 @@ use sacnav_tests::bin;
 
 use crate::learner_run::LearnerRun;
 
-/// Updates the learner makes before its policy is evaluated: about 90 s on two free cores.
-/// In the runs that chose the task, the held-out success rate was 0.0–0.05 up to 450
-/// updates, 0.3 at 800 and 0.65–0.71 at 1,100–1,200 (the random policy's: 0.15).
-pub const UPDATES: u64 = 1200;
+/// Updates the learner makes before its policy is evaluated: about 2 minutes on two free
+/// cores. In the runs that chose the task, with actions scaled by ±0.5 m/s and clipped to
+/// [−0.1, 0.5], the held-out success rate was 0.0–0.05 up to 450 updates, 0.3 at 800 and
+/// 0.65–0.71 at 1,100–1,200 (the random policy's: 0.15). With the actor's [−1, 1] mapped onto
+/// [−0.1, 0.5] it learns later: 0.392 after 1,200 updates in one run of the whole test suite,
+/// hence 1,600.
+pub const UPDATES: u64 = 1600;
 
 /// The tiny task, and a learner set up for quick credit assignment on it: short crops
 /// (8 steps, so an update takes about half the time of the default 20), γ = 0.9 for
