@@ -194,13 +194,15 @@ fn turning_the_camera_on_changes_no_episode() {
     seeing.enable_camera().unwrap();
     let (mut successes, mut failures) = (0, 0);
     for spec in &specs {
-        let policies: [fn(&Config) -> Box<dyn EvalPolicy>; 2] = [
-            |c| Box::new(OraclePolicy::new(&c.sim)),
-            |c| Box::new(TgtPolicy::new(&c.sim)),
-        ];
-        for make in policies {
-            let a = drive(&mut blind, spec, make(&config).as_mut(), false);
-            let b = drive(&mut seeing, spec, make(&config).as_mut(), true);
+        for policy in [EvalPolicyName::Oracle, EvalPolicyName::Tgt] {
+            let make = || -> Box<dyn EvalPolicy> {
+                match policy {
+                    EvalPolicyName::Oracle => Box::new(OraclePolicy::new(&config.sim)),
+                    _ => Box::new(TgtPolicy::new(&config.sim)),
+                }
+            };
+            let a = drive(&mut blind, spec, make().as_mut(), false);
+            let b = drive(&mut seeing, spec, make().as_mut(), true);
             assert_eq!(
                 a.len(),
                 b.len(),

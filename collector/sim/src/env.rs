@@ -24,6 +24,7 @@ const SUCCESS_IMAGE_FRACTION: f32 = 0.2;
 fn success_half_angle() -> f32 {
     (SUCCESS_IMAGE_FRACTION * (CAMERA_FOV / 2.0).tan()).atan()
 }
+
 /// Random cells tried per goal class when drawing a start.
 const START_TRIES: usize = 400;
 /// Homes tried before `reset` gives up.
