@@ -65,6 +65,9 @@ pub struct UpdateBenchReport {
     pub ms_per_update: f64,
     /// Median time of turning a batch into tensors.
     pub ms_inputs_per_update: f64,
+    /// Median time of the SAC update alone (forward, backward, optimizer and Polyak steps),
+    /// without sampling or making the tensors: the figure a peer framework is compared on.
+    pub ms_update_only: f64,
     /// Timed updates over the timed wall time.
     pub updates_per_s: f64,
     /// Sampled steps per second.
@@ -114,6 +117,7 @@ pub fn bench_updates(
     let warmup = 2;
     let mut times = Vec::new();
     let mut input_ms = Vec::new();
+    let mut update_ms = Vec::new();
     let mut started = Instant::now();
     let mut waited_before = Duration::ZERO;
     let mut last = None;
@@ -130,8 +134,10 @@ pub fn bench_updates(
             input_ms.push(t_input.elapsed().as_secs_f64() * 1e3);
         }
         prefetch.recycle(crops);
+        let t_update = Instant::now();
         last = Some(sac.update(&transitions));
         if i >= warmup {
+            update_ms.push(t_update.elapsed().as_secs_f64() * 1e3);
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
     }
@@ -139,6 +145,7 @@ pub fn bench_updates(
     let waited = (prefetch.waited() - waited_before).as_secs_f64();
     times.sort_by(f64::total_cmp);
     input_ms.sort_by(f64::total_cmp);
+    update_ms.sort_by(f64::total_cmp);
     Ok(UpdateBenchReport {
         preset: lc.preset.name(),
         device: chosen.backend,
@@ -150,6 +157,7 @@ pub fn bench_updates(
         updates,
         ms_per_update: times[times.len() / 2],
         ms_inputs_per_update: input_ms[input_ms.len() / 2],
+        ms_update_only: update_ms[update_ms.len() / 2],
         updates_per_s: updates as f64 / total,
         sampled_steps_per_s: (updates * batch * crop_len) as f64 / total,
         wait_fraction: waited / total,

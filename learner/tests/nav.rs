@@ -39,6 +39,43 @@ fn crops(b: usize, t: usize) -> (Config, CropBatch) {
     (config, c)
 }
 
+/// The `small` preset reads its images and LiDAR as the patches of its first convolutions:
+/// the same pooled pixels and scaled points, unfolded.
+#[test]
+fn the_small_preset_reads_the_same_observations_unfolded() {
+    let (config, mut c) = crops(2, 3);
+    for (i, v) in c.lidar.iter_mut().enumerate() {
+        *v = (i % 17) as f32 - 8.0;
+    }
+    let device = select_device("flex").unwrap();
+    let small = NavEncoderConfig::small(NavInputConfig::default(), 64).input;
+    let (ip, lp) = (small.image_patches.unwrap(), small.lidar_patches.unwrap());
+    let pixels =
+        NavInput::from_crops(&c, &config.layout, &NavInputConfig::default(), &device).unwrap();
+    let unfolded = NavInput::from_crops(&c, &config.layout, &small, &device).unwrap();
+    assert!(unfolded.images.is_none() && unfolded.lidar.is_none());
+    let rows = unfolded.image_patches.clone().unwrap();
+    assert_eq!(rows.dims(), [6 * 7 * 7, 5 * 3 * 3]);
+    assert_eq!(
+        values(rows),
+        ip.unfold_2d(&values(pixels.images.clone().unwrap()), 6, 5, 16)
+    );
+    let rows = unfolded.lidar_patches.clone().unwrap();
+    assert_eq!(rows.dims(), [6 * 73, 3 * 5]);
+    assert_eq!(values(rows), lp.unfold_1d(&c.lidar, 6, 222, 3, 1.0 / 8.0));
+    // Tap 0 of channel 0 at position 1 is point 3's x (stride 3), scaled by 1/8.
+    assert_eq!(
+        lp.unfold_1d(&c.lidar, 1, 222, 3, 1.0 / 8.0)[15],
+        c.lidar[9] / 8.0
+    );
+    let bits = |t: Tensor<2>| values(t).into_iter().map(f32::to_bits).collect::<Vec<_>>();
+    assert_eq!(bits(pixels.goal.clone()), bits(unfolded.goal.clone()));
+    assert_eq!(
+        bits(pixels.prev_action.clone()),
+        bits(unfolded.prev_action.clone())
+    );
+}
+
 #[test]
 fn crops_become_pooled_stacked_images_and_scaled_vectors() {
     let (config, c) = crops(2, 3);
@@ -257,14 +294,15 @@ fn burn_in_steps_warm_up_the_state_without_gradients_or_loss() {
         bits(encoder.forward(&warm.inner()))
     );
 
-    let lidar = warm.lidar.clone().unwrap().require_grad();
+    // The small preset reads its LiDAR unfolded: 73 patches of 3 × 5 values per step.
+    let lidar = warm.lidar_patches.clone().unwrap().require_grad();
     let input = NavInput {
-        lidar: Some(lidar.clone()),
+        lidar_patches: Some(lidar.clone()),
         ..warm
     };
     let grads = encoder.forward(&input).sum().backward();
     let g = values(lidar.grad(&grads).unwrap());
-    let per_row = 3 * 222;
+    let per_row = 73 * 3 * 5;
     for row in 0..12 {
         let norm: f32 = g[row * per_row..(row + 1) * per_row]
             .iter()

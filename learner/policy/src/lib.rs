@@ -43,6 +43,7 @@ mod nav_encoder;
 mod nav_input;
 mod nav_net_spec;
 mod nav_policy;
+mod patches;
 mod resnet;
 mod sac_actor;
 mod seeded_init;
@@ -61,6 +62,7 @@ pub use nav_net_spec::NavNetSpec;
 pub use nav_policy::{
     NavPolicy, NavPolicyError, policy_bytes_from_checkpoint, policy_to_bytes, resolve_checkpoint,
 };
+pub use patches::Patches;
 pub use resnet::{ResNet, ResNetConfig};
 pub use sac_actor::{SacActor, SacCritic};
 pub use seeded_init::reseed;

@@ -10,6 +10,7 @@ use sacnav_shared::{LIDAR_RAYS, NUM_GOAL_CLASSES};
 use crate::encoder::Encoder;
 use crate::mlp::{Mlp, MlpConfig};
 use crate::nav_input::{NavInput, NavInputConfig};
+use crate::patches::Patches;
 use crate::resnet::{ResNet, ResNetConfig};
 use crate::seeded_init::reseed;
 
@@ -37,12 +38,27 @@ pub struct NavEncoderConfig {
 impl NavEncoderConfig {
     /// The `small` preset for CPUs and tests: images pooled 4× (64 → 16 pixels) through two
     /// convolutions, LiDAR through three 1-D convolutions, embeddings of 128, LSTM of 128.
+    ///
+    /// The first image convolution and the first LiDAR convolution read their inputs
+    /// unfolded into patches ([`Patches`]): one matrix product each.
     pub fn small(input: NavInputConfig, image_side: usize) -> Self {
+        let image = vec![(16, 3, 2), (32, 3, 1)];
+        let lidar_convs = vec![(8, 5, 3), (16, 3, 2), (16, 3, 2)];
+        let first = |specs: &[ConvSpec]| {
+            specs
+                .first()
+                .map(|&(_, kernel, stride)| Patches { kernel, stride })
+        };
+        let input = NavInputConfig {
+            image_patches: first(&image),
+            lidar_patches: first(&lidar_convs),
+            ..input
+        };
         Self {
             input,
             image_side,
-            image: ImageTrunk::Convs(vec![(16, 3, 2), (32, 3, 1)]),
-            lidar_convs: vec![(8, 5, 3), (16, 3, 2), (16, 3, 2)],
+            image: ImageTrunk::Convs(image),
+            lidar_convs,
             embed: 128,
             lstm: 128,
         }
@@ -77,8 +93,23 @@ impl NavEncoderConfig {
                 ImageTrunk::Convs(specs) => {
                     let mut side = self.image_side / self.input.image_scale.max(1);
                     let mut channels = channels;
+                    let mut rest = specs.as_slice();
+                    let mut patch = None;
+                    if let (Some(p), Some(&(out, k, s))) = (self.input.image_patches, specs.first())
+                    {
+                        assert_eq!(
+                            (p.kernel, p.stride),
+                            (k, s),
+                            "the image patches must be the first convolution's"
+                        );
+                        patch = Some(LinearConfig::new(p.width_2d(channels), out).init(device));
+                        side = p.out_len(side);
+                        channels = out;
+                        rest = &specs[1..];
+                    }
+                    let patch_side = side;
                     let mut convs = Vec::new();
-                    for &(out, k, s) in specs {
+                    for &(out, k, s) in rest {
                         convs.push(
                             Conv2dConfig::new([channels, out], [k, k])
                                 .with_stride([s, s])
@@ -88,6 +119,8 @@ impl NavEncoderConfig {
                         channels = out;
                     }
                     ImageNet::Convs(ConvNet {
+                        patch,
+                        patch_side,
                         convs,
                         fc: LinearConfig::new(channels * side * side, e).init(device),
                     })
@@ -100,8 +133,22 @@ impl NavEncoderConfig {
         let lidar = self.input.lidar.then(|| {
             let mut len = LIDAR_RAYS;
             let mut channels = 3;
+            let mut rest = self.lidar_convs.as_slice();
+            let mut patch = None;
+            if let (Some(p), Some(&(out, k, s))) = (self.input.lidar_patches, rest.first()) {
+                assert_eq!(
+                    (p.kernel, p.stride),
+                    (k, s),
+                    "the LiDAR patches must be the first convolution's"
+                );
+                patch = Some(LinearConfig::new(p.width_1d(channels), out).init(device));
+                len = p.out_len(len);
+                channels = out;
+                rest = &rest[1..];
+            }
+            let patch_len = len;
             let mut convs = Vec::new();
-            for &(out, k, s) in &self.lidar_convs {
+            for &(out, k, s) in rest {
                 convs.push(
                     Conv1dConfig::new(channels, out, k)
                         .with_stride(s)
@@ -111,6 +158,8 @@ impl NavEncoderConfig {
                 channels = out;
             }
             LidarNet {
+                patch,
+                patch_len,
                 convs,
                 fc: LinearConfig::new(channels * len, e).init(device),
             }
@@ -161,9 +210,12 @@ impl ImageNet {
     }
 }
 
-/// Image convolutions and a linear layer.
+/// Image convolutions and a linear layer; the first convolution may read unfolded patches
+/// (a linear layer on them).
 #[derive(Module, Debug)]
 pub struct ConvNet {
+    patch: Option<Linear>,
+    patch_side: usize,
     convs: Vec<Conv2d>,
     fc: Linear,
 }
@@ -175,11 +227,25 @@ impl ConvNet {
         let [n, c, h, w] = x.dims();
         self.fc.forward(x.reshape([n, c * h * w]))
     }
+
+    /// Patches `[N·P², C·k²]` of `n` images → `[N, embed]`. `None` when this trunk reads
+    /// pixels.
+    pub fn forward_patches(&self, rows: Tensor<2>, n: usize) -> Option<Tensor<2>> {
+        let patch = self.patch.as_ref()?;
+        let y = relu(patch.forward(rows));
+        let [_, c] = y.dims();
+        let p = self.patch_side;
+        let x = y.reshape([n, p, p, c]).permute([0, 3, 1, 2]);
+        Some(self.forward(x))
+    }
 }
 
-/// LiDAR 1-D convolutions and a linear layer.
+/// LiDAR 1-D convolutions and a linear layer; the first convolution may read unfolded
+/// patches (a linear layer on them).
 #[derive(Module, Debug)]
 pub struct LidarNet {
+    patch: Option<Linear>,
+    patch_len: usize,
     convs: Vec<Conv1d>,
     fc: Linear,
 }
@@ -190,6 +256,16 @@ impl LidarNet {
         let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
         let [n, c, l] = x.dims();
         self.fc.forward(x.reshape([n, c * l]))
+    }
+
+    /// Patches `[N·P, 3·k]` of `n` scans → `[N, embed]`. `None` when this trunk reads
+    /// points.
+    pub fn forward_patches(&self, rows: Tensor<2>, n: usize) -> Option<Tensor<2>> {
+        let patch = self.patch.as_ref()?;
+        let y = relu(patch.forward(rows));
+        let [_, c] = y.dims();
+        let x = y.reshape([n, self.patch_len, c]).swap_dims(1, 2);
+        Some(self.forward(x))
     }
 }
 
@@ -212,11 +288,28 @@ impl NavEncoder {
         let mut e = self.prev_action.forward(input.prev_action.clone())
             + self.bump.forward(input.bumped.clone())
             + self.goal.forward(input.goal.clone());
-        if let (Some(net), Some(x)) = (&self.image, &input.images) {
-            e = e + net.forward(x.clone());
+        let n = input.batch * input.crop_len;
+        if let Some(net) = &self.image {
+            let image = match (net, &input.images, &input.image_patches) {
+                (_, Some(x), _) => Some(net.forward(x.clone())),
+                (ImageNet::Convs(convs), None, Some(rows)) => {
+                    convs.forward_patches(rows.clone(), n)
+                }
+                _ => None,
+            };
+            if let Some(image) = image {
+                e = e + image;
+            }
         }
-        if let (Some(net), Some(x)) = (&self.lidar, &input.lidar) {
-            e = e + net.forward(x.clone());
+        if let Some(net) = &self.lidar {
+            let lidar = match (&input.lidar, &input.lidar_patches) {
+                (Some(x), _) => Some(net.forward(x.clone())),
+                (None, Some(rows)) => net.forward_patches(rows.clone(), n),
+                _ => None,
+            };
+            if let Some(lidar) = lidar {
+                e = e + lidar;
+            }
         }
         e
     }

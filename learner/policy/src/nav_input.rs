@@ -6,6 +6,7 @@ use sacnav_shared::{ActionBound, FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_C
 use sacnav_store::CropBatch;
 
 use crate::encoder::EncoderInput;
+use crate::patches::Patches;
 
 /// Which observations the policy sees and how they are scaled (the paper's ablations switch
 /// modalities off).
@@ -28,6 +29,12 @@ pub struct NavInputConfig {
     /// Ranges of the linear and angular speed: the policy's [−1, 1]² maps onto them, and
     /// previous actions are mapped back into [−1, 1]² by them.
     pub actions: [ActionBound; 2],
+    /// Unfold the pooled images into the patches of the first convolution (the input is
+    /// then [`NavInput::image_patches`], not [`NavInput::images`]).
+    pub image_patches: Option<Patches>,
+    /// Unfold the LiDAR scans into the patches of the first 1-D convolution (the input is
+    /// then [`NavInput::lidar_patches`], not [`NavInput::lidar`]).
+    pub lidar_patches: Option<Patches>,
 }
 
 impl Default for NavInputConfig {
@@ -41,6 +48,8 @@ impl Default for NavInputConfig {
             max_depth: 10.0,
             lidar_range: 8.0,
             actions: [ActionBound::new(-0.1, 0.5), ActionBound::symmetric(1.5)],
+            image_patches: None,
+            lidar_patches: None,
         }
     }
 }
@@ -66,6 +75,14 @@ pub enum NavInputError {
         /// `image_scale`.
         scale: usize,
     },
+    /// The first convolution's kernel does not fit the input.
+    #[error("patches of {kernel} do not fit an input of {len}")]
+    Patches {
+        /// Pooled image side or LiDAR rays.
+        len: usize,
+        /// Kernel side.
+        kernel: usize,
+    },
 }
 
 /// Observations of `B × T` crop steps, row `b·T + t`.
@@ -73,8 +90,14 @@ pub enum NavInputError {
 pub struct NavInput {
     /// `[N, C, H/s, W/s]`: RGB/255, depth/max, mask, in that order, those enabled.
     pub images: Option<Tensor<4>>,
+    /// `[N·P², C·k²]`: the same images unfolded into the patches of the first convolution
+    /// ([`NavInputConfig::image_patches`]), rows (step, patch row, patch column).
+    pub image_patches: Option<Tensor<2>>,
     /// `[N, 3, 222]`: agent-relative LiDAR points / range, channels x, y, z.
     pub lidar: Option<Tensor<3>>,
+    /// `[N·P, 3·k]`: the same scans unfolded into the patches of the first 1-D convolution
+    /// ([`NavInputConfig::lidar_patches`]), rows (step, position).
+    pub lidar_patches: Option<Tensor<2>>,
     /// `[N, 2]`: previous action, mapped into [−1, 1] by the action ranges.
     pub prev_action: Tensor<2>,
     /// `[N, 1]`: the previous step collided.
@@ -94,7 +117,9 @@ impl EncoderInput for NavInput {
     fn inner(&self) -> Self {
         Self {
             images: self.images.clone().map(Tensor::inner),
+            image_patches: self.image_patches.clone().map(Tensor::inner),
             lidar: self.lidar.clone().map(Tensor::inner),
+            lidar_patches: self.lidar_patches.clone().map(Tensor::inner),
             prev_action: self.prev_action.clone().inner(),
             bumped: self.bumped.clone().inner(),
             goal: self.goal.clone().inner(),
@@ -138,12 +163,50 @@ impl NavInput {
             }
             let (oh, ow) = (h / s, w / s);
             let pooled = pool_images(crops, config, n, (w, h), s);
-            Some(Tensor::<4>::from_data(
-                TensorData::new(pooled, [n, c, oh, ow]),
-                device,
-            ))
+            Some(match config.image_patches {
+                Some(p) => {
+                    let side = p.out_len(oh);
+                    if oh != ow || side == 0 {
+                        return Err(NavInputError::Patches {
+                            len: oh.min(ow),
+                            kernel: p.kernel,
+                        });
+                    }
+                    let rows = p.unfold_2d(&pooled, n, c, oh);
+                    ImageData::Patches(Tensor::<2>::from_data(
+                        TensorData::new(rows, [n * side * side, p.width_2d(c)]),
+                        device,
+                    ))
+                }
+                None => ImageData::Pixels(Tensor::<4>::from_data(
+                    TensorData::new(pooled, [n, c, oh, ow]),
+                    device,
+                )),
+            })
         };
-        let lidar = config.lidar.then(|| {
+        let (images, image_patches) = match images {
+            Some(ImageData::Pixels(t)) => (Some(t), None),
+            Some(ImageData::Patches(t)) => (None, Some(t)),
+            None => (None, None),
+        };
+        let lidar_patches = match (config.lidar, config.lidar_patches) {
+            (true, Some(p)) => {
+                let len = p.out_len(LIDAR_RAYS);
+                if len == 0 {
+                    return Err(NavInputError::Patches {
+                        len: LIDAR_RAYS,
+                        kernel: p.kernel,
+                    });
+                }
+                let rows = p.unfold_1d(&crops.lidar, n, LIDAR_RAYS, 3, 1.0 / config.lidar_range);
+                Some(Tensor::<2>::from_data(
+                    TensorData::new(rows, [n * len, p.width_1d(3)]),
+                    device,
+                ))
+            }
+            _ => None,
+        };
+        let lidar = (config.lidar && config.lidar_patches.is_none()).then(|| {
             // [N, 222, 3] points → [N, 3, 222] channels, scaled.
             let inv = 1.0 / config.lidar_range;
             let mut v = vec![0.0f32; n * 3 * LIDAR_RAYS];
@@ -171,7 +234,9 @@ impl NavInput {
         }
         Ok(Self {
             images,
+            image_patches,
             lidar,
+            lidar_patches,
             prev_action: Tensor::from_data(TensorData::new(prev, [n, 2]), device),
             bumped: Tensor::from_data(TensorData::new(bumped, [n, 1]), device),
             goal: Tensor::from_data(TensorData::new(goal, [n, classes]), device),
@@ -192,6 +257,12 @@ impl NavInput {
 /// The enabled images of `n` crop steps, each averaged over `s × s` blocks, as `[N, C, H/s,
 /// W/s]` f32 channels: RGB / 255, depth clamped to `max_depth` / `max_depth`, mask. One pass
 /// over the bytes, split across the cores.
+/// Pooled images, as pixels or unfolded.
+enum ImageData {
+    Pixels(Tensor<4>),
+    Patches(Tensor<2>),
+}
+
 fn pool_images(
     crops: &CropBatch,
     config: &NavInputConfig,

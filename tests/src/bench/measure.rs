@@ -1,6 +1,6 @@
 //! One benchmark run: every hop measured in turn, memcpy at the start, middle and end.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use sacnav_shared::Config;
 
@@ -8,6 +8,7 @@ use super::bridge::bridge_run;
 use super::ingest::{clean, fill_store, ingest_run};
 use super::learner::learner_bench;
 use super::machine::{last_level_cache_bytes, memcpy_gbps};
+use super::peer::peer_bench;
 use super::render::{CollectorRuns, render_throughput};
 use super::report::{
     BenchReport, CachedSampleFigures, DiskIngestFigures, IngestFigures, PublishFigures, Ratios,
@@ -18,12 +19,15 @@ use super::sim_figures::{home_generation, sim_throughput};
 use super::socket::socket_baseline;
 
 /// How long and how much a run measures.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BenchOptions {
     /// Frames each collector sends in the ingest runs.
     pub frames: u64,
     /// Seconds of each sampling run.
     pub sample_seconds: f64,
+    /// A Python interpreter with PyTorch: times the peer of the learner's update
+    /// (`learner_peer`) in the same run.
+    pub peer: Option<PathBuf>,
 }
 
 /// Measures everything with run directories under `base`.
@@ -119,6 +123,12 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let (learner, learner_paper) = (learner?, learner_paper?);
     eprintln!("learner, paper preset: {learner_paper:?}");
     eprintln!("learner: {learner:?}");
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let learner_peer = match &opts.peer {
+        Some(python) => Some(peer_bench(python, &learner, threads)?),
+        None => None,
+    };
+    eprintln!("learner peer: {learner_peer:?}");
     let sample = SampleFigures {
         batch,
         crop_len,
@@ -189,6 +199,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
             .as_ref()
             .filter(|p| p.device != "flex")
             .map(|p| p.sampled_steps_per_s > 1134.0),
+        learner_within_1_5x_pytorch: learner_peer.as_ref().map(|p| p.burn_vs_peer <= 1.5),
     };
     Ok(BenchReport {
         frame_bytes,
@@ -210,6 +221,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         sim,
         learner,
         learner_paper,
+        learner_peer,
         render,
         collector,
         collector_learned,

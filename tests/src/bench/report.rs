@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::peer::PeerFigures;
+
 /// One collector's publish rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PublishFigures {
@@ -223,6 +225,8 @@ pub struct LearnerFigures {
     pub ms_per_update: f64,
     /// Median milliseconds of input preparation per update.
     pub ms_inputs_per_update: f64,
+    /// Median milliseconds of the SAC update alone (no sampling, no input preparation).
+    pub ms_update_only: f64,
     /// Updates per second.
     pub updates_per_s: f64,
     /// Sampled steps per second.
@@ -287,6 +291,10 @@ pub struct Targets {
     /// On a GPU: the paper preset consumes more steps per second than the paper's 8 GPUs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub learner_paper_over_1134_sampled_steps_per_s: Option<bool>,
+    /// With `--peer`: burn's update no slower than 1.5 × PyTorch's fastest on the same
+    /// network and batch.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub learner_within_1_5x_pytorch: Option<bool>,
 }
 
 /// Everything one benchmark run measured.
@@ -320,6 +328,9 @@ pub struct BenchReport {
     pub learner: LearnerFigures,
     /// The paper preset's updates (none when the small one failed).
     pub learner_paper: Option<LearnerFigures>,
+    /// With `--peer`: the same update in PyTorch, and burn's time over it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub learner_peer: Option<PeerFigures>,
     /// The renderer.
     pub render: RenderFigures,
     /// The full collector step.

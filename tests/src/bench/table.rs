@@ -106,6 +106,22 @@ impl BenchReport {
                 p.batch, p.crop_len, p.device, p.ms_per_update, p.sampled_steps_per_s,
             );
         }
+        if let Some(p) = &self.learner_peer {
+            let runs: Vec<String> = p
+                .runs
+                .iter()
+                .map(|r| format!("{:.0} ms at {} thread(s)", r.ms_per_update, r.threads))
+                .collect();
+            println!(
+                "learner against PyTorch {} (same network, B={} T={}): burn {:.0} ms per update alone, PyTorch {}: burn {:.2} x PyTorch's fastest",
+                p.runs.first().map_or("", |r| r.version.as_str()),
+                l.batch,
+                l.crop_len,
+                p.burn_ms_per_update,
+                runs.join(", "),
+                p.burn_vs_peer,
+            );
+        }
         let json = |v: Result<String, serde_json::Error>| v.unwrap_or_default();
         println!("ratios: {}", json(serde_json::to_string(&self.ratios)));
         println!(

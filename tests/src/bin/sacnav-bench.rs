@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
-    BenchOptions, clean, fill_store, measure_all, render_worker, sample_worker, socket_sink,
+    BenchOptions, clean, fill_store, learner_against_peer, measure_all, render_worker,
+    sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
@@ -28,6 +29,11 @@ struct Args {
     /// Directory for the benchmark's run directories (default: a temporary one).
     #[arg(long)]
     dir: Option<PathBuf>,
+    /// A Python interpreter with PyTorch (`scripts/bench.sh --peer` sets one up): also time
+    /// the learner's update written in PyTorch on the same network and batch
+    /// (`learner_peer`).
+    #[arg(long, value_name = "PYTHON")]
+    peer: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -56,6 +62,16 @@ enum Command {
         dir: PathBuf,
         #[arg(long)]
         frames: u64,
+    },
+    /// The learner's `small` update (B = 32, T = 20, on a filled store) beside its PyTorch
+    /// peer, alone: prints the `learner_peer` figures as JSON.
+    LearnerPeer {
+        /// A Python interpreter with PyTorch.
+        #[arg(long, value_name = "PYTHON")]
+        python: PathBuf,
+        /// Timed burn updates.
+        #[arg(long, default_value_t = 20)]
+        updates: usize,
     },
     /// (internal) Receive serialized frames on a Unix socket and print JSON figures.
     SocketSink {
@@ -92,6 +108,12 @@ fn main() -> anyhow::Result<()> {
                 serde_json::to_string(&render_worker(seconds, tiles)?)?
             )
         }
+        Some(Command::LearnerPeer { python, updates }) => {
+            let tmp = tempfile::tempdir()?;
+            let figures = learner_against_peer(tmp.path(), &python, updates);
+            clean(&tmp.path().join("learner"));
+            println!("{}", serde_json::to_string(&figures?)?);
+        }
         None => {
             let tmp = tempfile::tempdir()?;
             let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
@@ -99,6 +121,7 @@ fn main() -> anyhow::Result<()> {
             let opts = BenchOptions {
                 frames: args.frames,
                 sample_seconds: args.sample_seconds,
+                peer: args.peer.clone(),
             };
             let result = measure_all(&opts, &base);
             // Shards live on /dev/shm: remove them whether or not the measurements succeeded.
