@@ -1,6 +1,6 @@
 //! `scripts/train.sh`: training with held-out evaluations, then the final table and the report.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
@@ -9,9 +9,23 @@ use sacnav_tests::{Proc, bin};
 
 use crate::learner_run::LEARNER_CONFIG;
 
+/// `sacnav-replay clean` of a run directory when the test ends, passed or failed: its shards
+/// live on /dev/shm, outside the temporary directory.
+struct CleanRun(PathBuf);
+
+impl Drop for CleanRun {
+    fn drop(&mut self) {
+        let _ = Command::new(bin("sacnav-replay"))
+            .args(["clean", "--dir"])
+            .arg(&self.0)
+            .status();
+    }
+}
+
 #[test]
 fn train_sh_trains_evaluates_and_leaves_a_report() {
     let dir = tempfile::tempdir().expect("temp dir");
+    let cleanup = CleanRun(dir.path().join("run"));
     let config = dir.path().join("train.toml");
     // The learner test's small network and frequent checkpoints; short evaluation episodes.
     std::fs::write(&config, format!("{LEARNER_CONFIG}[sim]\neval_steps = 15\n")).expect("config");
@@ -96,4 +110,10 @@ fn train_sh_trains_evaluates_and_leaves_a_report() {
     let out = train(&run).output().expect("train.sh");
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("already holds a run"));
+
+    // Cleaning the finished run leaves nothing of it in /dev/shm.
+    let shards = std::fs::read_link(run.shards()).expect("the shards link to /dev/shm");
+    assert!(shards.is_dir(), "{}", shards.display());
+    drop(cleanup);
+    assert!(!shards.exists(), "{} outlived clean", shards.display());
 }
