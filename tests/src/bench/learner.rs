@@ -29,10 +29,16 @@ pub fn learner_bench(
         .arg(dir);
     let out = Proc::spawn(&format!("learner bench ({preset})"), &mut cmd)?
         .wait_success(Duration::from_secs(600))?;
+    last_json(&out, "learner bench")
+}
+
+/// The last line of `out` that is a JSON object, read as `T`: what a child of the bench
+/// (`who`) printed as its figures after its own log lines.
+pub fn last_json<T: serde::de::DeserializeOwned>(out: &str, who: &str) -> anyhow::Result<T> {
     let line = out
         .lines()
         .rev()
         .find(|l| l.starts_with('{'))
-        .context("learner bench printed no JSON")?;
-    serde_json::from_str(line).with_context(|| format!("learner bench printed {line}"))
+        .with_context(|| format!("{who} printed no JSON"))?;
+    serde_json::from_str(line).with_context(|| format!("{who} printed {line}"))
 }

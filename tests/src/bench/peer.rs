@@ -9,7 +9,7 @@ use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 use super::ingest::fill_store;
-use super::learner::learner_bench;
+use super::learner::{last_json, learner_bench};
 use super::report::LearnerFigures;
 use crate::Proc;
 
@@ -83,13 +83,7 @@ pub fn peer_bench(
                 )
             })?
             .wait_success(Duration::from_secs(600))?;
-        let line = out
-            .lines()
-            .rev()
-            .find(|l| l.starts_with('{'))
-            .context("the learner peer printed no JSON")?;
-        let run: PeerRun = serde_json::from_str(line)
-            .with_context(|| format!("the learner peer printed {line}"))?;
+        let run: PeerRun = last_json(&out, "the learner peer")?;
         anyhow::ensure!(
             run.parameters == learner.parameters,
             "the peer's network has {} parameters, burn's {}: not the same network",
