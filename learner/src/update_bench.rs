@@ -66,7 +66,8 @@ pub struct UpdateBenchReport {
     /// Median time of turning a batch into tensors.
     pub ms_inputs_per_update: f64,
     /// Median time of the SAC update alone (forward, backward, optimizer and Polyak steps),
-    /// without sampling or making the tensors: the figure a peer framework is compared on.
+    /// without making the tensors (the next batch is sampled on another thread meanwhile):
+    /// the figure a peer framework is compared on.
     pub ms_update_only: f64,
     /// Timed updates over the timed wall time.
     pub updates_per_s: f64,

@@ -91,22 +91,20 @@ impl NavEncoderConfig {
             let channels = self.input.channels();
             match &self.image {
                 ImageTrunk::Convs(specs) => {
-                    let mut side = self.image_side / self.input.image_scale.max(1);
-                    let mut channels = channels;
-                    let mut rest = specs.as_slice();
-                    let mut patch = None;
-                    if let (Some(p), Some(&(out, k, s))) = (self.input.image_patches, specs.first())
-                    {
-                        assert_eq!(
-                            (p.kernel, p.stride),
-                            (k, s),
-                            "the image patches must be the first convolution's"
-                        );
-                        patch = Some(LinearConfig::new(p.width_2d(channels), out).init(device));
-                        side = p.out_len(side);
-                        channels = out;
-                        rest = &specs[1..];
-                    }
+                    let side = self.image_side / self.input.image_scale.max(1);
+                    let FirstLayer {
+                        patch,
+                        len: mut side,
+                        mut channels,
+                        rest,
+                    } = FirstLayer::new(
+                        self.input.image_patches,
+                        specs,
+                        side,
+                        channels,
+                        |p| p.width_2d(channels),
+                        device,
+                    );
                     let patch_side = side;
                     let mut convs = Vec::new();
                     for &(out, k, s) in rest {
@@ -131,21 +129,19 @@ impl NavEncoderConfig {
             }
         });
         let lidar = self.input.lidar.then(|| {
-            let mut len = LIDAR_RAYS;
-            let mut channels = 3;
-            let mut rest = self.lidar_convs.as_slice();
-            let mut patch = None;
-            if let (Some(p), Some(&(out, k, s))) = (self.input.lidar_patches, rest.first()) {
-                assert_eq!(
-                    (p.kernel, p.stride),
-                    (k, s),
-                    "the LiDAR patches must be the first convolution's"
-                );
-                patch = Some(LinearConfig::new(p.width_1d(channels), out).init(device));
-                len = p.out_len(len);
-                channels = out;
-                rest = &rest[1..];
-            }
+            let FirstLayer {
+                patch,
+                mut len,
+                mut channels,
+                rest,
+            } = FirstLayer::new(
+                self.input.lidar_patches,
+                &self.lidar_convs,
+                LIDAR_RAYS,
+                3,
+                |p| p.width_1d(3),
+                device,
+            );
             let patch_len = len;
             let mut convs = Vec::new();
             for &(out, k, s) in rest {
@@ -173,6 +169,51 @@ impl NavEncoderConfig {
             goal: small(NUM_GOAL_CLASSES as usize),
             lstm: LstmConfig::new(e, self.lstm, true).init(device),
             features: self.lstm,
+        }
+    }
+}
+
+/// The first convolution of a trunk made a linear layer on unfolded patches, when the input
+/// is unfolded: the layer, the positions along a side and the channels after it, and the
+/// convolutions still to build.
+struct FirstLayer<'a> {
+    patch: Option<Linear>,
+    len: usize,
+    channels: usize,
+    rest: &'a [ConvSpec],
+}
+
+impl<'a> FirstLayer<'a> {
+    /// For `specs` on inputs of `len` positions a side and `channels` channels; `width`
+    /// gives the values of one patch.
+    fn new(
+        patches: Option<Patches>,
+        specs: &'a [ConvSpec],
+        len: usize,
+        channels: usize,
+        width: impl Fn(Patches) -> usize,
+        device: &Device,
+    ) -> Self {
+        match (patches, specs.split_first()) {
+            (Some(p), Some((&(out, k, s), rest))) => {
+                assert_eq!(
+                    (p.kernel, p.stride),
+                    (k, s),
+                    "the patches must be the first convolution's"
+                );
+                Self {
+                    patch: Some(LinearConfig::new(width(p), out).init(device)),
+                    len: p.out_len(len),
+                    channels: out,
+                    rest,
+                }
+            }
+            _ => Self {
+                patch: None,
+                len,
+                channels,
+                rest: specs,
+            },
         }
     }
 }

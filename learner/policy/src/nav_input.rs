@@ -152,8 +152,8 @@ impl NavInput {
             }
         }
         let c = config.channels();
-        let images = if c == 0 {
-            None
+        let (images, image_patches) = if c == 0 {
+            (None, None)
         } else {
             let s = config.image_scale.max(1);
             for side in [w, h] {
@@ -163,7 +163,7 @@ impl NavInput {
             }
             let (oh, ow) = (h / s, w / s);
             let pooled = pool_images(crops, config, n, (w, h), s);
-            Some(match config.image_patches {
+            match config.image_patches {
                 Some(p) => {
                     let side = p.out_len(oh);
                     if oh != ow || side == 0 {
@@ -173,21 +173,14 @@ impl NavInput {
                         });
                     }
                     let rows = p.unfold_2d(&pooled, n, c, oh);
-                    ImageData::Patches(Tensor::<2>::from_data(
-                        TensorData::new(rows, [n * side * side, p.width_2d(c)]),
-                        device,
-                    ))
+                    let rows = TensorData::new(rows, [n * side * side, p.width_2d(c)]);
+                    (None, Some(Tensor::<2>::from_data(rows, device)))
                 }
-                None => ImageData::Pixels(Tensor::<4>::from_data(
-                    TensorData::new(pooled, [n, c, oh, ow]),
-                    device,
-                )),
-            })
-        };
-        let (images, image_patches) = match images {
-            Some(ImageData::Pixels(t)) => (Some(t), None),
-            Some(ImageData::Patches(t)) => (None, Some(t)),
-            None => (None, None),
+                None => {
+                    let pixels = TensorData::new(pooled, [n, c, oh, ow]);
+                    (Some(Tensor::<4>::from_data(pixels, device)), None)
+                }
+            }
         };
         let lidar_patches = match (config.lidar, config.lidar_patches) {
             (true, Some(p)) => {
@@ -257,12 +250,6 @@ impl NavInput {
 /// The enabled images of `n` crop steps, each averaged over `s × s` blocks, as `[N, C, H/s,
 /// W/s]` f32 channels: RGB / 255, depth clamped to `max_depth` / `max_depth`, mask. One pass
 /// over the bytes, split across the cores.
-/// Pooled images, as pixels or unfolded.
-enum ImageData {
-    Pixels(Tensor<4>),
-    Patches(Tensor<2>),
-}
-
 fn pool_images(
     crops: &CropBatch,
     config: &NavInputConfig,

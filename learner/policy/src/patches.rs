@@ -38,10 +38,13 @@ impl Patches {
     /// Unfolds `n` images of `c` planes `side × side` (`images`: `[n, c, side, side]`) into
     /// `[n · p², c · k²]` rows, `p = out_len(side)`: one row per output position (image, row,
     /// column), its values ordered (plane, kernel row, kernel column), as a convolution
-    /// weight `[out, c, k, k]` is.
+    /// weight `[out, c, k, k]` is. Empty when the kernel does not fit.
     pub fn unfold_2d(&self, images: &[f32], n: usize, c: usize, side: usize) -> Vec<f32> {
         let (k, s, p) = (self.kernel, self.stride, self.out_len(side));
         let width = self.width_2d(c);
+        if p == 0 || width == 0 {
+            return Vec::new();
+        }
         let plane = side * side;
         let mut out = vec![0.0f32; n * p * p * width];
         for (i, rows) in out.chunks_exact_mut(p * p * width).enumerate() {
@@ -65,7 +68,8 @@ impl Patches {
     /// Unfolds `n` scans of `len` points of `c` values each, point-major (`points`:
     /// `[n, len, c]`, as a frame stores its LiDAR), each value times `scale`, into
     /// `[n · p, c · k]` rows, `p = out_len(len)`: one row per output position, its values
-    /// ordered (channel, kernel tap), as a 1-D convolution weight `[out, c, k]` is.
+    /// ordered (channel, kernel tap), as a 1-D convolution weight `[out, c, k]` is. Empty
+    /// when the kernel does not fit.
     pub fn unfold_1d(
         &self,
         points: &[f32],
@@ -76,6 +80,9 @@ impl Patches {
     ) -> Vec<f32> {
         let (k, s, p) = (self.kernel, self.stride, self.out_len(len));
         let width = self.width_1d(c);
+        if p == 0 || width == 0 {
+            return Vec::new();
+        }
         let mut out = vec![0.0f32; n * p * width];
         for (i, rows) in out.chunks_exact_mut(p * width).enumerate() {
             let scan = &points[i * len * c..(i + 1) * len * c];
@@ -198,6 +205,8 @@ mod tests {
             stride: 2,
         };
         assert_eq!((p.out_len(16), p.out_len(3), p.out_len(2)), (7, 1, 0));
+        assert!(p.unfold_2d(&[0.0; 8], 2, 1, 2).is_empty());
+        assert!(p.unfold_1d(&[0.0; 4], 2, 2, 1, 1.0).is_empty());
         let q = Patches {
             kernel: 5,
             stride: 3,

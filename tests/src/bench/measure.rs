@@ -123,9 +123,8 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let (learner, learner_paper) = (learner?, learner_paper?);
     eprintln!("learner, paper preset: {learner_paper:?}");
     eprintln!("learner: {learner:?}");
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let learner_peer = match &opts.peer {
-        Some(python) => Some(peer_bench(python, &learner, threads)?),
+        Some(python) => Some(peer_bench(python, &learner)?),
         None => None,
     };
     eprintln!("learner peer: {learner_peer:?}");

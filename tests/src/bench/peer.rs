@@ -52,21 +52,18 @@ pub struct PeerFigures {
     pub burn_vs_peer: f64,
 }
 
-/// Runs the peer with `python` at one thread and at `threads`, on `learner`'s batch, and
-/// sets burn's update time beside the faster. The networks must have the same parameter
-/// count, or the comparison would not be of the same network.
-pub fn peer_bench(
-    python: &Path,
-    learner: &LearnerFigures,
-    threads: usize,
-) -> anyhow::Result<PeerFigures> {
+/// Runs the peer with `python` at one thread and at the machine's thread count (burn's),
+/// on `learner`'s batch, and sets burn's update time beside the faster. The networks must
+/// have the same parameter count, or the comparison would not be of the same network.
+pub fn peer_bench(python: &Path, learner: &LearnerFigures) -> anyhow::Result<PeerFigures> {
     let script = peer_script();
     anyhow::ensure!(
         script.is_file(),
         "the peer program {} is missing",
         script.display()
     );
-    let mut counts = vec![1, threads.max(1)];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut counts = vec![1, threads];
     counts.dedup();
     let mut runs = Vec::new();
     for t in counts {
@@ -104,7 +101,7 @@ pub fn peer_bench(
     })
 }
 
-/// The `small` update of the default config beside the peer, alone: a store of `frames`
+/// The `small` update of the default config beside the peer, alone: a store of 4,096
 /// synthetic frames under `base`, `updates` timed burn updates, then the peer.
 pub fn learner_against_peer(
     base: &Path,
@@ -118,6 +115,5 @@ pub fn learner_against_peer(
     );
     let dir = fill_store(&base.join("learner"), 4096)?;
     let learner = learner_bench(&dir, "small", updates, batch, crop_len)?;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    peer_bench(python, &learner, threads)
+    peer_bench(python, &learner)
 }
