@@ -12,6 +12,7 @@ use burn::nn::conv::{Conv1dConfig, Conv2dConfig};
 use burn::nn::{LinearConfig, LstmConfig};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Distribution, Tensor};
+use sacnav_policy::{Patches, TapConv, TapConvConfig, lstm_sequence};
 
 const STEPS: usize = 640;
 const REPEATS: usize = 10;
@@ -42,6 +43,30 @@ fn finish<const D: usize>(y: Tensor<D>, backward: bool) {
 fn random<const D: usize>(shape: [usize; D], device: &Device, grad: bool) -> Tensor<D> {
     let t = Tensor::<D>::random(shape, Distribution::Default, device);
     if grad { t.require_grad() } else { t }
+}
+
+/// A [`TapConv`] of `channels` → `out`, kernel `k`, stride `s`, on maps `side` long in
+/// `dims` dimensions.
+fn tap_conv(
+    channels: usize,
+    out: usize,
+    k: usize,
+    s: usize,
+    side: usize,
+    dims: usize,
+    device: &Device,
+) -> TapConv {
+    TapConvConfig {
+        channels,
+        out,
+        patches: Patches {
+            kernel: k,
+            stride: s,
+        },
+        side,
+        dims,
+    }
+    .init(device)
 }
 
 /// One row of the table: `(layer, forward ms, forward + backward ms)`.
@@ -116,6 +141,35 @@ fn main() {
             })
         },
     );
+    row(
+        "the same, second convolution a TapConv (channels last)",
+        |d, b| {
+            let p1 = LinearConfig::new(45, 16).init(d);
+            let c2 = tap_conv(16, 32, 3, 1, 7, 2, d);
+            let fc = LinearConfig::new(800, 128).init(d);
+            let rows = random([n * 49, 45], d, false);
+            median_ms(|| {
+                let y = relu(p1.forward(rows.clone())).reshape([n, 49, 16]);
+                let y = relu(c2.forward(y));
+                finish(fc.forward(y.reshape([n, 800])), b);
+            })
+        },
+    );
+    row(
+        "the same, later convolutions TapConvs (channels last)",
+        |d, b| {
+            let p1 = LinearConfig::new(15, 8).init(d);
+            let c2 = tap_conv(8, 16, 3, 2, 73, 1, d);
+            let c3 = tap_conv(16, 16, 3, 2, 36, 1, d);
+            let fc = LinearConfig::new(272, 128).init(d);
+            let rows = random([n * 73, 15], d, false);
+            median_ms(|| {
+                let y = relu(p1.forward(rows.clone())).reshape([n, 73, 8]);
+                let y = relu(c3.forward(relu(c2.forward(y))));
+                finish(fc.forward(y.reshape([n, 272])), b);
+            })
+        },
+    );
     row("one embedding MLP 9→128→128", |d, b| {
         let (l1, l2) = (
             LinearConfig::new(9, 128).init(d),
@@ -128,6 +182,11 @@ fn main() {
         let lstm = LstmConfig::new(128, 128, true).init(d);
         let x = random([32, 20, 128], d, b);
         median_ms(|| finish(lstm.forward(x.clone(), None).0, b))
+    });
+    row("the same through lstm_sequence", |d, b| {
+        let lstm = LstmConfig::new(128, 128, true).init(d);
+        let x = random([32, 20, 128], d, b);
+        median_ms(|| finish(lstm_sequence(&lstm, x.clone(), None).0, b))
     });
     row("one critic head 130→128→1", |d, b| {
         let (l1, l2) = (

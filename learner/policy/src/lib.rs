@@ -9,6 +9,9 @@
 //!   [`NavNetSpec`] built from the config; every weight drawn from the seed alone ([`reseed`]);
 //! - [`SacActor`] and [`SacCritic`]: an encoder with a [`GaussianActor`] or [`TwinCritic`]
 //!   head;
+//! - kernels of their own on burn's CPU backend, forward and backward, where burn's
+//!   operations are slow for these sizes: [`lstm_sequence`] (the LSTM over whole crops) and
+//!   [`gather_taps`] (a convolution's windows as rows, behind [`TapConv`]);
 //! - [`NavPolicy`] steps an actor through an episode one frame at a time and loads published
 //!   weights; [`FramePolicy`] runs it on a one-thread pool over a scratch frame.
 //!
@@ -36,8 +39,10 @@
 
 mod bottleneck;
 mod encoder;
+mod flex_path;
 mod frame_policy;
 mod gaussian_actor;
+mod lstm_sequence;
 mod mlp;
 mod nav_encoder;
 mod nav_input;
@@ -47,12 +52,17 @@ mod patches;
 mod resnet;
 mod sac_actor;
 mod seeded_init;
+mod tap_conv;
+mod tap_gather;
+mod tap_index;
+mod tap_product;
 mod twin_critic;
 
 pub use bottleneck::{Bottleneck, BottleneckConfig};
 pub use encoder::{Encoder, EncoderInput, StateEncoder, StateInput};
 pub use frame_policy::{FramePolicy, FramePolicyError};
 pub use gaussian_actor::{GaussianActor, GaussianActorConfig, standard_normals};
+pub use lstm_sequence::lstm_sequence;
 pub use mlp::{Mlp, MlpConfig};
 pub use nav_encoder::{
     ConvNet, ConvSpec, ImageNet, ImageTrunk, LidarNet, NavEncoder, NavEncoderConfig,
@@ -66,4 +76,7 @@ pub use patches::Patches;
 pub use resnet::{ResNet, ResNetConfig};
 pub use sac_actor::{SacActor, SacCritic};
 pub use seeded_init::reseed;
+pub use tap_conv::{TapConv, TapConvConfig};
+pub use tap_gather::gather_taps;
+pub use tap_index::TapIndex;
 pub use twin_critic::{TwinCritic, TwinCriticConfig};

@@ -1,18 +1,19 @@
 //! The navigation encoder: per-modality embeddings summed, then an LSTM along each crop.
 
 use burn::module::Module;
-use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
 use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 use sacnav_shared::{LIDAR_RAYS, NUM_GOAL_CLASSES};
 
 use crate::encoder::Encoder;
+use crate::lstm_sequence::lstm_sequence;
 use crate::mlp::{Mlp, MlpConfig};
 use crate::nav_input::{NavInput, NavInputConfig};
 use crate::patches::Patches;
 use crate::resnet::{ResNet, ResNetConfig};
 use crate::seeded_init::reseed;
+use crate::tap_conv::{TapConv, TapConvConfig};
 
 /// One convolution: output channels, kernel, stride (no padding).
 pub type ConvSpec = (usize, usize, usize);
@@ -108,12 +109,18 @@ impl NavEncoderConfig {
                     let patch_side = side;
                     let mut convs = Vec::new();
                     for &(out, k, s) in rest {
-                        convs.push(
-                            Conv2dConfig::new([channels, out], [k, k])
-                                .with_stride([s, s])
-                                .init(device),
-                        );
-                        side = (side.saturating_sub(k)) / s + 1;
+                        let conv = TapConvConfig {
+                            channels,
+                            out,
+                            patches: Patches {
+                                kernel: k,
+                                stride: s,
+                            },
+                            side,
+                            dims: 2,
+                        };
+                        convs.push(conv.init(device));
+                        side = conv.out_side();
                         channels = out;
                     }
                     ImageNet::Convs(ConvNet {
@@ -145,12 +152,18 @@ impl NavEncoderConfig {
             let patch_len = len;
             let mut convs = Vec::new();
             for &(out, k, s) in rest {
-                convs.push(
-                    Conv1dConfig::new(channels, out, k)
-                        .with_stride(s)
-                        .init(device),
-                );
-                len = (len.saturating_sub(k)) / s + 1;
+                let conv = TapConvConfig {
+                    channels,
+                    out,
+                    patches: Patches {
+                        kernel: k,
+                        stride: s,
+                    },
+                    side: len,
+                    dims: 1,
+                };
+                convs.push(conv.init(device));
+                len = conv.out_side();
                 channels = out;
             }
             LidarNet {
@@ -251,22 +264,22 @@ impl ImageNet {
     }
 }
 
-/// Image convolutions and a linear layer; the first convolution may read unfolded patches
-/// (a linear layer on them).
+/// Image convolutions and a linear layer, on channels-last maps: the first convolution may
+/// read unfolded patches (a linear layer on them), the others are [`TapConv`]s (for these
+/// sizes, forward and backward, about half the time of burn's `Conv2d` on its CPU backend).
 #[derive(Module, Debug)]
 pub struct ConvNet {
     patch: Option<Linear>,
     patch_side: usize,
-    convs: Vec<Conv2d>,
+    convs: Vec<TapConv>,
     fc: Linear,
 }
 
 impl ConvNet {
     /// `[N, C, H, W]` → `[N, embed]`.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
-        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
         let [n, c, h, w] = x.dims();
-        self.fc.forward(x.reshape([n, c * h * w]))
+        self.trunk(x.permute([0, 2, 3, 1]).reshape([n, h * w, c]))
     }
 
     /// Patches `[N·P², C·k²]` of `n` images → `[N, embed]`. `None` when this trunk reads
@@ -276,27 +289,33 @@ impl ConvNet {
         let y = relu(patch.forward(rows));
         let [_, c] = y.dims();
         let p = self.patch_side;
-        let x = y.reshape([n, p, p, c]).permute([0, 3, 1, 2]);
-        Some(self.forward(x))
+        Some(self.trunk(y.reshape([n, p * p, c])))
+    }
+
+    /// Channels-last maps `[N, H·W, C]` (row-major) through the convolutions and the linear
+    /// layer (its inputs ordered position-major).
+    fn trunk(&self, x: Tensor<3>) -> Tensor<2> {
+        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
+        let [n, p, c] = x.dims();
+        self.fc.forward(x.reshape([n, p * c]))
     }
 }
 
-/// LiDAR 1-D convolutions and a linear layer; the first convolution may read unfolded
-/// patches (a linear layer on them).
+/// LiDAR 1-D convolutions and a linear layer, on channels-last maps: the first convolution
+/// may read unfolded patches (a linear layer on them), the others are [`TapConv`]s (for these
+/// sizes, forward and backward, about half the time of burn's `Conv1d` on its CPU backend).
 #[derive(Module, Debug)]
 pub struct LidarNet {
     patch: Option<Linear>,
     patch_len: usize,
-    convs: Vec<Conv1d>,
+    convs: Vec<TapConv>,
     fc: Linear,
 }
 
 impl LidarNet {
     /// `[N, 3, 222]` → `[N, embed]`.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<2> {
-        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
-        let [n, c, l] = x.dims();
-        self.fc.forward(x.reshape([n, c * l]))
+        self.trunk(x.swap_dims(1, 2))
     }
 
     /// Patches `[N·P, 3·k]` of `n` scans → `[N, embed]`. `None` when this trunk reads
@@ -305,13 +324,20 @@ impl LidarNet {
         let patch = self.patch.as_ref()?;
         let y = relu(patch.forward(rows));
         let [_, c] = y.dims();
-        let x = y.reshape([n, self.patch_len, c]).swap_dims(1, 2);
-        Some(self.forward(x))
+        Some(self.trunk(y.reshape([n, self.patch_len, c])))
+    }
+
+    /// Channels-last `[N, L, C]` through the convolutions and the linear layer (its inputs
+    /// ordered position-major).
+    fn trunk(&self, x: Tensor<3>) -> Tensor<2> {
+        let x = self.convs.iter().fold(x, |x, c| relu(c.forward(x)));
+        let [n, l, c] = x.dims();
+        self.fc.forward(x.reshape([n, l * c]))
     }
 }
 
 /// Embeddings of each observation, summed, through a single-layer LSTM along each crop
-/// (initial state zero).
+/// (initial state zero), run by [`lstm_sequence`].
 #[derive(Module, Debug)]
 pub struct NavEncoder {
     image: Option<ImageNet>,
@@ -364,9 +390,8 @@ impl NavEncoder {
     ) -> (Tensor<2>, LstmState<2>) {
         let e = self.embed(input);
         let [n, d] = e.dims();
-        let (out, state) = self
-            .lstm
-            .forward(e.reshape([input.batch, input.crop_len, d]), state);
+        let e = e.reshape([input.batch, input.crop_len, d]);
+        let (out, state) = lstm_sequence(&self.lstm, e, state);
         (out.reshape([n, self.features]), state)
     }
 }
@@ -390,9 +415,9 @@ impl Encoder for NavEncoder {
         let [rows, d] = e.dims();
         let (b, t) = (input.batch, input.crop_len);
         let e = e.reshape([b, t, d]);
-        let (warm, state) = self.lstm.forward(e.clone().narrow(1, 0, n).detach(), None);
+        let (warm, state) = lstm_sequence(&self.lstm, e.clone().narrow(1, 0, n).detach(), None);
         let state = LstmState::new(state.cell.detach(), state.hidden.detach());
-        let (rest, _) = self.lstm.forward(e.narrow(1, n, t - n), Some(state));
+        let (rest, _) = lstm_sequence(&self.lstm, e.narrow(1, n, t - n), Some(state));
         Tensor::cat(vec![warm.detach(), rest], 1).reshape([rows, self.features])
     }
 }
