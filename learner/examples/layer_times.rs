@@ -1,6 +1,8 @@
 //! Times the `small` preset's layers one by one on burn's CPU backend, at the shapes of one
 //! update (B × T = 640 steps): forward alone, and forward with backward on an autodiff
-//! device. `tests/peer/layer_times.py` times the same layers in PyTorch.
+//! device; each trunk as burn's own layers and as the encoder runs it (the first
+//! convolution on unfolded patches, the others as `TapConv`s, the LSTM by
+//! `lstm_sequence`). `tests/peer/layer_times.py` times the same layers in PyTorch.
 //!
 //! ```sh
 //! cargo run --release --example layer_times
