@@ -93,12 +93,7 @@ impl NavEncoderConfig {
             match &self.image {
                 ImageTrunk::Convs(specs) => {
                     let side = self.image_side / self.input.image_scale.max(1);
-                    let FirstLayer {
-                        patch,
-                        len: mut side,
-                        mut channels,
-                        rest,
-                    } = FirstLayer::new(
+                    let first = FirstLayer::new(
                         self.input.image_patches,
                         specs,
                         side,
@@ -106,26 +101,10 @@ impl NavEncoderConfig {
                         |p| p.width_2d(channels),
                         device,
                     );
-                    let patch_side = side;
-                    let mut convs = Vec::new();
-                    for &(out, k, s) in rest {
-                        let conv = TapConvConfig {
-                            channels,
-                            out,
-                            patches: Patches {
-                                kernel: k,
-                                stride: s,
-                            },
-                            side,
-                            dims: 2,
-                        };
-                        convs.push(conv.init(device));
-                        side = conv.out_side();
-                        channels = out;
-                    }
+                    let (convs, side, channels) = first.tap_convs(2, device);
                     ImageNet::Convs(ConvNet {
-                        patch,
-                        patch_side,
+                        patch: first.patch,
+                        patch_side: first.len,
                         convs,
                         fc: LinearConfig::new(channels * side * side, e).init(device),
                     })
@@ -136,12 +115,7 @@ impl NavEncoderConfig {
             }
         });
         let lidar = self.input.lidar.then(|| {
-            let FirstLayer {
-                patch,
-                mut len,
-                mut channels,
-                rest,
-            } = FirstLayer::new(
+            let first = FirstLayer::new(
                 self.input.lidar_patches,
                 &self.lidar_convs,
                 LIDAR_RAYS,
@@ -149,26 +123,10 @@ impl NavEncoderConfig {
                 |p| p.width_1d(3),
                 device,
             );
-            let patch_len = len;
-            let mut convs = Vec::new();
-            for &(out, k, s) in rest {
-                let conv = TapConvConfig {
-                    channels,
-                    out,
-                    patches: Patches {
-                        kernel: k,
-                        stride: s,
-                    },
-                    side: len,
-                    dims: 1,
-                };
-                convs.push(conv.init(device));
-                len = conv.out_side();
-                channels = out;
-            }
+            let (convs, len, channels) = first.tap_convs(1, device);
             LidarNet {
-                patch,
-                patch_len,
+                patch: first.patch,
+                patch_len: first.len,
                 convs,
                 fc: LinearConfig::new(channels * len, e).init(device),
             }
@@ -228,6 +186,26 @@ impl<'a> FirstLayer<'a> {
                 rest: specs,
             },
         }
+    }
+
+    /// The convolutions after the first layer as [`TapConv`]s on `dims`-dimensional maps,
+    /// with the positions along a side and the channels after the last.
+    fn tap_convs(&self, dims: usize, device: &Device) -> (Vec<TapConv>, usize, usize) {
+        let (mut side, mut channels) = (self.len, self.channels);
+        let mut convs = Vec::with_capacity(self.rest.len());
+        for &(out, kernel, stride) in self.rest {
+            let conv = TapConvConfig {
+                channels,
+                out,
+                patches: Patches { kernel, stride },
+                side,
+                dims,
+            };
+            convs.push(conv.init(device));
+            side = conv.out_side();
+            channels = out;
+        }
+        (convs, side, channels)
     }
 }
 
