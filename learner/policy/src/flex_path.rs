@@ -4,7 +4,8 @@
 use std::borrow::Cow;
 
 use burn::backend::flex::FlexTensor;
-use burn::backend::{DispatchDevice, GradientCheckpointingStrategy};
+use burn::backend::ops::FloatTensorOps;
+use burn::backend::{DispatchDevice, Flex, GradientCheckpointingStrategy};
 use burn::tensor::{DType, Tensor, TensorData};
 
 /// The fast paths: a plain CPU tensor, or one tracked by autodiff without checkpointing.
@@ -54,6 +55,11 @@ pub(crate) fn owned(t: FlexTensor) -> FlexTensor {
     } else {
         t.to_contiguous()
     }
+}
+
+/// The transpose of a 2-D CPU tensor, stored row-major.
+pub(crate) fn transposed(t: &FlexTensor) -> FlexTensor {
+    Flex::float_transpose(t.clone()).to_contiguous()
 }
 
 /// A CPU tensor of `shape` holding `values`.

@@ -11,7 +11,7 @@
 //!   head;
 //! - kernels of their own on burn's CPU backend, forward and backward, where burn's
 //!   operations are slow for these sizes: [`lstm_sequence`] (the LSTM over whole crops) and
-//!   [`gather_taps`] (a convolution's windows as rows, behind [`TapConv`]);
+//!   [`TapConv`] (a convolution as its windows gathered into rows, times the weights);
 //! - [`NavPolicy`] steps an actor through an episode one frame at a time and loads published
 //!   weights; [`FramePolicy`] runs it on a one-thread pool over a scratch frame.
 //!
@@ -53,7 +53,6 @@ mod resnet;
 mod sac_actor;
 mod seeded_init;
 mod tap_conv;
-mod tap_gather;
 mod tap_index;
 mod tap_product;
 mod twin_critic;
@@ -77,6 +76,5 @@ pub use resnet::{ResNet, ResNetConfig};
 pub use sac_actor::{SacActor, SacCritic};
 pub use seeded_init::reseed;
 pub use tap_conv::{TapConv, TapConvConfig};
-pub use tap_gather::gather_taps;
 pub use tap_index::TapIndex;
 pub use twin_critic::{TwinCritic, TwinCriticConfig};

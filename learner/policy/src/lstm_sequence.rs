@@ -25,7 +25,7 @@ use burn::nn::activation::Activation;
 use burn::nn::{GateController, Lstm, LstmState};
 use burn::tensor::{Tensor, TensorData};
 
-use crate::flex_path::{FlexPath, values};
+use crate::flex_path::{FlexPath, flex, transposed, values};
 
 /// `x` `[B, T, D]` through `lstm` from `state` (`None`: zero): the hidden state of every
 /// step `[B, T, H]` and the state after the last, as `Lstm::forward` gives them.
@@ -34,7 +34,8 @@ pub fn lstm_sequence(
     x: Tensor<3>,
     state: Option<LstmState<2>>,
 ) -> (Tensor<3>, LstmState<2>) {
-    let Some(path) = FlexPath::of(&x).filter(|_| is_plain(lstm)) else {
+    let steps = x.dims()[1];
+    let Some(path) = FlexPath::of(&x).filter(|_| is_plain(lstm) && steps > 0) else {
         return lstm.forward(x, state);
     };
     let [b, t, d] = x.dims();
@@ -86,7 +87,7 @@ pub fn lstm_sequence(
         FlexPath::Plain => {
             let prim = |x: Tensor<2>| x.try_into_primitive::<Flex>().ok();
             let xp = xp.try_into_primitive::<Flex>().ok();
-            match (xp, prim(wh.clone()), prim(h0.clone()), prim(c0.clone())) {
+            match (xp, prim(wh), prim(h0), prim(c0)) {
                 (Some(xp), Some(wh), Some(h0), Some(c0)) => {
                     let trace = Trace::run(&values(&xp), &wh, &values(&h0), &values(&c0), dims);
                     Some(Tensor::from_primitive::<Flex>(trace.output()))
@@ -175,12 +176,6 @@ fn sigmoid(x: f32) -> f32 {
 
 fn tanh(x: f32) -> f32 {
     2.0 * sigmoid(2.0 * x) - 1.0
-}
-
-/// `a` `[m, k]` times `b` `[k, n]` on the CPU backend.
-fn matmul(a: Vec<f32>, m: usize, k: usize, b: &FlexTensor) -> Vec<f32> {
-    let a = FlexTensor::from_data(TensorData::new(a, [m, k]));
-    values(&Flex::float_matmul(a, b.clone())).into_owned()
 }
 
 /// Rows of [`step_product`] computed together: each row of `b` is read once for all of them.
@@ -317,13 +312,8 @@ impl Trace {
     fn backward(&self, grad: &[f32], wh: &FlexTensor) -> [Vec<f32>; 4] {
         let Dims { b, t, h } = self.dims;
         let (g4, bh) = (4 * h, b * h);
-        let wh = values(wh);
-        let mut wt = vec![0.0f32; g4 * h];
-        for k in 0..h {
-            for j in 0..g4 {
-                wt[j * h + k] = wh[k * g4 + j];
-            }
-        }
+        let wt = transposed(wh);
+        let wt = values(&wt);
         let mut dz = vec![0.0f32; t * b * g4];
         let mut dh = vec![0.0f32; bh];
         let mut dc = vec![0.0f32; bh];
@@ -352,16 +342,6 @@ impl Trace {
             }
             dh = step_product(dz, b, g4, &wt, h);
         }
-        // dW_h = Σ_t h_{t−1}ᵀ dz_t: the previous hidden states [T·B, H], transposed, by
-        // dz [T·B, 4H].
-        let mut prev_t = vec![0.0f32; h * t * b];
-        for r in 0..t * b {
-            for k in 0..h {
-                prev_t[k * t * b + r] = self.hidden[r * h + k];
-            }
-        }
-        let dz_rows = FlexTensor::from_data(TensorData::new(dz.clone(), [t * b, g4]));
-        let dwh = matmul(prev_t, h, t * b, &dz_rows);
         let mut dxp = vec![0.0f32; b * t * g4];
         for step in 0..t {
             for row in 0..b {
@@ -370,7 +350,12 @@ impl Trace {
                 dxp[o..o + g4].copy_from_slice(&dz[s..s + g4]);
             }
         }
-        [dxp, dwh, dh, dc]
+        // dW_h = Σ_t h_{t−1}ᵀ dz_t: the previous hidden states [T·B, H], transposed, by
+        // dz [T·B, 4H].
+        let prev = flex(self.hidden[..t * bh].to_vec(), [t * b, h]);
+        let dz = flex(dz, [t * b, g4]);
+        let dwh = Flex::float_matmul(Flex::float_transpose(prev), dz);
+        [dxp, values(&dwh).into_owned(), dh, dc]
     }
 }
 

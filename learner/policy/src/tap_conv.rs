@@ -1,14 +1,13 @@
 //! A convolution without padding over a channels-last map, as one matrix product of the
-//! gathered taps ([`gather_taps`]) by its weights.
+//! gathered taps ([`TapIndex`]) by its weights.
 
 use std::sync::Arc;
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use crate::patches::Patches;
-use crate::tap_gather::gather_taps;
 use crate::tap_index::TapIndex;
 use crate::tap_product::tap_product;
 
@@ -87,11 +86,16 @@ impl TapConv {
         self.composed(x, &index)
     }
 
-    /// The same from burn's operations: the gather, then the linear layer.
-    fn composed(&self, x: Tensor<3>, index: &Arc<TapIndex>) -> Tensor<3> {
-        let taps = gather_taps(x, index);
-        let [n, p, width] = taps.dims();
-        let y = self.linear.forward(taps.reshape([n * p, width]));
+    /// The same from burn's operations: the taps gathered by `select`, then the linear
+    /// layer.
+    fn composed(&self, x: Tensor<3>, index: &TapIndex) -> Tensor<3> {
+        let [n, _, c] = x.dims();
+        let rows: Vec<i64> = index.rows().iter().map(|&r| i64::from(r)).collect();
+        let len = rows.len();
+        let rows = Tensor::<1, Int>::from_data(TensorData::new(rows, [len]), &x.device());
+        let (p, width) = (index.positions(), index.taps() * c);
+        let taps = x.select(1, rows).reshape([n * p, width]);
+        let y = self.linear.forward(taps);
         let [_, out] = y.dims();
         y.reshape([n, p, out])
     }

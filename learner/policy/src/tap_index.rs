@@ -1,5 +1,5 @@
 //! Which input row each tap of each output position of a convolution without padding reads:
-//! the table behind [`gather_taps`](crate::gather_taps).
+//! the table behind [`TapConv`](crate::TapConv).
 
 use crate::patches::Patches;
 

@@ -19,7 +19,7 @@ use burn::backend::tensor::FloatTensor;
 use burn::backend::{Autodiff, Flex};
 use burn::tensor::Tensor;
 
-use crate::flex_path::{FlexPath, flex, owned, values};
+use crate::flex_path::{FlexPath, flex, owned, transposed, values};
 use crate::tap_index::TapIndex;
 
 /// Rows of one block of the input-gradient product.
@@ -156,14 +156,7 @@ impl Backward<Flex, 3> for TapProductBackward {
             grads.register::<Flex>(pb.id, flex(db, [out]));
         }
         if let Some(px) = px {
-            let w = values(&weight);
-            let mut wt = vec![0.0f32; out * width];
-            for (k, row) in w.chunks_exact(out).enumerate() {
-                for (o, v) in row.iter().enumerate() {
-                    wt[o * width + k] = *v;
-                }
-            }
-            let wt = flex(wt, [out, width]);
+            let wt = transposed(&weight);
             let mut dcols = Vec::with_capacity(rows * width);
             for block in g.chunks(ROW_BLOCK * out) {
                 let block = flex(block.to_vec(), [block.len() / out, out]);
