@@ -100,6 +100,9 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
+    // Tensors of several megabytes are made and dropped hundreds of times an update: keep the
+    // freed memory for the next one instead of mapping and zeroing it again.
+    sacnav_shared::keep_freed_heap();
     match Cli::parse().command {
         Command::Run(args) => run(args),
         Command::Publish(args) => {

@@ -41,7 +41,7 @@ impl ModuleMapper for Mix {
         param.map(|t| {
             let dims = t.dims();
             let o: Tensor<D> = online.reshape(dims);
-            (t.mul_scalar(1.0 - tau) + o.mul_scalar(tau)).detach()
+            sacnav_policy::lerp(t, &o, tau).detach()
         })
     }
 }

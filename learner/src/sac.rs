@@ -2,15 +2,15 @@
 //! a learned entropy temperature.
 
 use burn::module::{Module, Param};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::{Path, PathBuf};
 
 use sacnav_shared::{LearnerConfig, SplitMix64, mix64};
 
 use sacnav_policy::{
-    Encoder, EncoderInput, GaussianActor, GaussianActorConfig, SacActor, SacCritic, StateEncoder,
-    TwinCriticConfig, standard_normals,
+    Encoder, EncoderInput, FusedAdam, GaussianActor, GaussianActorConfig, SacActor, SacCritic,
+    StateEncoder, TwinCriticConfig, standard_normals,
 };
 use sacnav_shared::{CheckpointDir, CheckpointError};
 
@@ -160,7 +160,8 @@ impl<E: Encoder> Sac<E> {
                 &device,
             )),
         };
-        let adam = || AdamConfig::new().init();
+        // burn's Adam, each step one pass per tensor on the CPU (the same record format).
+        let adam = || ModuleOptimizer::from(FusedAdam::default());
         Self {
             target_entropy: config.target_entropy.unwrap_or(-(act_dim as f32)),
             config,

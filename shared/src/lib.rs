@@ -34,6 +34,7 @@ mod frame_publisher;
 mod frame_subscriber;
 mod header;
 mod home_config;
+mod keep_freed_heap;
 mod layout;
 mod learner_config;
 mod owner_only;
@@ -65,6 +66,7 @@ pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStat
 pub use frame_subscriber::{FrameReceived, FrameSubscribeError, FrameSubscriber};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
+pub use keep_freed_heap::{MMAP_THRESHOLD, TRIM_THRESHOLD, keep_freed_heap};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
 pub use owner_only::owner_only;
