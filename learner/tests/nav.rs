@@ -452,6 +452,63 @@ fn a_batched_policy_acts_for_each_lane_as_a_policy_of_its_own() {
 }
 
 #[test]
+fn a_windowed_policy_acts_on_each_episodes_last_steps_alone() {
+    use sacnav_policy::NavPolicy;
+    let (config, spec, device, blob) = untrained_actor(13);
+    let make = |config: &Config, lanes: usize| {
+        let mut p = NavPolicy::with_lanes(&spec, config, &device, 5, lanes);
+        p.load(&blob, 1).unwrap();
+        p.set_deterministic(true);
+        p
+    };
+    let mut windowed_config = config.clone();
+    windowed_config.learner.act_window = 3;
+    let (lanes, len) = (2, 3);
+    let mut windowed = make(&windowed_config, lanes);
+    let mut carried = make(&config, lanes);
+    let close = |a: [f32; 2], b: [f32; 2]| (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
+    let (mut worst, mut apart) = (0f32, 0f32);
+    for step in 0..8 {
+        if step == 5 {
+            // Lane 1 starts a new episode.
+            windowed.reset_lane(1);
+            carried.reset_lane(1);
+        }
+        let frames: Vec<_> = (0..lanes).map(|k| lane_frame(&config, k, step)).collect();
+        let views: Vec<(&sacnav_shared::FrameHeader, &[u8])> = frames
+            .iter()
+            .map(|(h, b)| (h, bytemuck::cast_slice::<u64, u8>(b)))
+            .collect();
+        let w = windowed.act_lanes(&views).unwrap();
+        let c = carried.act_lanes(&views).unwrap();
+        for lane in 0..lanes {
+            let start = if lane == 1 && step >= 5 { 5 } else { 0 };
+            // What a policy that saw only the window's steps, from a zero state, does.
+            let mut fresh = make(&config, 1);
+            let mut alone = [0.0; 2];
+            for s in start.max((step + 1).saturating_sub(len))..=step {
+                let (h, b) = lane_frame(&config, lane, s);
+                alone = fresh.act(&h, bytemuck::cast_slice(&b)).unwrap();
+            }
+            worst = worst.max(close(w[lane], alone));
+            if step - start < len {
+                worst = worst.max(close(w[lane], c[lane]));
+            } else {
+                apart = apart.max(close(w[lane], c[lane]));
+            }
+        }
+    }
+    assert!(
+        worst < 1e-5,
+        "the window's action differs from its steps' alone by {worst}"
+    );
+    assert!(
+        apart > 1e-5,
+        "past the window, the carried state acts otherwise ({apart})"
+    );
+}
+
+#[test]
 fn mutated_weight_blobs_fail_their_checksum_and_never_crash_the_policy_that_decodes_them() {
     use sacnav_policy::{NavPolicy, policy_to_bytes};
     use sacnav_shared::{SplitMix64, WeightsHeader};

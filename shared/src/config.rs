@@ -465,6 +465,7 @@ mod tests {
             ("tau = -0.1", "learner.tau = -0.1"),
             ("initial_alpha = 0.0", "learner.initial_alpha = 0"),
             ("target_entropy = nan", "learner.target_entropy = NaN"),
+            ("act_window = 1001", "learner.act_window = 1001"),
         ] {
             let e = Config::from_toml(&format!("[learner]\n{toml}\n"), "t").unwrap_err();
             assert!(e.to_string().starts_with(field), "{toml}: {e}");

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
 
+/// The longest `learner.act_window`: each step of a lane re-runs the LSTM over that many
+/// steps.
+pub const MAX_ACT_WINDOW: u32 = 1000;
+
 /// `[learner]` as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -24,6 +28,11 @@ pub struct RawLearnerConfig {
     /// (default 0: every crop starts from a zero state). The sampler then cuts crops of
     /// `sampler.crop_len + burn_in` steps.
     pub burn_in: u32,
+    /// Steps of context the LSTM acts on, in the collectors and in evaluation: 0 (the
+    /// default) carries its state through the whole episode; N runs it, at every step, from a
+    /// zero state over the episode's last N steps, as the learner trains it on crops (within
+    /// an episode's first N steps the two are the same).
+    pub act_window: u32,
     /// Steps that must be stored before training starts (default 2000).
     pub min_stored_steps: u64,
     /// Most sampled steps per inserted step; training waits when it would exceed it
@@ -62,6 +71,7 @@ impl Default for RawLearnerConfig {
             modalities: ["rgb", "depth", "mask", "lidar"].map(String::from).to_vec(),
             image_scale: None,
             burn_in: 0,
+            act_window: 0,
             min_stored_steps: 2000,
             max_sample_ratio: 32.0,
             checkpoint_every: 500,
@@ -125,6 +135,8 @@ pub struct LearnerConfig {
     pub image_scale: usize,
     /// Warm-up steps at the start of each crop.
     pub burn_in: usize,
+    /// Steps of LSTM context when acting (0: the whole episode).
+    pub act_window: usize,
     /// Steps stored before training.
     pub min_stored_steps: u64,
     /// Cap of sampled per inserted steps.
@@ -201,6 +213,13 @@ impl LearnerConfig {
                 "must be within 1..=64",
             ));
         }
+        if r.act_window > MAX_ACT_WINDOW {
+            return Err(err(
+                "learner.act_window",
+                r.act_window.to_string(),
+                &format!("must be within 0..={MAX_ACT_WINDOW}"),
+            ));
+        }
         if !(r.max_sample_ratio.is_finite() && r.max_sample_ratio > 0.0) {
             return Err(err(
                 "learner.max_sample_ratio",
@@ -249,6 +268,7 @@ impl LearnerConfig {
             lidar,
             image_scale: image_scale as usize,
             burn_in: r.burn_in as usize,
+            act_window: r.act_window as usize,
             min_stored_steps: r.min_stored_steps,
             max_sample_ratio: r.max_sample_ratio,
             checkpoint_every: r.checkpoint_every,

@@ -68,7 +68,7 @@ pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
 pub use home_config::{HomeConfig, ROOM_TYPE_NAMES, RawHomeConfig};
 pub use keep_freed_heap::{MMAP_THRESHOLD, TRIM_THRESHOLD, keep_freed_heap};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
-pub use learner_config::{LearnerConfig, NetPreset, RawLearnerConfig};
+pub use learner_config::{LearnerConfig, MAX_ACT_WINDOW, NetPreset, RawLearnerConfig};
 pub use owner_only::owner_only;
 pub use publisher_presence::PublisherPresence;
 pub use rate_meter::RateMeter;

@@ -37,6 +37,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod act_window;
 mod bottleneck;
 mod encoder;
 mod flex_path;

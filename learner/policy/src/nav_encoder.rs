@@ -329,7 +329,7 @@ pub struct NavEncoder {
 
 impl NavEncoder {
     /// The embedding sum of every step, `[B·T, embed]`.
-    fn embed(&self, input: &NavInput) -> Tensor<2> {
+    pub(crate) fn embed(&self, input: &NavInput) -> Tensor<2> {
         let mut e = self.prev_action.forward(input.prev_action.clone())
             + self.bump.forward(input.bumped.clone())
             + self.goal.forward(input.goal.clone());
@@ -371,6 +371,16 @@ impl NavEncoder {
         let e = e.reshape([input.batch, input.crop_len, d]);
         let (out, state) = lstm_sequence(&self.lstm, e, state);
         (out.reshape([n, self.features]), state)
+    }
+
+    /// The LSTM alone over embeddings `[B, T, embed]` from `state` (`None`: zero): outputs
+    /// `[B, T, lstm]` and the state after the last step.
+    pub(crate) fn recur(
+        &self,
+        e: Tensor<3>,
+        state: Option<LstmState<2>>,
+    ) -> (Tensor<3>, LstmState<2>) {
+        lstm_sequence(&self.lstm, e, state)
     }
 }
 

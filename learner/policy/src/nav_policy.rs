@@ -1,6 +1,7 @@
 //! The learned navigation policy as collectors run it: one step at a time for each of a
 //! collector's environments ("lanes") in one batched pass on burn's CPU backend, an LSTM state
-//! per lane carried through its episode, weights loaded from published blobs.
+//! per lane carried through its episode (or, with `learner.act_window`, the LSTM run over each
+//! episode's last steps), weights loaded from published blobs.
 
 use burn::module::Module;
 use burn::nn::LstmState;
@@ -9,6 +10,7 @@ use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use sacnav_shared::{CheckpointDir, Config, FrameHeader, RunDir, SplitMix64, latest_checkpoint};
 use sacnav_store::CropBatch;
 
+use crate::act_window::ActWindow;
 use crate::gaussian_actor::standard_normals;
 use crate::nav_encoder::NavEncoder;
 use crate::nav_input::{NavInput, NavInputConfig, NavInputError};
@@ -59,6 +61,9 @@ pub struct NavPolicy {
     state: Option<LstmState<2>>,
     /// Per lane: 1 to carry its state into the next step, 0 to start it from zero.
     keep: Vec<f32>,
+    /// `learner.act_window` > 0: each lane's last steps, which the LSTM reads from a zero
+    /// state once its episode is longer.
+    window: Option<ActWindow>,
     /// One step of every lane: `lanes` crops of one step.
     crop: CropBatch,
     rng: SplitMix64,
@@ -90,6 +95,8 @@ impl NavPolicy {
             device: device.clone(),
             state: None,
             keep: vec![1.0; lanes],
+            window: (config.learner.act_window > 0)
+                .then(|| ActWindow::new(config.learner.act_window, lanes)),
             crop: CropBatch::new(&config.layout, lanes, 1),
             rng: SplitMix64::new(seed),
             version: 0,
@@ -131,6 +138,9 @@ impl NavPolicy {
     pub fn reset(&mut self) {
         self.state = None;
         self.keep.fill(1.0);
+        if let Some(w) = &mut self.window {
+            w.reset();
+        }
     }
 
     /// Forgets lane `lane`'s LSTM state before its next step: call when its episode starts.
@@ -138,6 +148,9 @@ impl NavPolicy {
     pub fn reset_lane(&mut self, lane: usize) {
         if let Some(k) = self.keep.get_mut(lane) {
             *k = 0.0;
+        }
+        if let Some(w) = &mut self.window {
+            w.reset_lane(lane);
         }
     }
 
@@ -184,7 +197,10 @@ impl NavPolicy {
         let input = NavInput::from_crops(&self.crop, &self.layout, &self.input, &self.device)?;
         let state = self.state.take().map(|s| self.restart_lanes(s));
         self.keep.fill(1.0);
-        let (features, state) = self.actor.enc.forward_with_state(&input, state);
+        let (features, state) = match self.window.is_some() {
+            false => self.actor.enc.forward_with_state(&input, state),
+            true => self.windowed(&input, state)?,
+        };
         self.state = Some(state);
         let a = if self.deterministic {
             self.actor.head.mode(features)
@@ -206,6 +222,44 @@ impl NavPolicy {
                 ]
             })
             .collect())
+    }
+
+    /// One step of every lane with an acting window: the LSTM carries each lane's state as
+    /// usual, and a lane whose episode is longer than the window takes instead the LSTM's
+    /// output over its window's steps from a zero state.
+    fn windowed(
+        &mut self,
+        input: &NavInput,
+        state: Option<LstmState<2>>,
+    ) -> Result<(Tensor<2>, LstmState<2>), NavPolicyError> {
+        let enc = &self.actor.enc;
+        let e = enc.embed(input);
+        let [lanes, width] = e.dims();
+        let (out, state) = enc.recur(e.clone().reshape([lanes, 1, width]), state);
+        let [_, _, h] = out.dims();
+        let features = out.reshape([lanes, h]);
+        let Some(window) = self.window.as_mut() else {
+            return Ok((features, state));
+        };
+        let data = |t: Tensor<2>| {
+            t.into_data()
+                .try_into_vec::<f32>()
+                .map_err(|e| NavPolicyError::Record(format!("{e:?}")))
+        };
+        let long = window.push(&data(e)?, width);
+        if long.is_empty() {
+            return Ok((features, state));
+        }
+        let (m, len) = (long.len(), window.len());
+        let x = TensorData::new(window.windows(&long), [m, len, width]);
+        let (seq, _) = enc.recur(Tensor::from_data(x, &self.device), None);
+        let last = data(seq.narrow(1, len - 1, 1).reshape([m, h]))?;
+        let mut f = data(features)?;
+        for (row, &lane) in last.chunks_exact(h).zip(&long) {
+            f[lane * h..(lane + 1) * h].copy_from_slice(row);
+        }
+        let features = Tensor::from_data(TensorData::new(f, [lanes, h]), &self.device);
+        Ok((features, state))
     }
 
     /// `state` with the rows of the lanes marked for a restart set to zero.
