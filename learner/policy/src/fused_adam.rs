@@ -3,7 +3,9 @@
 //! burn's `Adam` computes a step as about a dozen tensor operations (scale, square, add, square
 //! root, divide, ...), each a pass over the parameter with a buffer of its own; the learner's
 //! three optimizers step about a hundred tensors per update. [`FusedAdam`] does the same
-//! arithmetic in the same order, in place, in one loop per tensor. Its state is burn's
+//! arithmetic in the same order in one loop per tensor, over one copy each of the parameter
+//! and its two moments (the optimizer's own bookkeeping still holds the buffers it is given,
+//! so they are not written where they lie). Its state is burn's
 //! [`AdamState`], so an optimizer record reads the same either way, and every other backend
 //! runs burn's `Adam` unchanged.
 //!
