@@ -37,6 +37,15 @@ impl FlexPath {
             _ => None,
         }
     }
+
+    /// The CPU tensor under `x` when `x` is a plain float CPU tensor (another handle to its
+    /// buffer: drop `x` before [`owned`] to write that buffer in place); `None` otherwise.
+    pub(crate) fn plain<const D: usize>(x: &Tensor<D>) -> Option<FlexTensor> {
+        match Self::of(x)? {
+            Self::Plain => x.clone().try_into_primitive::<Flex>().ok(),
+            Self::Tracked => None,
+        }
+    }
 }
 
 /// The values of a float CPU tensor in row-major order: borrowed when it is stored so, else

@@ -3,11 +3,10 @@
 //! burn's `Adam` computes a step as about a dozen tensor operations (scale, square, add, square
 //! root, divide, ...), each a pass over the parameter with a buffer of its own; the learner's
 //! three optimizers step about a hundred tensors per update. [`FusedAdam`] does the same
-//! arithmetic in the same order in one loop per tensor, over one copy each of the parameter
-//! and its two moments (the optimizer's own bookkeeping still holds the buffers it is given,
-//! so they are not written where they lie). Its state is burn's
-//! [`AdamState`], so an optimizer record reads the same either way, and every other backend
-//! runs burn's `Adam` unchanged.
+//! arithmetic in the same order in one loop per tensor, written into the buffers of the
+//! parameter and its two moments where no one else holds them (else into a copy). Its state
+//! is burn's [`AdamState`], so an optimizer record reads the same either way, and every other
+//! backend runs burn's `Adam` unchanged.
 //!
 //! ```
 //! use burn::module::Module;
@@ -76,46 +75,85 @@ impl FusedAdam {
         }
     }
 
-    /// One step on CPU tensors: `None` if any of them is not a plain float CPU tensor.
+    /// One step on CPU tensors: the new parameter and state, or the three given back
+    /// untouched when any of them is not a plain float CPU tensor of the parameter's shape.
+    /// The given handles are dropped before the loop, so buffers held by no one else are
+    /// written where they lie.
+    #[allow(clippy::type_complexity)]
     fn step_flex<const D: usize>(
         &self,
         lr: LearningRate,
+        tensor: Tensor<D>,
+        grad: Tensor<D>,
+        state: Option<AdamState<D>>,
+    ) -> Result<(Tensor<D>, AdamState<D>), Box<(Tensor<D>, Tensor<D>, Option<AdamState<D>>)>> {
+        let Some(parts) = FlexStep::of(&tensor, &grad, state.as_ref()) else {
+            return Err(Box::new((tensor, grad, state)));
+        };
+        drop((tensor, grad, state));
+        Ok(parts.run(self, lr))
+    }
+}
+
+/// The CPU tensors of one step, each another handle to the buffer it was read from.
+struct FlexStep {
+    param: FlexTensor,
+    grad: FlexTensor,
+    /// The step count and the two moments so far; `None` before the first step.
+    moments: Option<(usize, FlexTensor, FlexTensor)>,
+}
+
+impl FlexStep {
+    /// The parts of a step, when every tensor is a plain float CPU tensor of one shape and
+    /// the state has no AMSGrad maximum.
+    fn of<const D: usize>(
         tensor: &Tensor<D>,
         grad: &Tensor<D>,
         state: Option<&AdamState<D>>,
-    ) -> Option<(Tensor<D>, AdamState<D>)> {
-        let plain = |t: &Tensor<D>| match FlexPath::of(t) {
-            Some(FlexPath::Plain) => t.clone().try_into_primitive::<Flex>().ok(),
-            _ => None,
-        };
-        let mut p = owned(plain(tensor)?);
-        let g = plain(grad)?;
-        let shape = p.layout().shape().clone();
-        let (time, mut m, mut v) = match state {
-            Some(s) if s.momentum.max_moment_2.is_none() => (
+    ) -> Option<Self> {
+        let param = FlexPath::plain(tensor)?;
+        let grad = FlexPath::plain(grad)?;
+        let moments = match state {
+            Some(s) if s.momentum.max_moment_2.is_none() => Some((
                 s.momentum.time,
-                owned(plain(&s.momentum.moment_1)?),
-                owned(plain(&s.momentum.moment_2)?),
-            ),
+                FlexPath::plain(&s.momentum.moment_1)?,
+                FlexPath::plain(&s.momentum.moment_2)?,
+            )),
             Some(_) => return None,
-            None => (
-                0,
-                FlexTensor::zeros(shape.clone(), p.dtype()),
-                FlexTensor::zeros(shape.clone(), p.dtype()),
-            ),
+            None => None,
         };
-        let same = |t: &FlexTensor| *t.layout().shape() == shape;
-        if !(same(&m) && same(&v) && same(&g)) {
-            return None;
-        }
+        let shape = param.layout().shape();
+        let same = |t: &FlexTensor| t.layout().shape() == shape;
+        let moments_same = moments.as_ref().is_none_or(|(_, m, v)| same(m) && same(v));
+        (same(&grad) && moments_same).then_some(Self {
+            param,
+            grad,
+            moments,
+        })
+    }
+
+    /// burn's Adam step, one loop over the parameter and its moments.
+    fn run<const D: usize>(self, adam: &FusedAdam, lr: LearningRate) -> (Tensor<D>, AdamState<D>) {
+        let mut p = owned(self.param);
+        let (time, mut m, mut v) = match self.moments {
+            Some((time, m, v)) => (time, owned(m), owned(v)),
+            None => {
+                let shape = p.layout().shape().clone();
+                (
+                    0,
+                    FlexTensor::zeros(shape.clone(), p.dtype()),
+                    FlexTensor::zeros(shape, p.dtype()),
+                )
+            }
+        };
         let time = time + 1;
         let t = i32::try_from(time).unwrap_or(i32::MAX);
-        let (b1, b2) = (self.beta_1, self.beta_2);
+        let (b1, b2) = (adam.beta_1, adam.beta_2);
         let bias2_sqrt = (1.0 - b2.powi(t)).sqrt();
         let factor = bias2_sqrt / (1.0 - b1.powi(t));
-        let eps = self.epsilon * bias2_sqrt;
+        let eps = adam.epsilon * bias2_sqrt;
         let lr = lr as f32;
-        let g = values(&g);
+        let g = values(&self.grad);
         let (m_s, v_s, p_s) = (
             m.storage_mut::<f32>(),
             v.storage_mut::<f32>(),
@@ -128,7 +166,7 @@ impl FusedAdam {
         }
         let wrap = |t: FlexTensor| Tensor::<D>::from_primitive::<Flex>(t);
         let momentum = AdaptiveMomentumState::new(time, wrap(m), wrap(v));
-        Some((wrap(p), AdamState::new(momentum)))
+        (wrap(p), AdamState::new(momentum))
     }
 }
 
@@ -142,9 +180,12 @@ impl Optimizer for FusedAdam {
         grad: Tensor<D>,
         state: Option<Self::State<D>>,
     ) -> (Tensor<D>, Option<Self::State<D>>) {
-        match self.step_flex(lr, &tensor, &grad, state.as_ref()) {
-            Some((tensor, state)) => (tensor, Some(state)),
-            None => self.fallback.step(lr, tensor, grad, state),
+        match self.step_flex(lr, tensor, grad, state) {
+            Ok((tensor, state)) => (tensor, Some(state)),
+            Err(given) => {
+                let (tensor, grad, state) = *given;
+                self.fallback.step(lr, tensor, grad, state)
+            }
         }
     }
 
@@ -235,10 +276,13 @@ mod tests {
             &device,
         );
         let adam = FusedAdam::default();
-        let (p1, s1) = adam.step_flex(0.01, &p, &g, None).expect("the CPU path");
-        let (p2, s2) = adam
-            .step_flex(0.01, &p1, &g, Some(&s1))
-            .expect("the CPU path, with state");
+        let fast = |p: &Tensor<2>, s: Option<&AdamState<2>>| {
+            adam.step_flex(0.01, p.clone(), g.clone(), s.cloned())
+                .ok()
+                .expect("the CPU path")
+        };
+        let (p1, s1) = fast(&p, None);
+        let (p2, s2) = fast(&p1, Some(&s1));
         assert_eq!(s2.momentum.time, 2);
         let burn = AdamConfig::new().build();
         let (q1, t1) = burn.step(0.01, p.clone(), g.clone(), None);
@@ -260,7 +304,47 @@ mod tests {
         // Off the CPU path (autodiff tensors): no fast step.
         let ad = device.autodiff();
         let pa = Tensor::<2>::from_data(TensorData::new(vec![0.5f32; 4], [2, 2]), &ad);
-        assert!(adam.step_flex(0.01, &pa, &pa, None).is_none());
+        assert!(adam.step_flex(0.01, pa.clone(), pa, None).is_err());
+    }
+
+    /// Where the buffer under a plain CPU tensor lies.
+    fn address(t: &Tensor<2>) -> usize {
+        let cpu = FlexPath::plain(t).expect("a plain CPU tensor");
+        cpu.storage::<f32>().as_ptr() as usize
+    }
+
+    #[test]
+    fn buffers_held_alone_are_stepped_where_they_lie_and_shared_ones_are_not() {
+        let device = Device::flex();
+        let t = |v: f32| Tensor::<2>::from_data(TensorData::new(vec![v; 6], [2, 3]), &device);
+        let adam = FusedAdam::default();
+        let (p, state) = adam.step_flex(0.01, t(1.0), t(0.5), None).ok().unwrap();
+        let (at_p, at_m, at_v) = (
+            address(&p),
+            address(&state.momentum.moment_1),
+            address(&state.momentum.moment_2),
+        );
+        let (p, state) = adam.step_flex(0.01, p, t(0.5), Some(state)).ok().unwrap();
+        assert_eq!(address(&p), at_p, "the parameter, held alone");
+        assert_eq!(address(&state.momentum.moment_1), at_m, "the first moment");
+        assert_eq!(address(&state.momentum.moment_2), at_v, "the second moment");
+        // A parameter someone else also holds is copied, and that holder's values stay.
+        let kept = p.clone();
+        let before = kept.clone().into_data().try_to_vec::<f32>().unwrap();
+        let (q, _) = adam.step_flex(0.01, p, t(0.5), Some(state)).ok().unwrap();
+        assert_ne!(address(&q), address(&kept));
+        assert_eq!(kept.into_data().try_to_vec::<f32>().unwrap(), before);
+        assert_ne!(q.into_data().try_to_vec::<f32>().unwrap(), before);
+    }
+
+    #[test]
+    fn the_module_optimizer_hands_over_buffers_held_alone() {
+        let device = Device::flex().autodiff();
+        let mut opt = ModuleOptimizer::from(FusedAdam::default());
+        let layer = train(layer(&device), &mut opt, 0, 2);
+        let at = address(&layer.weight.val().inner());
+        let layer = train(layer, &mut opt, 2, 4);
+        assert_eq!(address(&layer.weight.val().inner()), at);
     }
 
     #[test]

@@ -33,14 +33,12 @@ fn lerp_flex<const D: usize>(
     b: &Tensor<D>,
     tau: f32,
 ) -> Result<Tensor<D>, Box<Tensor<D>>> {
-    let plain = |t: &Tensor<D>| matches!(FlexPath::of(t), Some(FlexPath::Plain));
-    if !(plain(&a) && plain(b) && a.dims() == b.dims()) {
-        return Err(Box::new(a));
-    }
-    let cpu = |t: &Tensor<D>| t.clone().try_into_primitive::<Flex>().ok();
-    let (Some(x), Some(y)) = (cpu(&a), cpu(b)) else {
+    let (Some(x), Some(y)) = (FlexPath::plain(&a), FlexPath::plain(b)) else {
         return Err(Box::new(a));
     };
+    if x.layout().shape() != y.layout().shape() {
+        return Err(Box::new(a));
+    }
     // `a`'s own handle goes first, so that a buffer it held alone is written in place.
     drop(a);
     let mut x = owned(x);
