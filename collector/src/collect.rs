@@ -4,10 +4,13 @@
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use sacnav_shared::{Config, FrameHeader, RunDir, RunIpc, RunIpcError, SyntheticSource};
+use sacnav_shared::{
+    Config, FrameHeader, RunDir, RunIpc, RunIpcError, SampleRateLimit, SyntheticSource,
+};
 use serde::Serialize;
 
 use crate::frame_source::{FrameSource, PolicyKind, SourceError};
+use crate::sample_pace::{SamplePace, SamplePaceError};
 use crate::sim_batch::SimBatch;
 use sacnav_shared::WeightsSubscribeError;
 use sacnav_shared::{FramePublisher, FrameSample, PublishError};
@@ -88,6 +91,9 @@ pub enum CollectError {
     /// The learner's weights service could not be joined.
     #[error(transparent)]
     Weights(#[from] WeightsSubscribeError),
+    /// The collector could not keep pace with the learner.
+    #[error(transparent)]
+    Pace(#[from] SamplePaceError),
 }
 
 /// What a collector published, printed as JSON when it stops.
@@ -113,6 +119,9 @@ pub struct CollectSummary {
     pub policy_versions: Vec<u64>,
     /// Weight blobs refused (learned policies only): failing their checks or not decoding.
     pub weights_refused: u64,
+    /// Seconds spent waiting for the learner to sample what was stored
+    /// (`learner.sample_ratio`).
+    pub paced_s: f64,
     /// Bytes per frame.
     pub frame_bytes: usize,
 }
@@ -190,6 +199,7 @@ pub fn collect(
         }
     };
 
+    let mut pace = SampleRateLimit::of(config).map(|limit| SamplePace::new(dir, limit));
     let start = Instant::now();
     let period = (opts.rate > 0.0).then(|| Duration::from_secs_f64(1.0 / opts.rate));
     let deadline = (opts.seconds > 0.0).then(|| start + Duration::from_secs_f64(opts.seconds));
@@ -199,6 +209,11 @@ pub fn collect(
             break;
         }
         if deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
+        if let Some(pace) = &mut pace
+            && !pace.wait(stop, deadline)?
+        {
             break;
         }
         let delivered = match &mut stepper {
@@ -242,6 +257,7 @@ pub fn collect(
             Stepper::Sim(batch) => batch.weights_refused(),
             Stepper::Synthetic(_) => 0,
         },
+        paced_s: pace.as_ref().map_or(0.0, |p| p.waited().as_secs_f64()),
         frame_bytes: config.layout.frame_bytes(),
     })
 }

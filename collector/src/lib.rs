@@ -25,9 +25,11 @@
 mod collect;
 mod frame_source;
 mod learned_lanes;
+mod sample_pace;
 mod sim_batch;
 
 pub use collect::{CollectError, CollectOptions, CollectSummary, SourceKind, collect};
 pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
 pub use learned_lanes::LearnedLanes;
+pub use sample_pace::{SamplePace, SamplePaceError};
 pub use sim_batch::SimBatch;

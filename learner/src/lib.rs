@@ -32,6 +32,7 @@
 
 mod crop_prefetcher;
 mod device;
+mod n_step;
 mod nav_training;
 pub mod pendulum;
 mod pendulum_trainer;
@@ -46,7 +47,9 @@ mod update_bench_args;
 
 pub use crop_prefetcher::CropPrefetcher;
 pub use device::{ChosenDevice, DeviceError, choose_device, select_device};
+pub use n_step::n_step_targets;
 pub use nav_training::{NavBatchError, NavTraining};
+
 pub use pendulum_trainer::{
     PendulumReport, PendulumTrainError, PendulumTrainerConfig, train_pendulum,
 };

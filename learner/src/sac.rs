@@ -14,7 +14,9 @@ use sacnav_policy::{
 };
 use sacnav_shared::{CheckpointDir, CheckpointError};
 
+use crate::n_step::n_step_targets;
 use crate::polyak::polyak_update;
+
 use crate::transitions::{Transitions, next_step_features};
 
 /// SAC hyper-parameters (the paper's: γ = 0.99, τ = 0.005, Adam at 3.16e-4, target entropy
@@ -23,6 +25,8 @@ use crate::transitions::{Transitions, next_step_features};
 pub struct SacConfig {
     /// Discount.
     pub gamma: f32,
+    /// Steps of reward the critic target sums before it bootstraps (1: the one-step target).
+    pub n_step: usize,
     /// Polyak step of the target critics, every update.
     pub tau: f32,
     /// Adam learning rate of the actor, the critics and the temperature.
@@ -40,6 +44,7 @@ impl SacConfig {
     pub fn from_learner(lc: &LearnerConfig, hidden: Vec<usize>) -> Self {
         Self {
             gamma: lc.gamma,
+            n_step: lc.n_step,
             tau: lc.tau,
             lr: lc.lr,
             initial_alpha: lc.initial_alpha,
@@ -53,6 +58,7 @@ impl Default for SacConfig {
     fn default() -> Self {
         Self {
             gamma: 0.99,
+            n_step: 1,
             tau: 0.005,
             lr: 3.16e-4,
             initial_alpha: 1.0,
@@ -232,16 +238,22 @@ impl<E: Encoder> Sac<E> {
         let actor_features = critic_features.clone().detach();
         let target_features = self.target.enc.forward(&input);
 
-        // Bellman target, without gradients:
-        // y = r + γ (1 − done) (min Q̄(o′, a′) − α log π(a′|o′)), a′ ~ π(·|o′).
+        // Bellman target, without gradients: with v = min Q̄(o′, a′) − α log π(a′|o′),
+        // a′ ~ π(·|o′), y = r + γ (1 − done) v at one step, n-step as `n_step_targets` says.
         let next_actor = next_step_features(actor_features.clone().detach().inner(), b, t);
         let next_noise = self.noise(n, &inner);
         let (next_act, next_logp) = self.actor.valid().sample(next_actor, next_noise);
         let next_target = next_step_features(target_features, b, t);
         let (t1, t2) = self.target.heads.forward(next_target, next_act);
         let soft = t1.min_pair(t2) - next_logp.mul_scalar(alpha);
-        let y = batch.reward.clone().inner()
-            + batch.not_done.clone().inner() * soft.mul_scalar(self.config.gamma);
+        let y = n_step_targets(
+            batch.reward.clone().inner(),
+            batch.not_done.clone().inner(),
+            batch.cont.clone().inner(),
+            soft,
+            (self.config.gamma, self.config.n_step),
+            (b, t),
+        );
         let y = Tensor::from_inner(y);
 
         // Critics: the squared Bellman errors of both.

@@ -31,12 +31,15 @@ pub struct TrainMetrics {
     /// Steps the replay committed per second since the previous line.
     pub inserted_steps_per_s: f64,
     /// Fraction of the time since the previous line spent waiting for batches or throttled
-    /// by `learner.max_sample_ratio`.
+    /// by `learner.max_sample_ratio` or `learner.sample_ratio`.
     pub wait_fraction: f64,
     /// Steps sampled so far.
     pub sampled_steps: u64,
     /// Steps the store committed so far.
     pub inserted_steps: u64,
+    /// The sample-to-insert ratio held so far: sampled steps per committed step beyond
+    /// `learner.min_stored_steps` (0 before any).
+    pub sample_ratio: f64,
 }
 
 impl TrainMetrics {

@@ -7,12 +7,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
+use sacnav_shared::SampleRateLimit;
 use sacnav_shared::{
     CheckpointDir, CheckpointError, Config, NetPreset, RunDir, RunIpc, RunIpcError,
     WeightsPublishError, WeightsPublisher, complete_checkpoints, latest_checkpoint,
     remove_incomplete, write_checkpoint,
 };
-use sacnav_store::{CropBatch, CropSampler, SampleError, StoreOpenError};
+use sacnav_store::{
+    CropBatch, CropSampler, SampleCounter, SampleCounterError, SampleError, StoreCounterView,
+    StoreOpenError,
+};
 
 use crate::crop_prefetcher::CropPrefetcher;
 use crate::device::{DeviceError, choose_device};
@@ -41,6 +45,9 @@ pub enum TrainError {
     /// Crops could not be sampled.
     #[error(transparent)]
     Sample(#[from] SampleError),
+    /// The count of sampled steps the collectors pace themselves by could not be set up.
+    #[error(transparent)]
+    SampleCounter(#[from] SampleCounterError),
     /// A batch could not be turned into transitions.
     #[error(transparent)]
     Batch(#[from] NavBatchError),
@@ -117,7 +124,7 @@ impl TrainRun {
         // The store, once the replay made it, and enough steps in it.
         let sampler = loop {
             match CropSampler::open(root, Some(&config.layout), lc.seed ^ 0x5A3B) {
-                Ok(s) => break s,
+                Ok(s) => break s.with_starts(config.sampler.crop_starts, lc.burn_in as u32),
                 Err(e) => {
                     if stop.load(Ordering::Relaxed) || out_of_time() {
                         eprintln!("learner: stopped while waiting for a replay store ({e})");
@@ -201,12 +208,14 @@ impl TrainRun {
         // Sampled steps count every step of a crop, burn-in included.
         let steps_per_update = (batch * crop_len) as u64;
         let inserted_at_start = sampler.counters().committed_frames;
-        // A second read-only map of the store, for its counters while the first one samples.
-        let counters =
-            CropSampler::open(root, Some(&layout), 0).map_err(|source| TrainError::Store {
-                dir: root.to_path_buf(),
-                source,
-            })?;
+        // The store's counters, read while the sampler's thread samples.
+        let counters = StoreCounterView::open(root).map_err(|source| TrainError::Store {
+            dir: root.to_path_buf(),
+            source,
+        })?;
+        // The collectors read this count to hold learner.sample_ratio.
+        let sample_counter = SampleCounter::create(&self.dir.sample_counter(), sampled_steps)?;
+        let limit = SampleRateLimit::of(config);
         let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
         let train_start = Instant::now();
         let mut throttled = Duration::ZERO;
@@ -227,9 +236,14 @@ impl TrainRun {
             {
                 break;
             }
-            // Rate limit: sampled steps stay under max_sample_ratio × inserted steps.
+            // Rate limit: sampled steps stay under max_sample_ratio × inserted steps, and
+            // inside the band of learner.sample_ratio when one is set.
             let inserted = counters.counters().committed_frames;
-            if (sampled_steps + steps_per_update) as f64 > lc.max_sample_ratio * inserted as f64 {
+            let capped =
+                (sampled_steps + steps_per_update) as f64 > lc.max_sample_ratio * inserted as f64;
+            let ahead = limit
+                .is_some_and(|l| !l.learner_may_sample(sampled_steps, steps_per_update, inserted));
+            if capped || ahead {
                 let t = Instant::now();
                 std::thread::sleep(Duration::from_millis(5));
                 throttled += t.elapsed();
@@ -240,6 +254,7 @@ impl TrainRun {
             prefetch.recycle(crops);
             last = sac.update(&transitions);
             sampled_steps += steps_per_update;
+            sample_counter.set(sampled_steps);
             let updates = sac.updates();
             if updates.is_multiple_of(lc.metrics_every) {
                 let now = Instant::now();
@@ -261,6 +276,12 @@ impl TrainRun {
                     wait_fraction: (waited - window.3).as_secs_f64() / secs,
                     sampled_steps,
                     inserted_steps: inserted,
+                    sample_ratio: SampleRateLimit {
+                        ratio: lc.sample_ratio,
+                        slack: lc.sample_ratio_slack,
+                        min_stored: lc.min_stored_steps,
+                    }
+                    .held(sampled_steps, inserted),
                 };
                 let json = serde_json::to_string(&line).unwrap_or_default();
                 writeln!(metrics, "{json}").map_err(io(&metrics_path))?;

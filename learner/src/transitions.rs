@@ -34,7 +34,8 @@ pub enum TransitionError {
 ///
 /// A row has weight 1 when it is a real step that is not truncated and either is terminal or
 /// has its next step in the same crop, else 0 (padding, the step before a truncation whose
-/// next observation was never stored, the last step of a crop).
+/// next observation was never stored, the last step of a crop). An n-step target goes on
+/// from a row to the next while the next has a target of its own (`cont`).
 #[derive(Debug, Clone)]
 pub struct Transitions<I> {
     /// Observations of every step, for the encoders.
@@ -45,6 +46,9 @@ pub struct Transitions<I> {
     pub reward: Tensor<2>,
     /// 0 for terminal steps (no bootstrap), else 1, `[N, 1]`.
     pub not_done: Tensor<2>,
+    /// 1 where the next row of the crop is a real step with a target of its own (not
+    /// truncated, terminal or followed by a step), else 0, `[N, 1]`.
+    pub cont: Tensor<2>,
     /// Weights `[N, 1]`.
     pub weight: Tensor<2>,
     /// Sum of the weights.
@@ -100,20 +104,28 @@ impl<I> Transitions<I> {
         let mut act = Vec::with_capacity(n * a);
         let mut reward = Vec::with_capacity(n);
         let mut not_done = Vec::with_capacity(n);
+        // Whether row i is a real step with a target: not truncated, and terminal or
+        // followed by a real step of the same crop.
+        let has_next = |i: usize| (i % t) + 1 < t && crops.valid[i + 1] == 1;
+        let has_target = |i: usize| {
+            let flags = crops.headers[i].flags;
+            crops.valid[i] == 1
+                && flags & FrameFlags::TRUNCATED == 0
+                && (flags & FrameFlags::TERMINAL != 0 || has_next(i))
+        };
         let mut weight = Vec::with_capacity(n);
+        let mut cont = Vec::with_capacity(n);
         for i in 0..n {
             let h = &crops.headers[i];
             for (k, bound) in bounds.iter().enumerate() {
                 act.push(bound.normalize(h.action[k]));
             }
             reward.push(h.reward);
-            let real = crops.valid[i] == 1;
             let terminal = h.flags & FrameFlags::TERMINAL != 0;
-            let truncated = h.flags & FrameFlags::TRUNCATED != 0;
-            let has_next = (i % t) + 1 < t && crops.valid[i + 1] == 1;
             not_done.push(if terminal { 0.0 } else { 1.0 });
             let trained = i % t >= burn_in;
-            weight.push(if trained && real && !truncated && (terminal || has_next) {
+            weight.push(if trained && has_target(i) { 1.0 } else { 0.0 });
+            cont.push(if has_next(i) && has_target(i + 1) {
                 1.0
             } else {
                 0.0
@@ -126,6 +138,8 @@ impl<I> Transitions<I> {
             act: Tensor::from_data(TensorData::new(act, [n, a]), device),
             reward: column(reward),
             not_done: column(not_done),
+            cont: column(cont),
+
             weight: column(weight),
             weight_sum,
             batch: b,

@@ -48,6 +48,9 @@ fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
     assert_eq!(values(t.weight), [1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     assert_eq!(t.weight_sum, 4.0);
     assert_eq!(values(t.not_done), [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
+    // An n-step target goes on from rows 0 and 1 (their next rows have targets); step 3 has
+    // none, step 5 is truncated, then padding.
+    assert_eq!(values(t.cont), [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let next = values(next_step_features(t.input.obs.clone(), t.batch, t.crop_len));
     assert_eq!(&next[0..2], &[1.0, -1.0]);
     assert_eq!(&next[8..10], &[5.0, -5.0]);
@@ -294,6 +297,46 @@ fn a_saved_and_reloaded_learner_continues_bit_for_bit() {
     std::fs::write(dir.path().join("critic.bpk"), b"garbage").unwrap();
     let again = Sac::for_states(SacConfig::default(), 2, 1, &device, 1);
     assert!(again.load(dir.path()).is_err());
+}
+
+#[test]
+fn n_step_targets_change_the_critic_loss_and_nothing_else() {
+    let config = state_layout(6);
+    let mut crops = CropBatch::new(&config.layout, 3, 6);
+    for i in 0..18 {
+        crops.state[2 * i] = (i as f32 * 0.29).sin();
+        crops.state[2 * i + 1] = (i as f32 * 0.13).cos();
+        crops.headers[i].action = [(i as f32 * 0.7).sin(), 0.0];
+        crops.headers[i].reward = 1.0 + (i % 4) as f32;
+        crops.valid[i] = 1;
+    }
+    let device = select_device("flex").unwrap();
+    let update = |n_step: usize, crops: &CropBatch| {
+        let cfg = SacConfig {
+            hidden: vec![16],
+            n_step,
+            ..SacConfig::default()
+        };
+        let mut sac = Sac::for_states(cfg, 2, 1, &device, 4);
+        let b = Transitions::from_crops(crops, &[ActionBound::symmetric(1.0)], sac.device());
+        sac.update(&b.unwrap())
+    };
+    let (one, three) = (update(1, &crops), update(3, &crops));
+    // Rewards of 1 to 4 a step against values near 0: three of them make a larger target.
+    assert!(
+        three.critic_loss > 2.0 * one.critic_loss,
+        "{} against {}",
+        three.critic_loss,
+        one.critic_loss
+    );
+    assert_eq!(one.actor_loss.to_bits(), three.actor_loss.to_bits());
+    assert_eq!(one.q_mean.to_bits(), three.q_mean.to_bits());
+    // Where every step ends its episode there is nothing to sum: the targets are the same.
+    for h in &mut crops.headers {
+        h.flags = FrameFlags::TERMINAL;
+    }
+    let (one, three) = (update(1, &crops), update(3, &crops));
+    assert_eq!(one.critic_loss.to_bits(), three.critic_loss.to_bits());
 }
 
 #[test]

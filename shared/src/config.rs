@@ -5,6 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::crop_starts::CropStarts;
 use crate::home_config::{HomeConfig, RawHomeConfig};
 use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
 use crate::learner_config::{LearnerConfig, RawLearnerConfig};
@@ -126,6 +127,11 @@ pub struct RawSamplerConfig {
     pub crop_len: u32,
     /// Crops per batch B (default 32).
     pub batch: u32,
+    /// Where crops may start: "inside" (the default; every crop lies inside its unroll, so an
+    /// unroll's last step is in one crop position where a middle step is in T) or
+    /// "every_step" (a crop may start at every step, padded past the unroll's end, so the
+    /// last step is in T positions like the others).
+    pub crop_starts: String,
 }
 
 impl Default for RawSamplerConfig {
@@ -133,6 +139,7 @@ impl Default for RawSamplerConfig {
         Self {
             crop_len: 20,
             batch: 32,
+            crop_starts: CropStarts::Inside.name().into(),
         }
     }
 }
@@ -217,6 +224,8 @@ pub struct SamplerConfig {
     pub crop_len: u32,
     /// Crops per batch B.
     pub batch: u32,
+    /// Where crops may start.
+    pub crop_starts: CropStarts,
 }
 
 /// The checked configuration of a run.
@@ -362,11 +371,37 @@ impl Config {
                 ),
             ));
         }
+        if raw.learner.n_step == 0 || raw.learner.n_step > s.crop_len {
+            return Err(field_err(
+                "learner.n_step",
+                raw.learner.n_step,
+                format!("must be within 1..=sampler.crop_len ({})", s.crop_len),
+            ));
+        }
         if s.batch == 0 || s.batch > 65_536 {
             return Err(field_err(
                 "sampler.batch",
                 s.batch,
                 "must be within 1..=65536",
+            ));
+        }
+        let crop_starts = s
+            .crop_starts
+            .parse::<CropStarts>()
+            .map_err(|reason| field_err("sampler.crop_starts", &s.crop_starts, reason))?;
+        let l = &raw.learner;
+        let per_update = u64::from(s.batch) * u64::from(s.crop_len.saturating_add(l.burn_in));
+        if l.sample_ratio > 0.0
+            && l.sample_ratio * (l.sample_ratio_slack as f64) < per_update as f64
+        {
+            return Err(field_err(
+                "learner.sample_ratio_slack",
+                l.sample_ratio_slack,
+                format!(
+                    "times learner.sample_ratio ({}) must cover one update's sampled steps, \
+                     sampler.batch × (sampler.crop_len + learner.burn_in) = {per_update}",
+                    l.sample_ratio
+                ),
             ));
         }
         Ok(Self {
@@ -392,6 +427,7 @@ impl Config {
             sampler: SamplerConfig {
                 crop_len: s.crop_len,
                 batch: s.batch,
+                crop_starts,
             },
             raw,
         })
@@ -455,6 +491,15 @@ mod tests {
         assert!(e.to_string().starts_with("replay.capacity_mib = 1"), "{e}");
         let e = Config::from_toml("[sampler]\ncrop_len = 0\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("sampler.crop_len"), "{e}");
+        let e = Config::from_toml("[learner]\nn_step = 0\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("learner.n_step"), "{e}");
+        let e = Config::from_toml("[learner]\nn_step = 21\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("learner.n_step"), "{e}");
+        let e = Config::from_toml("[sampler]\ncrop_starts = \"anywhere\"\n", "t").unwrap_err();
+
+        assert!(e.to_string().starts_with("sampler.crop_starts"), "{e}");
+        let ok = Config::from_toml("[sampler]\ncrop_starts = \"every_step\"\n", "t").unwrap();
+        assert_eq!(ok.sampler.crop_starts, CropStarts::EveryStep);
         let e = Config::from_toml("[learner]\nburn_in = 90\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("learner.burn_in"), "{e}");
         let e = Config::from_toml("[learner]\npreset = \"huge\"\n", "t").unwrap_err();
@@ -466,6 +511,14 @@ mod tests {
             ("initial_alpha = 0.0", "learner.initial_alpha = 0"),
             ("target_entropy = nan", "learner.target_entropy = NaN"),
             ("act_window = 1001", "learner.act_window = 1001"),
+            ("sample_ratio = -1.0", "learner.sample_ratio = -1"),
+            ("sample_ratio = 40.0", "learner.sample_ratio = 40"),
+            ("sample_ratio_slack = 0", "learner.sample_ratio_slack = 0"),
+            // 8 × 10 sampled steps are fewer than one update's 32 × 20.
+            (
+                "sample_ratio = 8.0\nsample_ratio_slack = 10",
+                "learner.sample_ratio_slack = 10",
+            ),
         ] {
             let e = Config::from_toml(&format!("[learner]\n{toml}\n"), "t").unwrap_err();
             assert!(e.to_string().starts_with(field), "{toml}: {e}");

@@ -38,6 +38,16 @@ pub struct RawLearnerConfig {
     /// Most sampled steps per inserted step; training waits when it would exceed it
     /// (default 32).
     pub max_sample_ratio: f64,
+    /// Sampled steps per inserted step the run holds, in both directions: the learner waits
+    /// when it is ahead, the collectors wait when they are (Reverb's sample-to-insert ratio;
+    /// steps stored before `min_stored_steps` are not counted). 0, the default: collectors
+    /// never wait and the learner trains as fast as it can, under `max_sample_ratio`. At most
+    /// `max_sample_ratio`.
+    pub sample_ratio: f64,
+    /// Inserted steps either side may run ahead of `sample_ratio` (default 5000). Times
+    /// `sample_ratio`, it must cover one update's sampled steps, `sampler.batch` ×
+    /// (`sampler.crop_len` + `burn_in`).
+    pub sample_ratio_slack: u64,
     /// Updates between checkpoints (default 500).
     pub checkpoint_every: u64,
     /// Checkpoints kept (default 2).
@@ -53,6 +63,11 @@ pub struct RawLearnerConfig {
     pub lr: f64,
     /// Discount γ (default 0.99).
     pub gamma: f32,
+    /// Rewards the critic's target sums before it bootstraps: 1 (the default) is the
+    /// one-step target r + γ v′; n sums up to n rewards of the crop, γ-discounted, stopping
+    /// at an episode's end, a truncation or the crop's end, then adds the discounted value
+    /// after the last. Within 1..=`sampler.crop_len`.
+    pub n_step: u32,
     /// Polyak step of the target critics, every update (default 0.005).
     pub tau: f32,
     /// Entropy temperature α when training starts; it is learned from there (default 1.0).
@@ -74,6 +89,8 @@ impl Default for RawLearnerConfig {
             act_window: 0,
             min_stored_steps: 2000,
             max_sample_ratio: 32.0,
+            sample_ratio: 0.0,
+            sample_ratio_slack: 5000,
             checkpoint_every: 500,
             keep_checkpoints: 2,
             metrics_every: 10,
@@ -81,6 +98,7 @@ impl Default for RawLearnerConfig {
             seed: 0,
             lr: 3.16e-4,
             gamma: 0.99,
+            n_step: 1,
             tau: 0.005,
             initial_alpha: 1.0,
             target_entropy: -2.0,
@@ -141,6 +159,10 @@ pub struct LearnerConfig {
     pub min_stored_steps: u64,
     /// Cap of sampled per inserted steps.
     pub max_sample_ratio: f64,
+    /// Sampled per inserted steps held in both directions (0: off).
+    pub sample_ratio: f64,
+    /// Inserted steps either side may run ahead of `sample_ratio`.
+    pub sample_ratio_slack: u64,
     /// Updates between checkpoints.
     pub checkpoint_every: u64,
     /// Checkpoints kept.
@@ -155,6 +177,8 @@ pub struct LearnerConfig {
     pub lr: f64,
     /// Discount.
     pub gamma: f32,
+    /// Rewards summed before the target bootstraps.
+    pub n_step: usize,
     /// Polyak step.
     pub tau: f32,
     /// Initial entropy temperature.
@@ -227,7 +251,21 @@ impl LearnerConfig {
                 "must be a positive number",
             ));
         }
+        if !(r.sample_ratio.is_finite()
+            && r.sample_ratio >= 0.0
+            && r.sample_ratio <= r.max_sample_ratio)
+        {
+            return Err(err(
+                "learner.sample_ratio",
+                r.sample_ratio.to_string(),
+                &format!(
+                    "must be within 0..=learner.max_sample_ratio ({})",
+                    r.max_sample_ratio
+                ),
+            ));
+        }
         for (field, v) in [
+            ("learner.sample_ratio_slack", r.sample_ratio_slack),
             ("learner.checkpoint_every", r.checkpoint_every),
             ("learner.metrics_every", r.metrics_every),
             ("learner.publish_every", r.publish_every),
@@ -271,6 +309,8 @@ impl LearnerConfig {
             act_window: r.act_window as usize,
             min_stored_steps: r.min_stored_steps,
             max_sample_ratio: r.max_sample_ratio,
+            sample_ratio: r.sample_ratio,
+            sample_ratio_slack: r.sample_ratio_slack,
             checkpoint_every: r.checkpoint_every,
             keep_checkpoints: r.keep_checkpoints as usize,
             metrics_every: r.metrics_every,
@@ -278,7 +318,9 @@ impl LearnerConfig {
             seed: r.seed,
             lr: r.lr,
             gamma: r.gamma,
+            n_step: r.n_step as usize,
             tau: r.tau,
+
             initial_alpha: r.initial_alpha,
             target_entropy: r.target_entropy,
         })

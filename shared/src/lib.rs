@@ -30,6 +30,7 @@ mod action_bound;
 mod checkpoint_dir;
 mod checksum;
 mod config;
+mod crop_starts;
 mod frame_publisher;
 mod frame_subscriber;
 mod header;
@@ -43,6 +44,7 @@ mod rate_meter;
 mod rng;
 mod run;
 mod run_dir;
+mod sample_rate_limit;
 mod sim_config;
 mod synthetic;
 mod validate;
@@ -62,6 +64,7 @@ pub use config::{
     CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
     RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
+pub use crop_starts::CropStarts;
 pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStats};
 pub use frame_subscriber::{FrameReceived, FrameSubscribeError, FrameSubscriber};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};
@@ -75,6 +78,7 @@ pub use rate_meter::RateMeter;
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
 pub use run_dir::{NotUtf8Path, RunDir};
+pub use sample_rate_limit::SampleRateLimit;
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};
 pub use validate::{FrameError, validate_frame};

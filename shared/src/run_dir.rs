@@ -108,6 +108,12 @@ impl RunDir {
         self.learner().join("metrics.jsonl")
     }
 
+    /// The count of steps the learner has sampled, mapped by the learner (writing) and the
+    /// collectors (reading) to hold `learner.sample_ratio`.
+    pub fn sample_counter(&self) -> PathBuf {
+        self.learner().join("sampled-steps")
+    }
+
     /// The learner's checkpoints.
     pub fn checkpoints(&self) -> PathBuf {
         self.learner().join("checkpoints")

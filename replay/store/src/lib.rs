@@ -42,10 +42,14 @@
 
 mod crop_batch;
 pub mod format;
+mod sample_count_view;
+mod sample_counter;
+mod sample_counter_error;
 mod sampler;
 mod shard_dir;
 mod store;
 mod store_check;
+mod store_counter_view;
 mod store_counters;
 mod store_files;
 mod store_geometry;
@@ -57,12 +61,16 @@ mod stream_copy;
 mod verify;
 
 pub use crop_batch::{CropBatch, CropInfo};
+pub use sample_count_view::SampleCountView;
+pub use sample_counter::{SAMPLE_COUNTER_MAGIC, SampleCounter};
+pub use sample_counter_error::SampleCounterError;
 pub use sampler::{CropSampler, SampleError, SamplerStats};
 pub use shard_dir::{
     existing_shard_dir, prepare_shard_dir, remove_orphans, remove_store, writer_is_running,
 };
 pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 pub use store_check::StoredFrameError;
+pub use store_counter_view::StoreCounterView;
 pub use store_counters::StoreCounters;
 pub use store_geometry::StoreGeometry;
 pub use store_open_error::StoreOpenError;

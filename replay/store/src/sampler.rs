@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::{Ordering, fence};
 
-use sacnav_shared::{FrameHeader, FrameLayout, Modality, SplitMix64};
+use sacnav_shared::{CropStarts, FrameHeader, FrameLayout, Modality, SplitMix64};
 
 use crate::crop_batch::{CropBatch, CropInfo};
 use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
@@ -51,7 +51,9 @@ pub struct SamplerStats {
 
 /// Samples crops of `T` steps uniformly over every valid crop position of the committed
 /// unrolls: each unroll of length `L ≥ T` has `L − T + 1` positions, a shorter one has one
-/// (padded, with a validity mask). Crops never cross an unroll boundary.
+/// (padded, with a validity mask); with [`CropStarts::EveryStep`] (see
+/// [`CropSampler::with_starts`]) every step is a position and a crop that reaches past the
+/// unroll's end is padded. Crops never cross an unroll boundary.
 ///
 /// A pick draws a sequence number uniformly from the live window of the index and accepts it
 /// with probability `positions / max_positions` (rejection sampling), so the cost per crop does
@@ -62,6 +64,8 @@ pub struct CropSampler {
     map: StoreMap,
     rng: SplitMix64,
     stats: SamplerStats,
+    starts: CropStarts,
+    burn_in: u32,
 }
 
 impl CropSampler {
@@ -98,7 +102,18 @@ impl CropSampler {
             map,
             rng: SplitMix64::new(seed),
             stats: SamplerStats::default(),
+            starts: CropStarts::Inside,
+            burn_in: 0,
         })
+    }
+
+    /// Crops start where `starts` allows (`sampler.crop_starts`; [`CropStarts::Inside`]
+    /// unless set), and with [`CropStarts::EveryStep`] at least `burn_in` steps before their
+    /// unroll's end, so that each crop has a step past its burn-in.
+    pub fn with_starts(mut self, starts: CropStarts, burn_in: u32) -> Self {
+        self.starts = starts;
+        self.burn_in = burn_in;
+        self
     }
 
     /// The store's frame layout.
@@ -133,7 +148,9 @@ impl CropSampler {
     fn sample_one(&mut self, batch: &mut CropBatch, b: usize) -> Result<(), SampleError> {
         let t_len = batch.crop_len() as u32;
         let max_unroll = self.map.geometry().max_unroll.min(RECORD_SLOTS as u32);
-        let max_positions = u64::from(positions(max_unroll, t_len));
+        let (starts, burn_in) = (self.starts, self.burn_in);
+        let positions = move |len| starts.positions(len, t_len, burn_in);
+        let max_positions = u64::from(positions(max_unroll));
         let capacity = self.map.geometry().record_capacity;
         for _ in 0..MAX_ATTEMPTS {
             let lo = self
@@ -160,7 +177,7 @@ impl CropSampler {
                 self.stats.misses += 1;
                 continue;
             }
-            let w = positions(len, t_len);
+            let w = positions(len);
             if self.rng.below(max_positions) >= u64::from(w) {
                 self.stats.rejections += 1;
                 continue;
@@ -251,9 +268,4 @@ impl CropSampler {
         }
         true
     }
-}
-
-/// Crop positions in an unroll of `len` steps for crops of `t` steps.
-fn positions(len: u32, t: u32) -> u32 {
-    if len >= t { len - t + 1 } else { 1 }
 }

@@ -25,13 +25,9 @@ pub(crate) trait StoreRead {
 
     /// An atomic load of the u64 at byte `offset` of the index header.
     fn header_load(&self, offset: usize, order: Ordering) -> u64 {
-        assert!(offset.is_multiple_of(8) && offset + 8 <= size_of::<IndexHeader>());
         // SAFETY: the index mapping is page-aligned, at least HEADER_BYTES long and outlives
-        // `&self`; `offset` is 8-aligned inside the header. Only `load` is called on this
-        // reference: an aligned, lock-free 8-byte atomic load, which is sound on read-only
-        // memory (see std::sync::atomic, "Atomic accesses to read-only memory"); every process
-        // accesses these words atomically.
-        unsafe { (*self.index_base().add(offset).cast::<AtomicU64>()).load(order) }
+        // `&self`.
+        unsafe { index_header_load(self.index_base(), offset, order) }
     }
 
     /// An atomic load of record `idx`'s seqlock word (`idx < record_capacity`).
@@ -73,13 +69,37 @@ pub(crate) trait StoreRead {
 
     /// A snapshot of the counters in the index header.
     fn counters(&self) -> StoreCounters {
-        let load = |field| self.header_load(field, Ordering::Relaxed);
-        StoreCounters {
-            live_frames: load(index_field::LIVE_FRAMES),
-            live_unrolls: load(index_field::LIVE_UNROLLS),
-            committed_unrolls: load(index_field::COMMIT_COUNT),
-            committed_frames: load(index_field::COMMITTED_FRAMES),
-            evicted_unrolls: load(index_field::EVICTED_UNROLLS),
-        }
+        // SAFETY: as in `header_load`.
+        unsafe { index_counters(self.index_base()) }
+    }
+}
+
+/// An atomic load of the u64 at byte `offset` of the index header at `base`.
+///
+/// # Safety
+/// `base` is the first byte of a mapped store index, page-aligned, at least `HEADER_BYTES`
+/// long and mapped for as long as the call runs.
+pub(crate) unsafe fn index_header_load(base: *const u8, offset: usize, order: Ordering) -> u64 {
+    assert!(offset.is_multiple_of(8) && offset + 8 <= size_of::<IndexHeader>());
+    // SAFETY: by the caller's contract the header lies at `base`, page-aligned, and `offset` is
+    // 8-aligned inside it. Only `load` is called on this reference: an aligned, lock-free
+    // 8-byte atomic load, which is sound on read-only memory (see std::sync::atomic, "Atomic
+    // accesses to read-only memory"); every process accesses these words atomically.
+    unsafe { (*base.add(offset).cast::<AtomicU64>()).load(order) }
+}
+
+/// A snapshot of the counters in the index header at `base`.
+///
+/// # Safety
+/// As for [`index_header_load`].
+pub(crate) unsafe fn index_counters(base: *const u8) -> StoreCounters {
+    // SAFETY: the caller's contract is `index_header_load`'s.
+    let load = |field| unsafe { index_header_load(base, field, Ordering::Relaxed) };
+    StoreCounters {
+        live_frames: load(index_field::LIVE_FRAMES),
+        live_unrolls: load(index_field::LIVE_UNROLLS),
+        committed_unrolls: load(index_field::COMMIT_COUNT),
+        committed_frames: load(index_field::COMMITTED_FRAMES),
+        evicted_unrolls: load(index_field::EVICTED_UNROLLS),
     }
 }

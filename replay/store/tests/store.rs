@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use sacnav_shared::SyntheticFrames;
-use sacnav_shared::{Config, FrameHeader, frame_checksum};
+use sacnav_shared::{Config, CropStarts, FrameHeader, frame_checksum};
 use sacnav_store::format::UnrollFlags;
 use sacnav_store::{
     CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir,
@@ -140,6 +140,63 @@ fn crops_are_uniform_over_positions_and_short_unrolls_are_padded() {
             assert_eq!(batch.headers[i], FrameHeader::default());
             assert!(batch.body_of(&cfg.layout, b, t).iter().all(|&x| x == 0));
         }
+    }
+}
+
+#[test]
+fn crops_starting_at_every_step_give_an_unroll_end_the_weight_of_its_middle() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let cfg = config(16, 8);
+    let (mut store, _) = ShardStore::open(dir.path(), &cfg).expect("open");
+    let long = commit(&mut store, 1, 0, 40);
+    let short = commit(&mut store, 1, 1, 5);
+    // Crops of 10 steps, the first 3 of them burn-in: 37 starts in the long unroll, 2 in the
+    // short one (a crop must keep one step past its burn-in).
+    let mut sampler = CropSampler::open(dir.path(), Some(&cfg.layout), 5)
+        .expect("sampler")
+        .with_starts(CropStarts::EveryStep, 3);
+    let mut batch = CropBatch::new(&cfg.layout, 64, 10);
+    // How many crops hold each step of the long unroll, and where the short one's start.
+    let mut covered = [0u64; 40];
+    let mut short_starts = [0u64; 5];
+    let rounds = 300;
+    for _ in 0..rounds {
+        sampler.sample(&mut batch).expect("sample");
+        assert_crops_intact(&batch, &cfg.layout);
+        for c in &batch.crops {
+            assert!(c.len > 3, "{c:?} has no step past its burn-in");
+            if c.seq == long {
+                assert!(c.first_step <= 36, "{c:?}");
+                assert_eq!(c.ends_unroll, c.first_step + c.len == 40, "{c:?}");
+                for s in c.first_step..c.first_step + c.len {
+                    covered[s as usize] += 1;
+                }
+            } else {
+                assert_eq!(c.seq, short);
+                short_starts[c.first_step as usize] += 1;
+            }
+        }
+    }
+    let n = (rounds * 64) as f64;
+    // Per start: n / 39 crops. A step at or past the 10th is held by the crops of 10 starts,
+    // the last ones included (the last by the 7 starts 30..=36, which reach it padded);
+    // the first step by one.
+    let per_start = n / 39.0;
+    let band = |expected: f64| 5.0 * expected.sqrt() + 1.0;
+    for (step, expected) in [(0, 1.0), (20, 10.0), (36, 10.0), (39, 7.0)] {
+        let expected = per_start * expected;
+        let got = covered[step] as f64;
+        assert!(
+            (got - expected).abs() < band(expected),
+            "step {step}: in {got} crops, expected {expected:.0}"
+        );
+    }
+    assert_eq!(short_starts[2..], [0, 0, 0]);
+    for got in &short_starts[..2] {
+        assert!(
+            (*got as f64 - per_start).abs() < band(per_start),
+            "{short_starts:?}"
+        );
     }
 }
 

@@ -11,6 +11,7 @@ mod learner_run;
 mod learning;
 mod permissions;
 mod run;
+mod sample_ratio;
 mod shm;
 mod sigkill;
 mod sim;
