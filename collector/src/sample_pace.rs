@@ -1,7 +1,6 @@
 //! A collector's half of the run's sample-to-insert ratio: it waits while the store holds
 //! more steps than the learner's sampling allows (`learner.sample_ratio`).
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -29,7 +28,6 @@ pub enum SamplePaceError {
 pub struct SamplePace {
     limit: SampleRateLimit,
     dir: RunDir,
-    counter_path: PathBuf,
     store: Option<StoreCounterView>,
     sampled: Option<SampleCountView>,
     waited: Duration,
@@ -40,8 +38,7 @@ impl SamplePace {
     pub fn new(dir: &RunDir, limit: SampleRateLimit) -> Self {
         Self {
             limit,
-            dir: RunDir::new(dir.root()),
-            counter_path: dir.sample_counter(),
+            dir: dir.clone(),
             store: None,
             sampled: None,
             waited: Duration::ZERO,
@@ -82,8 +79,8 @@ impl SamplePace {
             return Ok(true);
         };
         if self.sampled.is_none() {
-            self.sampled =
-                SampleCountView::open(&self.counter_path).map_err(SamplePaceError::Counter)?;
+            self.sampled = SampleCountView::open(&self.dir.sample_counter())
+                .map_err(SamplePaceError::Counter)?;
         }
         let sampled = self.sampled.as_ref().map_or(0, SampleCountView::get);
         Ok(self

@@ -216,6 +216,7 @@ impl TrainRun {
         // The collectors read this count to hold learner.sample_ratio.
         let sample_counter = SampleCounter::create(&self.dir.sample_counter(), sampled_steps)?;
         let limit = SampleRateLimit::of(config);
+        let band = SampleRateLimit::of_learner(lc);
         let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));
         let train_start = Instant::now();
         let mut throttled = Duration::ZERO;
@@ -276,12 +277,7 @@ impl TrainRun {
                     wait_fraction: (waited - window.3).as_secs_f64() / secs,
                     sampled_steps,
                     inserted_steps: inserted,
-                    sample_ratio: SampleRateLimit {
-                        ratio: lc.sample_ratio,
-                        slack: lc.sample_ratio_slack,
-                        min_stored: lc.min_stored_steps,
-                    }
-                    .held(sampled_steps, inserted),
+                    sample_ratio: band.held(sampled_steps, inserted),
                 };
                 let json = serde_json::to_string(&line).unwrap_or_default();
                 writeln!(metrics, "{json}").map_err(io(&metrics_path))?;

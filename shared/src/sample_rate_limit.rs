@@ -1,6 +1,7 @@
 //! The run's sample-to-insert ratio, held in both directions.
 
 use crate::config::Config;
+use crate::learner_config::LearnerConfig;
 
 /// Sampled steps per inserted step held inside a band, as Reverb's `SampleToInsertRatio` does:
 /// the learner waits when it has sampled more than the ratio allows, the collectors wait when
@@ -32,7 +33,6 @@ use crate::config::Config;
 /// assert!(!limit.learner_may_sample(39_500, 640, 2000));
 /// // With 1000 more inserted, 8000 more may be sampled.
 /// assert!(limit.learner_may_sample(47_000, 640, 3000));
-
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampleRateLimit {
@@ -48,12 +48,18 @@ impl SampleRateLimit {
     /// The limit `config` asks for (`learner.sample_ratio`, `learner.sample_ratio_slack`,
     /// `learner.min_stored_steps`); `None` when its ratio is 0.
     pub fn of(config: &Config) -> Option<Self> {
-        let l = &config.learner;
-        (l.sample_ratio > 0.0).then_some(Self {
-            ratio: l.sample_ratio,
-            slack: l.sample_ratio_slack,
-            min_stored: l.min_stored_steps,
-        })
+        let band = Self::of_learner(&config.learner);
+        (band.ratio > 0.0).then_some(band)
+    }
+
+    /// The band of `learner` whatever its ratio: [`SampleRateLimit::held`] measures the
+    /// ratio of a run that holds none.
+    pub fn of_learner(learner: &LearnerConfig) -> Self {
+        Self {
+            ratio: learner.sample_ratio,
+            slack: learner.sample_ratio_slack,
+            min_stored: learner.min_stored_steps,
+        }
     }
 
     /// Whether the learner, having sampled `sampled` steps of the `inserted` so far, may
