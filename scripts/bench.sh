@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Throughput of every hop of the pipeline, in one run, beside the machine's memcpy bandwidth
-# and a Unix-socket + bincode baseline:
+# and a Unix-socket + postcard baseline:
 #
 #   scripts/bench.sh [--json FILE] [--frames N] [--sample-seconds S] [--peer]
 #

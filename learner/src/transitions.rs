@@ -2,7 +2,7 @@
 //! once per modality.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use sacnav_shared::{ActionBound, FrameFlags};
+use sacnav_shared::{ActionBound, FrameFlags, MIN_CROP_LEN};
 use sacnav_store::CropBatch;
 
 use sacnav_policy::StateInput;
@@ -19,7 +19,7 @@ pub enum TransitionError {
     /// A crop holds no transition after its burn-in.
     #[error(
         "crops of {steps} step(s) with a burn-in of {burn_in} hold no transition: \
-         sampler.crop_len must be at least 2"
+         a crop needs at least {MIN_CROP_LEN} steps after its burn-in"
     )]
     CropTooShort {
         /// Steps per crop.

@@ -20,6 +20,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod ingest;
+mod ingest_sink;
 mod replay_status;
 
 pub use ingest::{Ingest, IngestError};

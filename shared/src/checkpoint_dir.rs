@@ -412,7 +412,7 @@ mod tests {
             write(tmp, "critic.bpk", b"part")?;
             Err(CheckpointError::Io {
                 path: tmp.join("actor.bpk"),
-                source: std::io::Error::from_raw_os_error(libc::ENOSPC),
+                source: std::io::Error::from(rustix::io::Errno::NOSPC),
             })
         })
         .unwrap_err();

@@ -11,8 +11,12 @@ use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
 use crate::learner_config::{LearnerConfig, RawLearnerConfig};
 use crate::sim_config::{RawSimConfig, SimConfig};
 
-/// Longest unroll a record can hold (slots per index record).
+/// Longest unroll a record can hold: the slots of one index record of the replay store, and
+/// the most `replay.max_unroll` may be.
 pub const MAX_UNROLL_LIMIT: u32 = 116;
+
+/// Shortest `sampler.crop_len`: a transition needs a step and the step after it.
+pub const MIN_CROP_LEN: u32 = 2;
 
 /// The config file as written. Every table and field may be left out.
 ///
@@ -123,7 +127,7 @@ impl Default for RawCollectorConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawSamplerConfig {
-    /// Crop length T, steps (default 20).
+    /// Crop length T, steps (default 20; at least 2, at most `replay.max_unroll`).
     pub crop_len: u32,
     /// Crops per batch B (default 32).
     pub batch: u32,
@@ -354,11 +358,15 @@ impl Config {
             ));
         }
         let s = &raw.sampler;
-        if s.crop_len == 0 || s.crop_len > r.max_unroll {
+        if s.crop_len < MIN_CROP_LEN || s.crop_len > r.max_unroll {
             return Err(field_err(
                 "sampler.crop_len",
                 s.crop_len,
-                format!("must be within 1..=replay.max_unroll ({})", r.max_unroll),
+                format!(
+                    "must be within {MIN_CROP_LEN}..=replay.max_unroll ({}): a transition \
+                     needs a step and the next",
+                    r.max_unroll
+                ),
             ));
         }
         if s.crop_len.saturating_add(raw.learner.burn_in) > r.max_unroll {
@@ -491,6 +499,14 @@ mod tests {
         assert!(e.to_string().starts_with("replay.capacity_mib = 1"), "{e}");
         let e = Config::from_toml("[sampler]\ncrop_len = 0\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("sampler.crop_len"), "{e}");
+        let e = Config::from_toml("[sampler]\ncrop_len = 1\n", "t").unwrap_err();
+        assert!(e.to_string().starts_with("sampler.crop_len = 1"), "{e}");
+        assert!(
+            e.to_string().contains("within 2..=replay.max_unroll"),
+            "{e}"
+        );
+        let two = Config::from_toml("[sampler]\ncrop_len = 2\n[learner]\nn_step = 2\n", "t");
+        assert_eq!(two.unwrap().sampler.crop_len, MIN_CROP_LEN);
         let e = Config::from_toml("[learner]\nn_step = 0\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("learner.n_step"), "{e}");
         let e = Config::from_toml("[learner]\nn_step = 21\n", "t").unwrap_err();

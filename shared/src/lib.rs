@@ -31,6 +31,8 @@ mod checkpoint_dir;
 mod checksum;
 mod config;
 mod crop_starts;
+mod fan_in;
+mod fan_in_sink;
 mod frame_publisher;
 mod frame_subscriber;
 mod header;
@@ -61,10 +63,12 @@ pub use checkpoint_dir::{
 };
 pub use checksum::frame_checksum;
 pub use config::{
-    CollectorConfig, Config, ConfigError, RawCollectorConfig, RawConfig, RawReplayConfig,
-    RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
+    CollectorConfig, Config, ConfigError, MAX_UNROLL_LIMIT, MIN_CROP_LEN, RawCollectorConfig,
+    RawConfig, RawReplayConfig, RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
 pub use crop_starts::CropStarts;
+pub use fan_in::{BATCH_PER_STREAM, FanIn, FanInError};
+pub use fan_in_sink::{Admit, FanInSink, Flow};
 pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStats};
 pub use frame_subscriber::{FrameReceived, FrameSubscribeError, FrameSubscriber};
 pub use header::{FrameFlags, FrameHeader, GOAL_CLASSES, NUM_GOAL_CLASSES};

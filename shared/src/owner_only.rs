@@ -7,9 +7,8 @@
 ///
 /// iceoryx2 sets its own modes: its files (shared memory, sockets, node records) are `0600`;
 /// the folders it shares between all the runs on a host are its own.
-pub fn owner_only() -> libc::mode_t {
-    // SAFETY: umask(2) only swaps the calling process's creation mask and cannot fail.
-    unsafe { libc::umask(0o077) }
+pub fn owner_only() -> u32 {
+    rustix::process::umask(rustix::fs::Mode::from_raw_mode(0o077)).as_raw_mode()
 }
 
 #[cfg(test)]

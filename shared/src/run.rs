@@ -174,8 +174,7 @@ impl RunIpc {
         let Ok(entries) = std::fs::read_dir(SHM_DIR) else {
             return;
         };
-        // SAFETY: geteuid has no preconditions and cannot fail.
-        let me = unsafe { libc::geteuid() };
+        let me = rustix::process::geteuid().as_raw();
         for entry in entries.flatten() {
             if !entry
                 .file_name()

@@ -49,10 +49,9 @@ impl NavNetSpec {
         }
     }
 
-    /// Steps per sampled crop: `sampler.crop_len` trained steps (at least 2) after the
-    /// burn-in.
+    /// Steps per sampled crop: `sampler.crop_len` trained steps after the burn-in.
     pub fn crop_len(&self, config: &Config) -> usize {
-        config.sampler.crop_len.max(2) as usize + self.burn_in
+        config.sampler.crop_len as usize + self.burn_in
     }
 
     /// A hash of everything that shapes the network and its inputs: a blob is used only by

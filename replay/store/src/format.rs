@@ -6,8 +6,8 @@ use bytemuck::{Pod, Zeroable};
 pub const HEADER_BYTES: usize = 4096;
 /// Size of one unroll record in the index.
 pub const RECORD_BYTES: usize = 512;
-/// Slot ids one record holds.
-pub const RECORD_SLOTS: usize = 116;
+/// Slot ids one record holds: the longest unroll, `sacnav_shared::MAX_UNROLL_LIMIT`.
+pub const RECORD_SLOTS: usize = sacnav_shared::MAX_UNROLL_LIMIT as usize;
 /// Version of the store format.
 pub const FORMAT_VERSION: u32 = 2;
 /// Magic of `index.snv`.

@@ -7,7 +7,7 @@ use std::sync::atomic::{Ordering, fence};
 use sacnav_shared::{CropStarts, FrameHeader, FrameLayout, Modality, SplitMix64};
 
 use crate::crop_batch::{CropBatch, CropInfo};
-use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
+use crate::format::{UnrollRecord, index_field, is_live};
 use crate::shard_dir::existing_shard_dir;
 use crate::store_counters::StoreCounters;
 use crate::store_map::StoreMap;
@@ -147,7 +147,7 @@ impl CropSampler {
 
     fn sample_one(&mut self, batch: &mut CropBatch, b: usize) -> Result<(), SampleError> {
         let t_len = batch.crop_len() as u32;
-        let max_unroll = self.map.geometry().max_unroll.min(RECORD_SLOTS as u32);
+        let max_unroll = self.map.geometry().max_unroll;
         let (starts, burn_in) = (self.starts, self.burn_in);
         let positions = move |len| starts.positions(len, t_len, burn_in);
         let max_positions = u64::from(positions(max_unroll));

@@ -115,9 +115,8 @@ pub fn writer_is_running(dir: &Path) -> bool {
     let Ok(file) = File::open(dir.join(WRITER_LOCK_FILE)) else {
         return false;
     };
-    use std::os::fd::AsRawFd;
-    // SAFETY: flock on a descriptor we own; the lock (if taken) is released when `file` drops.
-    unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) != 0 }
+    // The lock, if this takes it, is released when `file` drops.
+    matches!(file.try_lock(), Err(std::fs::TryLockError::WouldBlock))
 }
 
 /// The shard directory of an existing run directory.

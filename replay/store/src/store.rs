@@ -388,17 +388,13 @@ fn lock_writer(dir: &Path) -> Result<File, StoreOpenError> {
             path: path.clone(),
             source,
         })?;
-    // SAFETY: flock on a descriptor we own; the lock is released when the file closes, including
-    // when the process is killed.
-    let rc = unsafe {
-        use std::os::fd::AsRawFd;
-        libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB)
-    };
-    if rc != 0 {
-        return Err(StoreOpenError::Io {
+    // The lock is released when the file closes, including when the process is killed.
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(StoreOpenError::Io {
             path,
             source: std::io::Error::other("another replay is writing this store"),
-        });
+        }),
+        Err(std::fs::TryLockError::Error(source)) => Err(StoreOpenError::Io { path, source }),
     }
-    Ok(file)
 }

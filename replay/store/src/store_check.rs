@@ -4,7 +4,7 @@ use std::sync::atomic::{Ordering, fence};
 
 use sacnav_shared::{FrameError, FrameFlags, FrameHeader, FrameLayout, validate_frame};
 
-use crate::format::{RECORD_SLOTS, UnrollRecord, is_live};
+use crate::format::{UnrollRecord, is_live};
 use crate::store_read::StoreRead;
 
 /// What one record holds.
@@ -93,7 +93,8 @@ pub(crate) fn check_record(map: &impl StoreRead, layout: &FrameLayout, idx: u64)
     // writer, which the generation re-check below detects.
     let record = unsafe { std::ptr::read_volatile(map.record_ptr(idx)) };
     let g = map.geometry();
-    let max = (g.max_unroll as usize).min(RECORD_SLOTS);
+    // At most RECORD_SLOTS: the index header was checked when the store was opened.
+    let max = g.max_unroll as usize;
     let result = if record.len == 0 || record.len as usize > max {
         RecordCheck::Malformed(format!(
             "record {idx}: length {} outside 1..={max}",

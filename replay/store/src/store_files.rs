@@ -7,7 +7,8 @@ use std::path::Path;
 use memmap2::{Mmap, MmapMut, MmapOptions};
 
 use crate::format::{
-    FORMAT_VERSION, HEADER_BYTES, INDEX_MAGIC, IndexHeader, RECORD_BYTES, ShardHeader, shard_file,
+    FORMAT_VERSION, HEADER_BYTES, INDEX_MAGIC, IndexHeader, RECORD_BYTES, RECORD_SLOTS,
+    ShardHeader, shard_file,
 };
 use crate::store_geometry::StoreGeometry;
 use crate::store_open_error::{StoreOpenError, io_err};
@@ -15,17 +16,25 @@ use crate::store_open_error::{StoreOpenError, io_err};
 pub(crate) fn reserve(file: &File, path: &Path, bytes: u64) -> Result<(), StoreOpenError> {
     file.set_len(bytes).map_err(io_err(path))?;
     // Reserve the blocks now so a full file system is an error here, not a SIGBUS later.
-    // SAFETY: `file` is an open descriptor; posix_fallocate only reads its arguments.
-    let rc = unsafe {
-        use std::os::fd::AsRawFd;
-        libc::posix_fallocate(file.as_raw_fd(), 0, bytes as libc::off_t)
+    let reserved = match rustix::fs::fallocate(file, rustix::fs::FallocateFlags::empty(), 0, bytes)
+    {
+        // A file system without fallocate(2): one written byte per page allocates it.
+        Err(rustix::io::Errno::OPNOTSUPP) => write_every_page(file, bytes),
+        other => other.map_err(std::io::Error::from),
     };
-    if rc != 0 {
-        return Err(StoreOpenError::NoSpace {
-            path: path.to_path_buf(),
-            bytes,
-            source: std::io::Error::from_raw_os_error(rc),
-        });
+    reserved.map_err(|source| StoreOpenError::NoSpace {
+        path: path.to_path_buf(),
+        bytes,
+        source,
+    })
+}
+
+/// Allocates the blocks of a file of `bytes` (all zeros) by writing a zero into each page.
+fn write_every_page(file: &File, bytes: u64) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    const PAGE: u64 = 4096;
+    for offset in (0..bytes).step_by(PAGE as usize) {
+        file.write_all_at(&[0], offset)?;
     }
     Ok(())
 }
@@ -56,19 +65,7 @@ pub(crate) fn check_space(
 
 /// Bytes free for an unprivileged user on the file system of `dir`.
 fn free_bytes(dir: &Path) -> Result<u64, StoreOpenError> {
-    use std::os::unix::ffi::OsStrExt;
-    let c_path =
-        std::ffi::CString::new(dir.as_os_str().as_bytes()).map_err(|_| StoreOpenError::Io {
-            path: dir.to_path_buf(),
-            source: std::io::Error::from(std::io::ErrorKind::InvalidInput),
-        })?;
-    // SAFETY: all-zero bytes are a valid `statvfs` (plain integers).
-    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
-    // SAFETY: `c_path` is a NUL-terminated path and `st` a writable statvfs; statvfs writes
-    // only into `st`.
-    if unsafe { libc::statvfs(c_path.as_ptr(), &mut st) } != 0 {
-        return Err(io_err(dir)(std::io::Error::last_os_error()));
-    }
+    let st = rustix::fs::statvfs(dir).map_err(|e| io_err(dir)(e.into()))?;
     Ok(st.f_bavail.saturating_mul(st.f_frsize))
 }
 
@@ -124,6 +121,12 @@ pub(crate) fn read_index_header(path: &Path, bytes: &[u8]) -> Result<IndexHeader
                 "format version {} (this build reads {FORMAT_VERSION})",
                 h.format_version
             ),
+        });
+    }
+    if h.max_unroll == 0 || h.max_unroll as usize > RECORD_SLOTS {
+        return Err(StoreOpenError::NotAStore {
+            path: path.to_path_buf(),
+            reason: format!("longest unroll {} outside 1..={RECORD_SLOTS}", h.max_unroll),
         });
     }
     Ok(h)

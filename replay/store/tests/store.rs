@@ -378,6 +378,27 @@ fn patch(dir: &Path, file: &str, at: usize, bytes: &[u8]) {
     std::fs::write(&path, all).expect("write store file");
 }
 
+#[test]
+fn an_index_whose_longest_unroll_exceeds_a_record_is_not_a_store() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let cfg = config(8, 16);
+    {
+        let (mut store, _) = ShardStore::open(dir.path(), &cfg).expect("open");
+        commit(&mut store, 1, 0, 20);
+    }
+    // The header's `max_unroll` (offset 12): one slot more than a record holds.
+    let beyond = sacnav_shared::MAX_UNROLL_LIMIT + 1;
+    patch(dir.path(), "index.snv", 12, &beyond.to_le_bytes());
+    let err = ShardStore::open(dir.path(), &cfg).expect_err("a record cannot hold it");
+    let text = err.to_string();
+    assert!(
+        text.contains("longest unroll 117 outside 1..=116"),
+        "{text}"
+    );
+    let err = verify_run_dir(dir.path()).expect_err("read-only too");
+    assert!(err.to_string().contains("longest unroll 117"), "{err}");
+}
+
 /// A corruption of the store of a run directory.
 type Corruption<'a> = Box<dyn Fn(&Path) + 'a>;
 

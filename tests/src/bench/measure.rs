@@ -159,7 +159,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let sim = sim_throughput(&config, &home);
     eprintln!("simulator: {sim:?}");
     let socket = socket_baseline(base, &layout, opts.frames)?;
-    eprintln!("socket + bincode baseline: {socket:?}");
+    eprintln!("socket + postcard baseline: {socket:?}");
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
     let mut sorted = memcpy_samples.clone();
     sorted.sort_by(f64::total_cmp);

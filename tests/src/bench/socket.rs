@@ -1,4 +1,4 @@
-//! The baseline a serializer-based pipeline would be: the same frames, serialized with bincode
+//! The baseline a serializer-based pipeline would be: the same frames, serialized with postcard
 //! and sent over a Unix domain socket to a process that deserializes and checks each one.
 
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -97,7 +97,7 @@ pub fn socket_baseline(
                 .copied()
                 .collect(),
         };
-        let bytes = bincode::serialize(&wire)?;
+        let bytes = postcard::to_stdvec(&wire)?;
         out.write_all(&(bytes.len() as u64).to_le_bytes())?;
         out.write_all(&bytes)?;
     }
@@ -108,7 +108,7 @@ pub fn socket_baseline(
     Ok(SocketFigures {
         frames_per_s: sunk.frames_per_s,
         gbps: sunk.frames_per_s * layout.frame_bytes() as f64 / 1e9,
-        serializer: "bincode 1 (serde)",
+        serializer: "postcard 1 (serde)",
     })
 }
 
@@ -128,7 +128,7 @@ pub fn socket_sink(path: &Path, frames: u64) -> anyhow::Result<SinkFigures> {
         buf.resize(u64::from_le_bytes(len) as usize, 0);
         input.read_exact(&mut buf)?;
         start.get_or_insert_with(Instant::now);
-        let wire: WireFrame = bincode::deserialize(&buf)?;
+        let wire: WireFrame = postcard::from_bytes(&buf)?;
         // Check it as the replay checks a frame: rebuild the header and the body, compare the
         // checksum.
         let body: &mut [u8] = bytemuck::cast_slice_mut(&mut rebuilt);

@@ -47,7 +47,7 @@ impl BenchReport {
             s.gbps,
         );
         row(
-            "unix socket + bincode baseline",
+            "unix socket + postcard baseline",
             self.socket_baseline.frames_per_s,
             self.socket_baseline.gbps,
         );
