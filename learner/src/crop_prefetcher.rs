@@ -4,7 +4,8 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use sacnav_store::{CropBatch, CropSampler, SampleError};
+use sacnav_shared::CropBatch;
+use sacnav_store::{CropSampler, SampleError};
 
 /// Batches sampled ahead.
 const AHEAD: usize = 2;

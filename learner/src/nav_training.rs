@@ -3,8 +3,8 @@
 
 use burn::tensor::Device;
 use sacnav_policy::{NavEncoder, NavInput, NavInputError, NavNetSpec};
+use sacnav_shared::CropBatch;
 use sacnav_shared::{FrameLayout, LearnerConfig};
-use sacnav_store::CropBatch;
 
 use crate::sac::{Sac, SacConfig};
 use crate::transitions::{TransitionError, Transitions};

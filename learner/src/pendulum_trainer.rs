@@ -7,10 +7,11 @@ use std::time::Instant;
 
 use burn::tensor::{Device, Tensor, TensorData};
 use sacnav_shared::{
-    ActionBound, Config, ConfigError, FrameFlags, FrameHeader, SplitMix64, frame_checksum,
+    ActionBound, Config, ConfigError, CropBatch, FrameFlags, FrameHeader, SplitMix64,
+    frame_checksum,
 };
 use sacnav_store::{
-    CropBatch, CropSampler, OpenUnroll, SampleError, ShardStore, StoreOpenError, StoreWriteError,
+    CropSampler, OpenUnroll, SampleError, ShardStore, StoreOpenError, StoreWriteError,
 };
 use serde::Serialize;
 

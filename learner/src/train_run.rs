@@ -7,15 +7,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
-use sacnav_shared::SampleRateLimit;
 use sacnav_shared::{
-    CheckpointDir, CheckpointError, Config, NetPreset, RunDir, RunIpc, RunIpcError,
-    WeightsPublishError, WeightsPublisher, complete_checkpoints, latest_checkpoint,
-    remove_incomplete, write_checkpoint,
+    CheckpointDir, CheckpointError, Config, CropBatch, NetPreset, RunDir, RunIpc, RunIpcError,
+    SampleRateLimit, WeightsPublishError, WeightsPublisher, complete_checkpoints,
+    latest_checkpoint, remove_incomplete, write_checkpoint,
 };
 use sacnav_store::{
-    CropBatch, CropSampler, SampleCounter, SampleCounterError, SampleError, StoreCounterView,
-    StoreOpenError,
+    CropSampler, SampleCounter, SampleCounterError, SampleError, StoreCounterView, StoreOpenError,
 };
 
 use crate::crop_prefetcher::CropPrefetcher;

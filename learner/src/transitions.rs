@@ -2,8 +2,8 @@
 //! once per modality.
 
 use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_shared::CropBatch;
 use sacnav_shared::{ActionBound, FrameFlags, MIN_CROP_LEN};
-use sacnav_store::CropBatch;
 
 use sacnav_policy::StateInput;
 

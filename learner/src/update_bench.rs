@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use sacnav_policy::NavNetSpec;
+use sacnav_shared::CropBatch;
 use sacnav_shared::{Config, NetPreset};
-use sacnav_store::{CropBatch, CropSampler, SampleError, StoreOpenError};
+use sacnav_store::{CropSampler, SampleError, StoreOpenError};
 use serde::Serialize;
 
 use crate::crop_prefetcher::CropPrefetcher;

@@ -8,8 +8,8 @@ use sacnav_policy::{
     Encoder, EncoderInput, NavEncoderConfig, NavInput, NavInputConfig, NavInputError, NavNetSpec,
     ResNetConfig,
 };
+use sacnav_shared::CropBatch;
 use sacnav_shared::{Config, FrameFlags, NetPreset};
-use sacnav_store::CropBatch;
 
 fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().unwrap()

@@ -9,8 +9,8 @@ use sacnav_learner::{
     select_device, train_pendulum,
 };
 use sacnav_policy::{StateInput, TwinCriticConfig};
+use sacnav_shared::CropBatch;
 use sacnav_shared::{ActionBound, Config, FrameFlags};
-use sacnav_store::CropBatch;
 
 fn state_layout(crop_len: usize) -> Config {
     Config::from_toml(
@@ -63,8 +63,9 @@ fn transitions_mask_padding_truncation_and_crop_ends_and_stop_at_terminals() {
     assert_eq!(act[1], 0.125);
     assert_eq!(act[7], 0.875);
     assert_eq!(values(t.reward)[4], 14.0);
-    // One-step crops hold no transition; an empty or inverted range is refused.
-    let short = CropBatch::new(&state_layout(1).layout, 2, 1);
+    // One-step crops (the config refuses sampler.crop_len = 1, a batch made by hand need not)
+    // hold no transition; an empty or inverted range is refused.
+    let short = CropBatch::new(&config.layout, 2, 1);
     let unit = ActionBound::symmetric(1.0);
     assert!(Transitions::from_crops(&short, &[unit], &device).is_err());
     for bad in [ActionBound::symmetric(0.0), ActionBound::new(1.0, -1.0)] {

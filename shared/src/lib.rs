@@ -30,6 +30,7 @@ mod action_bound;
 mod checkpoint_dir;
 mod checksum;
 mod config;
+mod crop_batch;
 mod crop_starts;
 mod fan_in;
 mod fan_in_sink;
@@ -66,6 +67,7 @@ pub use config::{
     CollectorConfig, Config, ConfigError, MAX_UNROLL_LIMIT, MIN_CROP_LEN, RawCollectorConfig,
     RawConfig, RawReplayConfig, RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
+pub use crop_batch::{CropBatch, CropInfo};
 pub use crop_starts::CropStarts;
 pub use fan_in::{BATCH_PER_STREAM, FanIn, FanInError};
 pub use fan_in_sink::{Admit, FanInSink, Flow};

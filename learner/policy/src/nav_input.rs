@@ -2,8 +2,8 @@
 //! LiDAR, previous action, bump bit and goal one-hot, each uploaded once.
 
 use burn::tensor::{Device, Tensor, TensorData};
+use sacnav_shared::CropBatch;
 use sacnav_shared::{ActionBound, FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
-use sacnav_store::CropBatch;
 
 use crate::encoder::EncoderInput;
 use crate::patches::Patches;

@@ -7,8 +7,8 @@ use burn::module::Module;
 use burn::nn::LstmState;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device, Tensor, TensorData};
+use sacnav_shared::CropBatch;
 use sacnav_shared::{CheckpointDir, Config, FrameHeader, RunDir, SplitMix64, latest_checkpoint};
-use sacnav_store::CropBatch;
 
 use crate::act_window::ActWindow;
 use crate::gaussian_actor::standard_normals;

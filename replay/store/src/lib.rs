@@ -6,8 +6,8 @@
 //! The format is documented byte by byte in `replay/store/FORMAT.md`.
 //!
 //! ```
-//! use sacnav_store::{CropBatch, CropSampler, OpenUnroll, ShardStore};
-//! use sacnav_shared::{Config, FrameFlags, FrameHeader};
+//! use sacnav_store::{CropSampler, OpenUnroll, ShardStore};
+//! use sacnav_shared::{Config, CropBatch, FrameFlags, FrameHeader};
 //!
 //! let dir = tempfile::tempdir().unwrap();
 //! let config = Config::from_toml(
@@ -40,7 +40,6 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
-mod crop_batch;
 pub mod format;
 mod sample_count_view;
 mod sample_counter;
@@ -60,7 +59,6 @@ mod store_read;
 mod stream_copy;
 mod verify;
 
-pub use crop_batch::{CropBatch, CropInfo};
 pub use sample_count_view::SampleCountView;
 pub use sample_counter::{SAMPLE_COUNTER_MAGIC, SampleCounter};
 pub use sample_counter_error::SampleCounterError;

@@ -4,9 +4,10 @@
 use std::path::Path;
 use std::sync::atomic::{Ordering, fence};
 
-use sacnav_shared::{CropStarts, FrameHeader, FrameLayout, Modality, SplitMix64};
+use sacnav_shared::{
+    CropBatch, CropInfo, CropStarts, FrameHeader, FrameLayout, Modality, SplitMix64,
+};
 
-use crate::crop_batch::{CropBatch, CropInfo};
 use crate::format::{UnrollRecord, index_field, is_live};
 use crate::shard_dir::existing_shard_dir;
 use crate::store_counters::StoreCounters;

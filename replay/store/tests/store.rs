@@ -6,12 +6,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use sacnav_shared::SyntheticFrames;
-use sacnav_shared::{Config, CropStarts, FrameHeader, frame_checksum};
+use sacnav_shared::{Config, CropBatch, CropStarts, FrameHeader, SyntheticFrames, frame_checksum};
 use sacnav_store::format::UnrollFlags;
-use sacnav_store::{
-    CropBatch, CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir,
-};
+use sacnav_store::{CropSampler, OpenUnroll, ShardStore, committed_unrolls, verify_run_dir};
 
 fn config(capacity_mib: u64, width: u32) -> Config {
     Config::from_toml(

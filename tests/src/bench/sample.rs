@@ -4,7 +4,8 @@ use std::path::Path;
 use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
-use sacnav_store::{CropBatch, CropSampler};
+use sacnav_shared::CropBatch;
+use sacnav_store::CropSampler;
 
 use super::report::SampleWorkerFigures;
 use crate::Proc;

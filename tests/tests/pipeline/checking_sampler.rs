@@ -5,8 +5,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
+use sacnav_shared::CropBatch;
 use sacnav_shared::{Config, FrameHeader, SyntheticFrames, episode_len};
-use sacnav_store::{CropBatch, CropSampler, SampleError};
+use sacnav_store::{CropSampler, SampleError};
 
 /// Reads crops continuously from another process's store and checks every valid step against
 /// the synthetic frame it must be, byte for byte. Returns (crops checked, torn crops).

@@ -3,7 +3,8 @@
 use std::process::Command;
 use std::time::Duration;
 
-use sacnav_store::{CropBatch, CropSampler};
+use sacnav_shared::CropBatch;
+use sacnav_store::CropSampler;
 use sacnav_tests::{Proc, bin, wait_for_status};
 
 use crate::run::Run;

@@ -1,6 +1,9 @@
-//! Caller-owned batch buffers that crops are copied into, one contiguous buffer per modality.
+//! Caller-owned batch buffers that crops of frames are copied into (by the replay store's
+//! sampler, or by a collector's policy from its current frames), one contiguous buffer per
+//! modality.
 
-use sacnav_shared::{FrameHeader, FrameLayout, LIDAR_RAYS, Modality};
+use crate::header::FrameHeader;
+use crate::layout::{FrameLayout, LIDAR_RAYS, Modality};
 
 /// Where one crop of a batch came from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -15,7 +18,7 @@ pub struct CropInfo {
     pub first_step: u32,
     /// Valid steps (the rest is padding).
     pub len: u32,
-    /// The unroll's `UnrollFlags`.
+    /// The unroll's flags in the replay store (`sacnav_store::format::UnrollFlags`).
     pub unroll_flags: u32,
     /// Whether the crop ends where its unroll ends.
     pub ends_unroll: bool,
