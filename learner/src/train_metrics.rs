@@ -1,12 +1,12 @@
 //! What the training loop reports: one metrics line every `learner.metrics_every` updates and
 //! a summary at the end.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::sac::SacStats;
 
 /// One line of `learner/metrics.jsonl`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrainMetrics {
     /// Updates so far (resumed ones included).
     pub updates: u64,

@@ -106,7 +106,11 @@ impl IngestSink {
 
     /// Counts (and now and then logs) an invalid frame of collector `id`.
     fn count_invalid(&mut self, id: u32, what: &'static str, detail: impl FnOnce() -> String) {
-        let n = self.counters.invalid_by_reason.entry(what).or_default();
+        let n = self
+            .counters
+            .invalid_by_reason
+            .entry(what.into())
+            .or_default();
         *n += 1;
         if *n <= LOGGED_PER_KIND {
             eprintln!(
@@ -249,7 +253,7 @@ impl IngestSink {
         let live_frames = counters.live_frames;
         let total = self.store.total_slots();
         ReplayStatus {
-            state,
+            state: state.into(),
             pid: std::process::id(),
             uptime_s: now.duration_since(self.started).as_secs_f64(),
             counters: self.counters.clone(),

@@ -22,6 +22,8 @@
 mod ingest;
 mod ingest_sink;
 mod replay_status;
+mod run_clean;
 
 pub use ingest::{Ingest, IngestError};
 pub use replay_status::{IngestCounters, ReplayStatus};
+pub use run_clean::{CleanError, clean_run_dir};

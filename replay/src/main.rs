@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_replay::{Ingest, ReplayStatus};
+use sacnav_replay::{Ingest, ReplayStatus, clean_run_dir};
 use sacnav_shared::{Config, RunDir, RunIpc, write_atomic};
 use sacnav_store::{ShardStore, verify_run_dir};
 
@@ -107,26 +107,7 @@ fn main() -> anyhow::Result<()> {
             let Some(dir) = dir else {
                 anyhow::bail!("clean needs --dir DIR or --orphans")
             };
-            if !dir.is_dir() {
-                return Ok(());
-            }
-            anyhow::ensure!(
-                !sacnav_store::writer_is_running(&RunDir::new(&dir).shards()),
-                "a replay is still running in {}",
-                dir.display()
-            );
-            let run = RunIpc::for_dir(&dir)?;
-            let node = run.node("clean")?;
-            RunIpc::cleanup_dead_nodes(&node);
-            drop(node);
-            if !keep_shards {
-                sacnav_store::remove_store(&dir)
-                    .with_context(|| format!("removing the store of {}", dir.display()))?;
-            }
-            for path in run.leftover_files() {
-                let _ = std::fs::remove_file(&path).or_else(|_| std::fs::remove_dir_all(&path));
-            }
-            Ok(())
+            Ok(clean_run_dir(&dir, keep_shards)?)
         }
         Command::Paths { dir, processes } => {
             let dir = std::path::absolute(&dir)
@@ -179,21 +160,7 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         if let Ok(json) = serde_json::to_vec(status) {
             let _ = write_atomic(&json_path, &json);
         }
-        let line = format!(
-            "{:.0} frames/s ({:.2} GB/s) | frames {} | unrolls {} live {} | fill {:.1}% | evicted {} | invalid {} | collectors {} | episodes {} return {:.2} success {:.0}%\n",
-            status.frames_per_s,
-            status.gbps,
-            status.counters.frames,
-            status.counters.unrolls,
-            status.live_unrolls,
-            status.fill * 100.0,
-            status.evicted_unrolls,
-            status.counters.invalid,
-            status.counters.collectors,
-            status.counters.episodes,
-            status.counters.recent_mean_return,
-            status.counters.recent_success_rate * 100.0
-        );
+        let line = format!("{}\n", status.line());
         let _ = write_atomic(&txt_path, line.as_bytes());
     })?;
     let c = ingest.counters();

@@ -1,14 +1,15 @@
 //! The replay's status: its ingest counters and the snapshot written to the run's status files.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Episodes the recent return and success rate are taken over.
 pub(crate) const RECENT_EPISODES: usize = 100;
 
 /// Counters of the ingest loop, written to the status file.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct IngestCounters {
     /// Frames validated and stored.
     pub frames: u64,
@@ -19,7 +20,7 @@ pub struct IngestCounters {
     /// Frames dropped as invalid.
     pub invalid: u64,
     /// Invalid frames by reason.
-    pub invalid_by_reason: BTreeMap<&'static str, u64>,
+    pub invalid_by_reason: BTreeMap<Cow<'static, str>, u64>,
     /// Collectors connected now.
     pub collectors: usize,
     /// Collector streams that ended (publisher gone).
@@ -37,10 +38,10 @@ pub struct IngestCounters {
 }
 
 /// A snapshot of the replay for the status file.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplayStatus {
     /// "running" or "stopped".
-    pub state: &'static str,
+    pub state: Cow<'static, str>,
     /// Process id.
     pub pid: u32,
     /// Seconds since start.
@@ -68,4 +69,25 @@ pub struct ReplayStatus {
     pub discarded_on_recovery: u64,
     /// Connected collectors: (id, frames stored, frames dropped as invalid).
     pub streams: Vec<(u32, u64, u64)>,
+}
+
+impl ReplayStatus {
+    /// The status as one line, as the launcher prints it every second.
+    pub fn line(&self) -> String {
+        format!(
+            "{:.0} frames/s ({:.2} GB/s) | frames {} | unrolls {} live {} | fill {:.1}% | evicted {} | invalid {} | collectors {} | episodes {} return {:.2} success {:.0}%",
+            self.frames_per_s,
+            self.gbps,
+            self.counters.frames,
+            self.counters.unrolls,
+            self.live_unrolls,
+            self.fill * 100.0,
+            self.evicted_unrolls,
+            self.counters.invalid,
+            self.counters.collectors,
+            self.counters.episodes,
+            self.counters.recent_mean_return,
+            self.counters.recent_success_rate * 100.0
+        )
+    }
 }

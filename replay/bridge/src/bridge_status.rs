@@ -1,17 +1,18 @@
 //! What each bridge reports every status period (written as JSON into its run directory).
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::registry::ExportEntry;
 
 /// The export's status (`bridge-export-status.json` of the collector machine's run).
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ExportStatus {
     /// `waiting` (for the import to admit it), `running` or `stopped`.
-    pub state: &'static str,
+    pub state: Cow<'static, str>,
     /// Process id.
     pub pid: u32,
     /// Seconds since start.
@@ -69,6 +70,19 @@ pub struct ImportStatus {
     pub weights_version: Option<u64>,
     /// Weights blobs sent to exports.
     pub weights_served: u64,
+}
+
+impl ExportStatus {
+    /// The status as one line, as the launcher of a collector machine prints it every second.
+    pub fn line(&self) -> String {
+        let weights = self
+            .weights_version
+            .map_or_else(|| "none".to_string(), |v| v.to_string());
+        format!(
+            "export {}: {} frames, {:.0} frames/s, import connected {}, weights {weights}",
+            self.state, self.frames, self.frames_per_s, self.connected
+        )
+    }
 }
 
 /// Writes `value` as JSON to `path`, replaced whole (readers never see half a file). Best

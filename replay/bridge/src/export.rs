@@ -72,7 +72,7 @@ impl Export {
         let started = Instant::now();
         let status_path = RunDir::new(&opts.dir).bridge_export_json();
         let waiting = ExportStatus {
-            state: "waiting",
+            state: "waiting".into(),
             pid: std::process::id(),
             ids: opts.ids.to_string(),
             ..ExportStatus::default()

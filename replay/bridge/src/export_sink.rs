@@ -51,7 +51,7 @@ impl ExportSink {
             out: BTreeMap::new(),
             outside: Vec::new(),
             status: ExportStatus {
-                state: "running",
+                state: "running".into(),
                 pid: std::process::id(),
                 ids: ids.to_string(),
                 ..ExportStatus::default()
@@ -79,7 +79,7 @@ impl ExportSink {
         let version = self.weights.version.load(Ordering::Relaxed);
         let connected = self.session.info().peers_zid().wait().next().is_some();
         self.status = ExportStatus {
-            state,
+            state: state.into(),
             uptime_s: now.duration_since(self.started).as_secs_f64(),
             connected,
             frames_per_s,

@@ -376,3 +376,40 @@ fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
     assert_nothing_left(&replay_side);
     assert_nothing_left(&collector_side);
 }
+
+/// A bad command line stops before anything starts, with exit status 2 and the option named;
+/// `--help` explains the restart rules.
+#[test]
+fn launcher_refuses_a_bad_command_line_with_exit_status_2() {
+    let run = Run::new();
+    for (args, says) in [
+        (&["--envs", "4"][..], "--envs 4 needs --source sim"),
+        (
+            &["--collectors", "0"][..],
+            "--collectors must be at least 1",
+        ),
+        (
+            &["--source", "sim", "--policy", "learned"][..],
+            "needs --learner",
+        ),
+        (&["--collectors", "many"][..], "invalid value 'many'"),
+    ] {
+        let out = launch_command(&run, args).output().expect("launch.sh");
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        assert!(text.contains(says), "{args:?}: {text}");
+    }
+    assert!(
+        !RunDir::new(run.path()).launch_log().exists(),
+        "a refused launch started a run"
+    );
+    let out = launch_command(&run, &["--help"])
+        .output()
+        .expect("launch.sh");
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{help}");
+    assert!(
+        help.contains("5 times in a row") && help.contains("--remote-collectors"),
+        "{help}"
+    );
+}

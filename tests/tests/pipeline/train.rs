@@ -117,3 +117,96 @@ fn train_sh_trains_evaluates_and_leaves_a_report() {
     drop(cleanup);
     assert!(!shards.exists(), "{} outlived clean", shards.display());
 }
+
+/// `scripts/train.sh` on `run` with `config` for `seconds`, on the built binaries.
+fn train_command(run: &RunDir, config: &Path, seconds: u32) -> Command {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/train.sh");
+    let bin_dir = bin("sacnav-report")
+        .parent()
+        .expect("bin dir")
+        .to_path_buf();
+    let mut cmd = Command::new("bash");
+    cmd.arg(&script)
+        .args(["--seconds", &seconds.to_string(), "--envs", "2"])
+        .args(["--heldout-episodes", "1", "--final-episodes", "1", "--dir"])
+        .arg(run.root())
+        .arg("--config")
+        .arg(config)
+        .env("SACNAV_BIN", &bin_dir);
+    cmd
+}
+
+/// Ctrl-C (here SIGTERM) ends the training early, and the final evaluation and the report
+/// still follow; a second one skips them (exit status 130) and still stops every process of
+/// the run in order.
+#[test]
+fn train_sh_stops_early_on_an_interrupt_and_skips_the_report_on_a_second() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = dir.path().join("train.toml");
+    std::fs::write(&config, format!("{LEARNER_CONFIG}[sim]\neval_steps = 15\n")).expect("config");
+
+    let once = RunDir::new(dir.path().join("once"));
+    let _clean_once = CleanRun(once.root().to_path_buf());
+    let mut proc =
+        Proc::spawn("train.sh", &mut train_command(&once, &config, 600)).expect("spawn train.sh");
+    let deadline = std::time::Instant::now() + Duration::from_secs(180);
+    while sacnav_shared::complete_checkpoints(&once.checkpoints())
+        .unwrap_or_default()
+        .is_empty()
+    {
+        assert!(std::time::Instant::now() < deadline, "no checkpoint");
+        assert!(proc.is_running(), "train.sh exited early");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    proc.signal(libc::SIGTERM);
+    let (status, out) = proc
+        .wait_timeout(Duration::from_secs(240))
+        .expect("train.sh finishes after an interrupt");
+    let log = std::fs::read_to_string(once.launch_log()).unwrap_or_default();
+    assert!(status.success(), "{out}\n{log}");
+    assert!(log.contains("stopping the training early"), "{log}");
+    assert!(
+        once.final_json().is_file() && once.report_index().is_file(),
+        "{log}"
+    );
+    assert!(
+        std::fs::read_dir(once.pids())
+            .expect("pids")
+            .next()
+            .is_none(),
+        "pid files left"
+    );
+
+    let twice = RunDir::new(dir.path().join("twice"));
+    let _clean_twice = CleanRun(twice.root().to_path_buf());
+    let mut proc =
+        Proc::spawn("train.sh", &mut train_command(&twice, &config, 600)).expect("spawn train.sh");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while !std::fs::read_to_string(twice.launch_log())
+        .unwrap_or_default()
+        .contains("collectors started")
+    {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    proc.signal(libc::SIGTERM);
+    std::thread::sleep(Duration::from_millis(500));
+    proc.signal(libc::SIGTERM);
+    let (status, out) = proc
+        .wait_timeout(Duration::from_secs(120))
+        .expect("train.sh exits after a second interrupt");
+    let log = std::fs::read_to_string(twice.launch_log()).unwrap_or_default();
+    assert_eq!(status.code(), Some(130), "{out}\n{log}");
+    assert!(log.contains("interrupted again"), "{log}");
+    assert!(!twice.final_json().exists(), "the report was not skipped");
+    assert!(
+        std::fs::read_dir(twice.pids())
+            .expect("pids")
+            .next()
+            .is_none(),
+        "pid files left: a process of the run outlived train.sh"
+    );
+}

@@ -1,0 +1,114 @@
+//! The command line of `sacnav launch`.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+/// Where collectors take their frames from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Source {
+    /// Synthetic frames (no simulator): for throughput and fault tests.
+    Synthetic,
+    /// The simulator's episodes.
+    Sim,
+}
+
+/// How `sim` collectors drive the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PolicyArg {
+    /// Uniform random actions.
+    Random,
+    /// Drive straight, turn away from obstacles.
+    Roomba,
+    /// The learner's newest published weights.
+    Learned,
+}
+
+impl PolicyArg {
+    /// Its name on the collector's command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Random => "random",
+            Self::Roomba => "roomba",
+            Self::Learned => "learned",
+        }
+    }
+}
+
+/// What `sacnav launch --help` says about it.
+pub const LAUNCH_HELP: &str = "\
+Starts a sacnav run: one replay, N collectors and optionally the learner, supervised.
+
+Runs for S seconds (0: until Ctrl-C / SIGTERM), restarts any process that dies (and logs
+it), prints a status line every second, and on exit stops the collectors, the learner (which
+checkpoints), then the replay (which commits what it holds), and removes the run's
+shared-memory leftovers. A restarted replay recovers every committed unroll; meanwhile the
+collectors wait (their frames are re-sent, not dropped) and the learner trains on what is
+stored. A process that dies within 5 s of its start 5 times in a row (not counting SIGKILL
+and SIGTERM from outside) is crash-looping: the run stops, its log's last lines are shown,
+and the exit status is 1, as it is when the run stored no frame. The run directory keeps the
+shards (or a `shards` symlink to /dev/shm), logs/, learner/ (metrics and checkpoints), the
+pid of every process while it runs (pids/), and the replay's status files.
+
+Across machines: `--listen` also runs `sacnav-bridge import` next to the replay, so that
+collector machines can feed it; `--remote-collectors` runs, on a collector machine, only the
+collectors and `sacnav-bridge export`, which carries their frames to the import at that
+address and the learner's weights back (no replay, no learner there). Both sides need the
+same config (its [layout] at least) and the same --run name.
+
+Exit status: 0 for a run that stored frames (or, on a collector machine, passed frames on),
+1 for a crash loop, a replay that did not start, a refused collector machine or a run that
+stored no frame, 2 for a bad command line.";
+
+/// The options of `sacnav launch` (see [`LAUNCH_HELP`]).
+#[derive(Debug, Clone, Args)]
+pub struct LaunchArgs {
+    /// Collector processes (at least 1; 0 allowed with --listen).
+    #[arg(long, default_value_t = 3)]
+    pub collectors: u32,
+    /// Run time in seconds, 0 = until interrupted.
+    #[arg(long, default_value_t = 0)]
+    pub seconds: u64,
+    /// Frame source of the collectors.
+    #[arg(long, value_enum, default_value_t = Source::Synthetic)]
+    pub source: Source,
+    /// Run directory.
+    #[arg(long, default_value = "runs/latest")]
+    pub dir: PathBuf,
+    /// TOML config for every process (default: built-in defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Steps per second per collector, 0 = as fast as possible.
+    #[arg(long, default_value_t = 0.0)]
+    pub rate: f64,
+    /// With --source sim: environments each collector steps together, their views rendered in
+    /// one pass; collector i publishes as ids i*E .. i*E+E-1.
+    #[arg(long, default_value_t = 1)]
+    pub envs: u32,
+    /// Also run the SAC learner on the replay (restarted with --resume if it dies; SIGTERM
+    /// makes it checkpoint); with --source sim the collectors act with its published weights.
+    #[arg(long)]
+    pub learner: bool,
+    /// Policy of sim collectors (default: learned with --learner, else random).
+    #[arg(long, value_enum)]
+    pub policy: Option<PolicyArg>,
+    /// Also run the bridge's import on this endpoint (tcp/ADDR:PORT, e.g. tcp/0.0.0.0:7447)
+    /// for collectors on other machines; --collectors may be 0.
+    #[arg(long, value_name = "EP", conflicts_with = "remote_collectors")]
+    pub listen: Option<String>,
+    /// A collector machine: run the collectors and the bridge's export to the import at this
+    /// endpoint (tcp/HOST:PORT); with --policy learned they act with the weights of the
+    /// learner on the replay's machine.
+    #[arg(long, value_name = "EP")]
+    pub remote_collectors: Option<String>,
+    /// With --remote-collectors: the first collector id of this machine; its collectors use
+    /// ids F .. F+N*E-1, which no other machine may use.
+    #[arg(long, value_name = "F", default_value_t = 1000)]
+    pub first_id: u32,
+    /// The run's name on the network, the same on both sides.
+    #[arg(long = "run", value_name = "NAME", default_value = "sacnav")]
+    pub run_name: String,
+    /// Directory of the sacnav binaries (default: $SACNAV_BIN, else this program's own).
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+}

@@ -1,0 +1,66 @@
+//! The sacnav supervisor: one program, `sacnav`, that runs a whole run on this machine.
+//!
+//! `sacnav launch` starts the replay, the learner and N collectors (or, on a collector
+//! machine, the collectors and the bridge's export), restarts any that dies under the
+//! [`RestartPolicy`] (a process dying within 5 s of its start 5 times in a row stops the run),
+//! prints a status line every second from the typed statuses the processes write
+//! ([`RunStatus`]), and stops everything in [`shutdown_order`]: collectors, learner, bridge,
+//! replay. `sacnav train` runs such a launch with the learner, evaluates the newest intact
+//! checkpoint on held-out episodes while it trains ([`EvalSchedule`]), then makes the final
+//! table and the report. `scripts/launch.sh` and `scripts/train.sh` are their entry points.
+//!
+//! ```no_run
+//! use std::sync::atomic::AtomicBool;
+//! use clap::Parser;
+//! use sacnav_supervisor::{LaunchArgs, LaunchPlan, Launcher, Outcome};
+//!
+//! #[derive(Parser)]
+//! struct Cli {
+//!     #[command(flatten)]
+//!     launch: LaunchArgs,
+//! }
+//!
+//! let cli = Cli::parse_from(["launch", "--collectors", "2", "--seconds", "10"]);
+//! let plan = LaunchPlan::new(&cli.launch).unwrap();
+//! let stop = AtomicBool::new(false);
+//! let outcome = Launcher::new(plan).unwrap().run(&stop).unwrap();
+//! assert_eq!(outcome, Outcome::Succeeded);
+//! ```
+
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod eval_schedule;
+mod exit;
+mod interrupts;
+mod json_tail;
+mod launch_args;
+mod launch_plan;
+mod launcher;
+mod log_excerpt;
+mod logging;
+mod process_role;
+mod report_step;
+mod restart_policy;
+mod status_line;
+mod supervised;
+mod train_args;
+mod trainer;
+
+pub use eval_schedule::{EvalSchedule, SAMPLE_EVERY};
+pub use exit::Exit;
+pub use interrupts::Interrupts;
+pub use json_tail::{last_line, last_record, read_record};
+pub use launch_args::{LAUNCH_HELP, LaunchArgs, PolicyArg, Source};
+pub use launch_plan::{LaunchPlan, LaunchPlanError, Side};
+pub use launcher::{LaunchError, Launcher, Outcome};
+pub use log_excerpt::{crash_excerpt, is_error_line, last_lines, read_log_tail};
+pub use logging::{DEFAULT_FILTER, LogFormat, LoggingError, init_logging};
+pub use process_role::{ProcessRole, shutdown_order};
+pub use report_step::{ReportStep, StepEnd};
+pub use restart_policy::{RestartPolicy, Verdict};
+pub use status_line::RunStatus;
+pub use supervised::{Death, Spawn, SpawnError, Stdout, Supervised};
+pub use train_args::{TRAIN_HELP, TrainArgs};
+pub use trainer::{
+    TrainError, TrainOutcome, TrainPlan, TrainPlanError, Trainer, newest_intact_checkpoint,
+};

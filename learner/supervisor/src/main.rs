@@ -1,0 +1,111 @@
+//! `sacnav`: the supervisor of a sacnav run (see the library's docs).
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
+use sacnav_supervisor::{
+    Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, TRAIN_HELP,
+    TrainArgs, TrainOutcome, TrainPlan, Trainer, init_logging,
+};
+
+/// The sacnav supervisor: runs the processes of a run, restarts the ones that die and stops
+/// them in order.
+#[derive(Debug, Parser)]
+#[command(name = "sacnav", version, about, long_about)]
+struct Cli {
+    /// Form of the supervisor's records (on standard error and in logs/launch.log); RUST_LOG
+    /// filters them (default: warn, the supervisor's own from info).
+    #[arg(long, value_enum, global = true, default_value_t = LogFormat::Text)]
+    log_format: LogFormat,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Start a run: one replay, N collectors and optionally the learner, supervised.
+    #[command(long_about = LAUNCH_HELP)]
+    Launch(LaunchArgs),
+    /// Train a policy for a while, evaluating it as it learns, and leave a report.
+    #[command(long_about = TRAIN_HELP)]
+    Train(TrainArgs),
+}
+
+/// The exit status of a training run skipped by a second interrupt.
+const INTERRUPTED: u8 = 130;
+
+fn main() -> ExitCode {
+    // Everything the run creates is its user's alone (files 0600, folders 0700).
+    sacnav_shared::owner_only();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Launch(args) => launch(&args, cli.log_format),
+        Command::Train(args) => train(&args, cli.log_format),
+    }
+}
+
+/// A bad command line: clap's message on standard error and exit status 2.
+fn refuse(subcommand: &str, err: impl std::fmt::Display) -> ! {
+    let mut cmd = Cli::command();
+    cmd.build();
+    match cmd.find_subcommand_mut(subcommand) {
+        Some(sub) => sub.error(ErrorKind::ValueValidation, err).exit(),
+        None => cmd.error(ErrorKind::ValueValidation, err).exit(),
+    }
+}
+
+fn launch(args: &LaunchArgs, format: LogFormat) -> ExitCode {
+    let plan = LaunchPlan::new(args).unwrap_or_else(|err| refuse("launch", err));
+    let run = || -> anyhow::Result<Outcome> {
+        let launch_log = plan.run.launch_log();
+        let launcher = Launcher::new(plan.clone())?;
+        init_logging(&launch_log, format)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+            signal_hook::flag::register(signal, Arc::clone(&stop))?;
+        }
+        Ok(launcher.run(&stop)?)
+    };
+    match run() {
+        Ok(Outcome::Succeeded) => ExitCode::SUCCESS,
+        Ok(Outcome::Failed) => ExitCode::FAILURE,
+        Err(err) => failed("launch", &err),
+    }
+}
+
+fn train(args: &TrainArgs, format: LogFormat) -> ExitCode {
+    let plan = TrainPlan::new(args).unwrap_or_else(|err| refuse("train", err));
+    let run = || -> anyhow::Result<TrainOutcome> {
+        plan.create_dirs()?;
+        init_logging(&plan.run().launch_log(), format)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let interrupts = Interrupts::install(
+            Arc::clone(&stop),
+            || {
+                tracing::info!(
+                    "stopping the training early; the final evaluation follows (interrupt again to skip it)"
+                );
+            },
+            || tracing::warn!("interrupted again: skipping the rest"),
+        )?;
+        Ok(Trainer::new(plan.clone()).run(stop, &interrupts)?)
+    };
+    match run() {
+        Ok(TrainOutcome::Reported) => ExitCode::SUCCESS,
+        Ok(TrainOutcome::Failed) => ExitCode::FAILURE,
+        Ok(TrainOutcome::Interrupted) => ExitCode::from(INTERRUPTED),
+        Err(err) => failed("train", &err),
+    }
+}
+
+/// Reports an error that stopped `subcommand` and gives exit status 1.
+fn failed(subcommand: &str, err: &anyhow::Error) -> ExitCode {
+    if tracing::dispatcher::has_been_set() {
+        tracing::error!("{err:#}");
+    } else {
+        eprintln!("sacnav {subcommand}: {err:#}");
+    }
+    ExitCode::FAILURE
+}
