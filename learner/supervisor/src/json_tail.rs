@@ -13,13 +13,9 @@ const FIRST_WINDOW: u64 = 16 * 1024;
 /// short one. `None` when the file is missing, empty or holds no complete line.
 pub fn last_line(path: &Path) -> Option<String> {
     let mut file = std::fs::File::open(path).ok()?;
-    let len = file.metadata().ok()?.len();
     let mut window = FIRST_WINDOW;
     loop {
-        let start = len.saturating_sub(window);
-        file.seek(SeekFrom::Start(start)).ok()?;
-        let mut bytes = Vec::with_capacity((len - start) as usize);
-        file.read_to_end(&mut bytes).ok()?;
+        let (start, bytes) = read_tail(&mut file, window).ok()?;
         // Only what ends with a newline is complete.
         let end = bytes.iter().rposition(|&b| b == b'\n')?;
         let complete = &bytes[..end];
@@ -29,6 +25,16 @@ pub fn last_line(path: &Path) -> Option<String> {
             None => window *= 2,
         }
     }
+}
+
+/// The last `window` bytes of `file` (all of it when shorter), with the offset they start at.
+pub(crate) fn read_tail(file: &mut std::fs::File, window: u64) -> std::io::Result<(u64, Vec<u8>)> {
+    let len = file.metadata()?.len();
+    let start = len.saturating_sub(window);
+    file.seek(SeekFrom::Start(start))?;
+    let mut bytes = Vec::with_capacity((len - start) as usize);
+    file.read_to_end(&mut bytes)?;
+    Ok((start, bytes))
 }
 
 /// `bytes` as a line of text, `None` when blank.

@@ -13,6 +13,16 @@ pub enum Source {
     Sim,
 }
 
+impl Source {
+    /// Its name on the collector's command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Synthetic => "synthetic",
+            Self::Sim => "sim",
+        }
+    }
+}
+
 /// How `sim` collectors drive the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PolicyArg {

@@ -219,6 +219,11 @@ impl LaunchPlan {
         format!("{}..{end}", self.first_id)
     }
 
+    /// Whether this is a collector machine (collectors and the export, no replay).
+    pub fn collector_machine(&self) -> bool {
+        matches!(self.side, Side::Collectors { .. })
+    }
+
     /// Whether a bridge runs on this side.
     pub fn bridged(&self) -> bool {
         matches!(

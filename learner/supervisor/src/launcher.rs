@@ -11,8 +11,8 @@ use tracing::{error, info, warn};
 
 use crate::log_excerpt::{crash_excerpt, last_lines, read_log_tail};
 use crate::{
-    LaunchPlan, ProcessRole, RestartPolicy, RunStatus, Side, Source, Spawn, SpawnError, Stdout,
-    Supervised, Verdict, shutdown_order,
+    LaunchPlan, ProcessRole, RestartPolicy, RunStatus, Side, Spawn, SpawnError, Stdout, Supervised,
+    Verdict, shutdown_order,
 };
 
 /// How long the replay gets to write its first status.
@@ -153,10 +153,7 @@ impl Launcher {
         info!(
             "{} collectors started (source {}, {} environment(s) each)",
             plan.collectors,
-            match plan.source {
-                Source::Synthetic => "synthetic",
-                Source::Sim => "sim",
-            },
+            plan.source.name(),
             plan.envs
         );
         Ok(true)
@@ -237,10 +234,7 @@ impl Launcher {
                 let id = u64::from(plan.first_id) + u64::from(i) * u64::from(plan.envs);
                 push(&[
                     "--source",
-                    match plan.source {
-                        Source::Synthetic => "synthetic",
-                        Source::Sim => "sim",
-                    },
+                    plan.source.name(),
                     "--id",
                     &id.to_string(),
                     "--envs",
@@ -272,7 +266,7 @@ impl Launcher {
     /// and prints the status line.
     fn supervise(&mut self, stop: &AtomicBool) {
         let began = Instant::now();
-        let collector_machine = matches!(self.plan.side, Side::Collectors { .. });
+        let collector_machine = self.plan.collector_machine();
         let mut next = began + Duration::from_secs(1);
         loop {
             while Instant::now() < next && !stop.load(Ordering::Relaxed) {
@@ -315,7 +309,7 @@ impl Launcher {
             let role = p.role();
             let log = p.log().to_path_buf();
             if role == ProcessRole::Bridge
-                && matches!(self.plan.side, Side::Collectors { .. })
+                && self.plan.collector_machine()
                 && death.exit.is_code(EXPORT_REFUSED)
             {
                 error!(
@@ -381,7 +375,7 @@ impl Launcher {
             error!("cleaning up the run's shared memory: {err}");
             self.failed = true;
         }
-        let collector_machine = matches!(plan.side, Side::Collectors { .. });
+        let collector_machine = plan.collector_machine();
         let status = RunStatus::read(&plan.run, collector_machine, false);
         info!(
             "final: {} | restarts {}",

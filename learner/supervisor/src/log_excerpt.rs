@@ -1,7 +1,8 @@
 //! The lines of a process's log worth showing when it keeps dying.
 
-use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
+
+use crate::json_tail::read_tail;
 
 /// How much of a log's end is read for its excerpt.
 const TAIL_BYTES: u64 = 256 * 1024;
@@ -56,13 +57,9 @@ pub fn read_log_tail(path: &Path) -> String {
     let Ok(mut file) = std::fs::File::open(path) else {
         return String::new();
     };
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let start = len.saturating_sub(TAIL_BYTES);
-    if file.seek(SeekFrom::Start(start)).is_err() {
+    let Ok((start, bytes)) = read_tail(&mut file, TAIL_BYTES) else {
         return String::new();
-    }
-    let mut bytes = Vec::new();
-    let _ = file.read_to_end(&mut bytes);
+    };
     let text = String::from_utf8_lossy(&bytes).into_owned();
     if start > 0 {
         // The first line is cut: drop it.

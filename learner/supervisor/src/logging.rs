@@ -1,6 +1,5 @@
 //! The supervisor's records: to the terminal and to the run's `logs/launch.log`.
 
-use std::fs::OpenOptions;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -48,14 +47,10 @@ pub enum LoggingError {
 /// [`LoggingError`] when `file` cannot be opened, `RUST_LOG` does not parse or records
 /// already have a subscriber.
 pub fn init_logging(file: &Path, format: LogFormat) -> Result<(), LoggingError> {
-    let log = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(file)
-        .map_err(|source| LoggingError::Open {
-            path: file.to_path_buf(),
-            source,
-        })?;
+    let log = crate::supervised::append(file).map_err(|source| LoggingError::Open {
+        path: file.to_path_buf(),
+        source,
+    })?;
     let filter = match std::env::var("RUST_LOG") {
         Ok(spec) if !spec.is_empty() => EnvFilter::try_new(spec)?,
         _ => EnvFilter::new(DEFAULT_FILTER),

@@ -1,7 +1,6 @@
 //! The report's steps of a training run, each one `sacnav-report` process.
 
 use std::ffi::OsString;
-use std::fs::OpenOptions;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -10,6 +9,7 @@ use std::time::Duration;
 use rustix::process::{Pid, setpriority_process};
 
 use crate::Interrupts;
+use crate::supervised::append;
 
 /// How often a running step is looked at.
 const POLL: Duration = Duration::from_millis(100);
@@ -48,7 +48,33 @@ impl ReportStep {
         }
     }
 
-    /// Appends `path` as the argument of the last flag (or as one more argument).
+    /// `sacnav-report STEP --split SPLIT --episodes-per-floor N --dir DIR [--config FILE]`:
+    /// an evaluation step (`heldout`, `final`) of the run in `dir`.
+    pub fn evaluation(
+        bin_dir: &Path,
+        step: &str,
+        split: &str,
+        episodes_per_floor: u32,
+        dir: &Path,
+        config: Option<&Path>,
+    ) -> Self {
+        let episodes = episodes_per_floor.to_string();
+        Self::new(
+            bin_dir,
+            &[
+                step,
+                "--split",
+                split,
+                "--episodes-per-floor",
+                &episodes,
+                "--dir",
+            ],
+        )
+        .arg(dir)
+        .config(config)
+    }
+
+    /// Appends one more argument.
     pub fn arg(mut self, arg: impl Into<OsString>) -> Self {
         self.args.push(arg.into());
         self
@@ -141,9 +167,4 @@ pub fn wait(child: &mut Child, interrupts: &Interrupts) -> std::io::Result<StepE
         }
         std::thread::sleep(POLL);
     }
-}
-
-/// `path` opened for appending, created if needed.
-fn append(path: &Path) -> std::io::Result<std::fs::File> {
-    OpenOptions::new().create(true).append(true).open(path)
 }

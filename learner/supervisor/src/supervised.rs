@@ -79,11 +79,7 @@ impl Supervised {
     /// # Errors
     /// [`SpawnError`] when its log cannot be opened or the program cannot be started.
     pub fn start(role: ProcessRole, spawn: Spawn, pid_file: PathBuf) -> Result<Self, SpawnError> {
-        let child = launch(&spawn, &pid_file).map_err(|source| SpawnError {
-            role,
-            program: spawn.program.clone(),
-            source,
-        })?;
+        let child = launch(role, &spawn, &pid_file)?;
         Ok(Self {
             role,
             spawn,
@@ -132,11 +128,7 @@ impl Supervised {
     /// # Errors
     /// [`SpawnError`] when it cannot be started.
     pub fn restart(&mut self) -> Result<(), SpawnError> {
-        self.child = launch(&self.spawn, &self.pid_file).map_err(|source| SpawnError {
-            role: self.role,
-            program: self.spawn.program.clone(),
-            source,
-        })?;
+        self.child = launch(self.role, &self.spawn, &self.pid_file)?;
         self.started = Instant::now();
         Ok(())
     }
@@ -164,9 +156,17 @@ impl Supervised {
     }
 }
 
-/// Starts `spawn` in a process group of its own (a terminal's Ctrl-C reaches only the
-/// supervisor, which stops everything in order) and writes its pid.
-fn launch(spawn: &Spawn, pid_file: &Path) -> std::io::Result<Child> {
+/// Starts `spawn` as `role` in a process group of its own (a terminal's Ctrl-C reaches only
+/// the supervisor, which stops everything in order) and writes its pid.
+fn launch(role: ProcessRole, spawn: &Spawn, pid_file: &Path) -> Result<Child, SpawnError> {
+    spawn_child(spawn, pid_file).map_err(|source| SpawnError {
+        role,
+        program: spawn.program.clone(),
+        source,
+    })
+}
+
+fn spawn_child(spawn: &Spawn, pid_file: &Path) -> std::io::Result<Child> {
     let log = append(&spawn.log)?;
     let stdout = match &spawn.stdout {
         Stdout::Inherit => Stdio::inherit(),
@@ -184,8 +184,8 @@ fn launch(spawn: &Spawn, pid_file: &Path) -> std::io::Result<Child> {
     Ok(child)
 }
 
-/// `path` opened for appending, created if needed.
-fn append(path: &Path) -> std::io::Result<File> {
+/// `path` opened for appending, created if needed (logs, a step's output).
+pub(crate) fn append(path: &Path) -> std::io::Result<File> {
     OpenOptions::new().create(true).append(true).open(path)
 }
 

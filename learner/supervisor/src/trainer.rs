@@ -12,8 +12,8 @@ use tracing::{error, info, warn};
 
 use crate::report_step::wait;
 use crate::{
-    EvalSchedule, Interrupts, LaunchArgs, LaunchPlan, LaunchPlanError, Launcher, Outcome,
-    ReportStep, Source, StepEnd, TrainArgs,
+    EvalSchedule, Interrupts, LaunchArgs, LaunchError, LaunchPlan, LaunchPlanError, Launcher,
+    Outcome, ReportStep, Source, StepEnd, TrainArgs,
 };
 
 /// How often the training is looked at.
@@ -52,6 +52,9 @@ pub enum TrainError {
     /// The launcher's thread could not be started.
     #[error("starting the launcher: {0}")]
     Thread(std::io::Error),
+    /// The launcher could not prepare the run directory.
+    #[error(transparent)]
+    Launch(#[from] LaunchError),
 }
 
 /// How a training run ended.
@@ -195,10 +198,7 @@ impl Trainer {
             plan.launch.collectors,
             plan.launch.envs
         );
-        let launcher = Launcher::new(plan.launch.clone()).map_err(|err| TrainError::Dir {
-            path: run.root().to_path_buf(),
-            source: std::io::Error::other(err.to_string()),
-        })?;
+        let launcher = Launcher::new(plan.launch.clone())?;
         let launch = std::thread::Builder::new()
             .name("launch".into())
             .spawn(move || launcher.run(&stop))
@@ -206,20 +206,14 @@ impl Trainer {
 
         let heldout_log = run.process_log("heldout");
         let heldout_out = run.process_out("heldout");
-        let episodes = plan.heldout_episodes.to_string();
-        let heldout = ReportStep::new(
+        let heldout = ReportStep::evaluation(
             &bin,
-            &[
-                "heldout",
-                "--split",
-                "validation",
-                "--episodes-per-floor",
-                &episodes,
-                "--dir",
-            ],
-        )
-        .arg(run.root())
-        .config(config.as_deref());
+            "heldout",
+            "validation",
+            plan.heldout_episodes,
+            run.root(),
+            config.as_deref(),
+        );
         let sample = ReportStep::new(&bin, &["sample", "--dir"]).arg(run.root());
         let mut schedule = EvalSchedule::new(plan.total, plan.evals);
         let began = Instant::now();
@@ -271,6 +265,9 @@ impl Trainer {
         if interrupts.abort() {
             return Ok(TrainOutcome::Interrupted);
         }
+        if let Ok(Err(err)) = &launched {
+            error!("{err}");
+        }
         if !matches!(launched, Ok(Ok(Outcome::Succeeded))) {
             error!(
                 "the run failed (the launcher stopped it); see {}",
@@ -294,11 +291,11 @@ impl Trainer {
         let config = self.plan.launch.config.clone();
         let step_error = |step: &'static str| move |source| TrainError::Step { step, source };
         let mut steps: Vec<(&'static str, ReportStep, Option<PathBuf>)> = Vec::new();
-        if !go_on(
-            sample
-                .run(None, None, interrupts)
-                .map_err(step_error("sample"))?,
-        ) {
+        if !sample
+            .run(None, None, interrupts)
+            .map_err(step_error("sample"))?
+            .succeeded()
+        {
             return Ok(ended(interrupts));
         }
         let Some(ckpt) = newest_intact_checkpoint(&run) else {
@@ -313,20 +310,14 @@ impl Trainer {
             steps.push(("heldout", heldout.clone(), Some(run.process_out("heldout"))));
             self.evals_done += 1;
         }
-        let episodes = self.plan.final_episodes.to_string();
-        let final_step = ReportStep::new(
+        let final_step = ReportStep::evaluation(
             &bin,
-            &[
-                "final",
-                "--split",
-                "test",
-                "--episodes-per-floor",
-                &episodes,
-                "--dir",
-            ],
-        )
-        .arg(run.root())
-        .config(config.as_deref());
+            "final",
+            "test",
+            self.plan.final_episodes,
+            run.root(),
+            config.as_deref(),
+        );
         steps.push(("final", final_step, None));
         steps.push((
             "build",
@@ -340,7 +331,7 @@ impl Trainer {
             let end = step
                 .run(tee.as_deref(), None, interrupts)
                 .map_err(step_error(name))?;
-            if !go_on(end) {
+            if !end.succeeded() {
                 return Ok(ended(interrupts));
             }
         }
@@ -351,11 +342,6 @@ impl Trainer {
         );
         Ok(TrainOutcome::Reported)
     }
-}
-
-/// Whether a step ended so that the next may follow.
-fn go_on(end: StepEnd) -> bool {
-    end.succeeded()
 }
 
 /// The outcome when a step did not succeed: interrupted, or failed.
