@@ -19,3 +19,16 @@ fi
 # What the scripts and the processes they start create is this user's alone (files 0600,
 # folders 0700): run directories, logs, pid files, reports, shards.
 umask 077
+
+# sacnav_build: the directory of the sacnav binaries in SACNAV_BIN, exported for the programs
+# the scripts start: as given, else target/release (or $CARGO_TARGET_DIR/release), built first
+# with cargo (seconds when nothing changed).
+sacnav_build() {
+  if [[ -z ${SACNAV_BIN:-} ]]; then
+    local root
+    root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+    (cd "$root" && cargo build --release --bins --quiet) || return 1
+    SACNAV_BIN=$(cd "$root" && realpath -m "${CARGO_TARGET_DIR:-target}/release")
+  fi
+  export SACNAV_BIN
+}

@@ -1,20 +1,5 @@
 #!/usr/bin/env bash
-# Starts a sacnav run: one replay, N collectors and optionally the learner, supervised by
-# `sacnav launch` (see `scripts/launch.sh --help` for the options, the restart rules and the
-# exit status).
-#
-#   scripts/launch.sh [--collectors N] [--seconds S] [--source synthetic|sim] [--dir DIR]
-#                     [--config FILE] [--learner] ...
-#
-# Environment: SACNAV_BIN, a directory with prebuilt sacnav binaries (default: build
-# target/release with cargo).
+# Starts a run under `sacnav launch`: replay, N collectors, the learner with --learner (see --help).
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-# What sacnav needs on this machine (scripts/setup.sh), and the processes' environment.
-# shellcheck source=env.sh
-source "$root/scripts/env.sh"
-if [[ -z ${SACNAV_BIN:-} ]]; then
-  (cd "$root" && cargo build --release --bins --quiet)
-  export SACNAV_BIN=${CARGO_TARGET_DIR:-$root/target}/release
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh" && sacnav_build
 exec "$SACNAV_BIN/sacnav" launch "$@"

@@ -82,7 +82,10 @@ impl LearnedLanes {
         if let Err(e) = policy.policy_mut().load(&bytes, version) {
             // The weights acting so far stay.
             self.undecodable += 1;
-            eprintln!("collector {collector_id}: refusing policy weights version {version}: {e}");
+            tracing::warn!(
+                collector_id,
+                "refusing policy weights version {version}: {e}"
+            );
         }
         if policy.policy().version() == 0 {
             self.policy = None;

@@ -1,12 +1,13 @@
 //! `sacnav-collector`: one collector process.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use clap::{Parser, ValueEnum};
 use sacnav_collector::{CollectOptions, PolicyKind, SourceKind, collect};
-use sacnav_shared::{Config, RunDir};
+use sacnav_shared::{Config, ProcessLog, RunDir};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Source {
@@ -67,10 +68,16 @@ struct Args {
     first_episode: Option<u64>,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
     let args = Args::parse();
+    ProcessLog::new("collector")
+        .id(args.id.into())
+        .run(|| collector(args))
+}
+
+fn collector(args: Args) -> anyhow::Result<()> {
     let config = Config::load(args.config.as_deref())?;
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {

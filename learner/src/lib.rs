@@ -32,6 +32,7 @@
 
 mod crop_prefetcher;
 mod device;
+mod learner_start;
 mod n_step;
 mod nav_training;
 pub mod pendulum;
@@ -47,6 +48,7 @@ mod update_bench_args;
 
 pub use crop_prefetcher::CropPrefetcher;
 pub use device::{ChosenDevice, DeviceError, choose_device, select_device};
+pub use learner_start::LearnerStart;
 pub use n_step::n_step_targets;
 pub use nav_training::{NavBatchError, NavTraining};
 

@@ -1,6 +1,7 @@
 //! `sacnav-learner`: trains Soft Actor-Critic.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
@@ -11,7 +12,7 @@ use sacnav_learner::{
     PendulumTrainerConfig, PublishArgs, SacConfig, TrainRun, UpdateBenchArgs, bench_updates,
     choose_device, publish_policy, train_pendulum,
 };
-use sacnav_shared::{Config, RunDir};
+use sacnav_shared::{Config, ProcessLog, RunDir};
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
@@ -97,13 +98,18 @@ enum Command {
     Bench(UpdateBenchArgs),
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
     // Tensors of several megabytes are made and dropped hundreds of times an update: keep the
     // freed memory for the next one instead of mapping and zeroing it again.
     sacnav_shared::keep_freed_heap();
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    ProcessLog::new("learner").run(|| command(cli))
+}
+
+fn command(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Run(args) => run(args),
         Command::Publish(args) => {
             let stop = stop_flag()?;
@@ -133,7 +139,7 @@ fn main() -> anyhow::Result<()> {
                 bail!("--hidden needs positive widths, got {hidden:?}");
             }
             let chosen = choose_device(&device)?;
-            eprintln!("learner: networks on {chosen}");
+            tracing::info!("networks on {chosen}");
             let dev = chosen.device;
             let tmp;
             let dir = match dir {

@@ -95,8 +95,8 @@ pub fn publish_policy(
         bytes: blob.len(),
         version,
     };
-    eprintln!(
-        "learner: serving {} ({} bytes) as version {version} until SIGINT/SIGTERM",
+    tracing::info!(
+        "serving {} ({} bytes) as version {version} until SIGINT/SIGTERM",
         summary
             .checkpoint
             .as_deref()

@@ -46,7 +46,7 @@ impl TrainMetrics {
     /// The progress line printed to the terminal.
     pub fn progress_line(&self) -> String {
         format!(
-            "learner: {} updates | {:.2} updates/s | {:.0} sampled, {:.0} inserted steps/s | waiting {:.0} % | critic {:.3} | alpha {:.3} | entropy {:.2}",
+            "{} updates | {:.2} updates/s | {:.0} sampled, {:.0} inserted steps/s | waiting {:.0} % | critic {:.3} | alpha {:.3} | entropy {:.2}",
             self.updates,
             self.updates_per_s,
             self.sampled_steps_per_s,

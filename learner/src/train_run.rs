@@ -8,9 +8,9 @@ use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
 use sacnav_shared::{
-    CheckpointDir, CheckpointError, Config, CropBatch, NetPreset, RunDir, RunIpc, RunIpcError,
-    SampleRateLimit, WeightsPublishError, WeightsPublisher, complete_checkpoints,
-    latest_checkpoint, remove_incomplete, write_checkpoint,
+    CheckpointError, Config, CropBatch, NetPreset, RunDir, RunIpc, RunIpcError, SampleRateLimit,
+    WeightsPublishError, WeightsPublisher, latest_checkpoint, newest_intact_checkpoint,
+    remove_incomplete, write_checkpoint,
 };
 use sacnav_store::{
     CropSampler, SampleCounter, SampleCounterError, SampleError, StoreCounterView, StoreOpenError,
@@ -18,6 +18,7 @@ use sacnav_store::{
 
 use crate::crop_prefetcher::CropPrefetcher;
 use crate::device::{DeviceError, choose_device};
+use crate::learner_start::LearnerStart;
 use crate::nav_training::{NavBatchError, NavTraining};
 use crate::sac::{Sac, SacStats};
 use crate::train_metrics::{TrainMetrics, TrainSummary};
@@ -112,7 +113,7 @@ impl TrainRun {
     ) -> Result<Option<TrainSummary>, TrainError> {
         let lc = &config.learner;
         let chosen = choose_device(&lc.device)?;
-        eprintln!("learner: networks on {chosen}");
+        tracing::info!("networks on {chosen}");
         let started = Instant::now();
         let deadline =
             (self.seconds > 0.0).then(|| started + Duration::from_secs_f64(self.seconds));
@@ -125,7 +126,7 @@ impl TrainRun {
                 Ok(s) => break s.with_starts(config.sampler.crop_starts, lc.burn_in as u32),
                 Err(e) => {
                     if stop.load(Ordering::Relaxed) || out_of_time() {
-                        eprintln!("learner: stopped while waiting for a replay store ({e})");
+                        tracing::warn!("stopped while waiting for a replay store ({e})");
                         return Ok(None);
                     }
                     std::thread::sleep(Duration::from_millis(200));
@@ -135,14 +136,14 @@ impl TrainRun {
         let mut announced = false;
         while sampler.counters().committed_frames < lc.min_stored_steps {
             if !announced {
-                eprintln!(
-                    "learner: waiting for {} stored steps (learner.min_stored_steps)",
+                tracing::info!(
+                    "waiting for {} stored steps (learner.min_stored_steps)",
                     lc.min_stored_steps
                 );
                 announced = true;
             }
             if stop.load(Ordering::Relaxed) || out_of_time() {
-                eprintln!("learner: stopped before training started");
+                tracing::info!("stopped before training started");
                 return Ok(None);
             }
             std::thread::sleep(Duration::from_millis(100));
@@ -159,8 +160,8 @@ impl TrainRun {
         let run_ipc = RunIpc::for_dir(root)?;
         let mut weights = WeightsPublisher::connect(&run_ipc, spec.hash(config))?;
         let mut sac: Sac<NavEncoder> = spec.sac(lc, &chosen.device, lc.seed);
-        eprintln!(
-            "learner: preset {} ({} parameters), crops of {} steps ({} burn-in)",
+        tracing::info!(
+            "preset {} ({} parameters), crops of {} steps ({} burn-in)",
             lc.preset.name(),
             sac.num_params(),
             spec.crop_len(config),
@@ -170,31 +171,37 @@ impl TrainRun {
         let mut sampled_steps = 0u64;
         let mut resumed_from = None;
         for half in remove_incomplete(&checkpoints)? {
-            eprintln!(
-                "learner: removed the half-written checkpoint {}",
-                half.display()
-            );
+            tracing::warn!("removed the half-written checkpoint {}", half.display());
         }
         if self.resume {
-            match newest_intact_checkpoint(&checkpoints)? {
+            match resume_point(&checkpoints)? {
                 Some(ckpt) => {
                     sac = sac.load(&ckpt)?;
                     sampled_steps = read_learner_state(&ckpt)?;
                     resumed_from = Some(ckpt.display().to_string());
-                    eprintln!(
-                        "learner: resumed from {} ({} updates)",
+                    tracing::info!(
+                        "resumed from {} ({} updates)",
                         ckpt.display(),
                         sac.updates()
                     );
                 }
-                None => eprintln!(
-                    "learner: no complete checkpoint in {}; starting fresh",
+                None => tracing::info!(
+                    "no complete checkpoint in {}; starting fresh",
                     checkpoints.display()
                 ),
             }
         }
         let learner_dir = self.dir.learner();
         std::fs::create_dir_all(&learner_dir).map_err(io(&learner_dir))?;
+        let starts = self.dir.learner_starts();
+        LearnerStart {
+            pid: std::process::id(),
+            updates: sac.updates(),
+            sampled_steps,
+            resumed_from: resumed_from.as_ref().map(PathBuf::from),
+        }
+        .append_to(&starts)
+        .map_err(io(&starts))?;
         let metrics_path = self.dir.metrics_file();
         let mut metrics = std::fs::OpenOptions::new()
             .create(true)
@@ -279,7 +286,7 @@ impl TrainRun {
                 };
                 let json = serde_json::to_string(&line).unwrap_or_default();
                 writeln!(metrics, "{json}").map_err(io(&metrics_path))?;
-                eprintln!("{}", line.progress_line());
+                tracing::info!("{}", line.progress_line());
                 window = (now, updates, inserted, waited);
             }
             if updates.is_multiple_of(lc.publish_every) {
@@ -312,26 +319,19 @@ impl TrainRun {
     }
 }
 
-/// The newest checkpoint in `root` whose files match their checksums; damaged ones are
-/// reported and passed over. `None` when there is no checkpoint at all.
-fn newest_intact_checkpoint(root: &Path) -> Result<Option<PathBuf>, TrainError> {
-    let complete = complete_checkpoints(root)?;
-    for ckpt in complete.iter().rev() {
-        match CheckpointDir::new(ckpt).verify() {
-            Ok(()) => return Ok(Some(ckpt.clone())),
-            Err(e) => eprintln!(
-                "learner: warning: not resuming from {}: {e}",
-                ckpt.display()
-            ),
-        }
+/// The checkpoint to resume from: the newest intact one in `root`; damaged ones are reported
+/// and passed over. `None` when there is no checkpoint at all.
+fn resume_point(root: &Path) -> Result<Option<PathBuf>, TrainError> {
+    let found = newest_intact_checkpoint(root)?;
+    for (ckpt, e) in &found.passed_over {
+        tracing::warn!("not resuming from {}: {e}", ckpt.display());
     }
-    if complete.is_empty() {
-        Ok(None)
-    } else {
-        Err(TrainError::NoIntactCheckpoint {
+    match found.newest {
+        None if !found.passed_over.is_empty() => Err(TrainError::NoIntactCheckpoint {
             dir: root.to_path_buf(),
-            damaged: complete.len(),
-        })
+            damaged: found.passed_over.len(),
+        }),
+        newest => Ok(newest),
     }
 }
 
@@ -339,12 +339,12 @@ fn newest_intact_checkpoint(root: &Path) -> Result<Option<PathBuf>, TrainError> 
 fn report_failed_checkpoint(e: &CheckpointError, root: &Path) {
     let newest = latest_checkpoint(root).ok().flatten();
     match newest {
-        Some(n) => eprintln!(
-            "learner: error: writing a checkpoint failed ({e}); the newest complete checkpoint, {}, is intact",
+        Some(n) => tracing::error!(
+            "writing a checkpoint failed ({e}); the newest complete checkpoint, {}, is intact",
             n.display()
         ),
-        None => eprintln!(
-            "learner: error: writing a checkpoint failed ({e}); there is no complete checkpoint yet"
+        None => tracing::error!(
+            "writing a checkpoint failed ({e}); there is no complete checkpoint yet"
         ),
     }
 }
@@ -368,7 +368,7 @@ fn checkpoint(
         let state = serde_json::to_string(&LearnerState { sampled_steps }).unwrap_or_default();
         std::fs::write(&path, state).map_err(|source| CheckpointError::Io { path, source })
     })?;
-    eprintln!("learner: checkpoint {}", dst.display());
+    tracing::info!("checkpoint {}", dst.display());
     Ok(())
 }
 

@@ -92,7 +92,7 @@ pub fn bench_updates(
     }
     let lc = &config.learner;
     let chosen = choose_device(&lc.device)?;
-    eprintln!("learner: networks on {chosen}");
+    tracing::info!("networks on {chosen}");
     let sampler = CropSampler::open(dir, Some(&config.layout), 1).map_err(|source| {
         UpdateBenchError::Store {
             dir: dir.to_path_buf(),
@@ -109,8 +109,8 @@ pub fn bench_updates(
     let spec = NavNetSpec::from_config(config);
     let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
     let mut sac = spec.sac(lc, &chosen.device, lc.seed);
-    eprintln!(
-        "learner: preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
+    tracing::info!(
+        "preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
         lc.preset.name(),
         sac.num_params(),
         spec.burn_in

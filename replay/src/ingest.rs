@@ -46,7 +46,7 @@ impl Ingest {
         let fan_in = FanIn::new("replay", run, config.clone())?;
         let cleaned = fan_in.cleaned_at_start();
         if cleaned > 0 {
-            eprintln!("replay: removed the resources of {cleaned} dead processes");
+            tracing::info!("removed the resources of {cleaned} dead processes");
         }
         Ok(Self {
             fan_in,

@@ -113,10 +113,7 @@ impl IngestSink {
             .or_default();
         *n += 1;
         if *n <= LOGGED_PER_KIND {
-            eprintln!(
-                "replay: dropped a frame from collector {id} ({what}): {}",
-                detail()
-            );
+            tracing::warn!("dropped a frame from collector {id} ({what}): {}", detail());
         }
         self.counters.invalid += 1;
     }
@@ -177,7 +174,7 @@ impl IngestSink {
                     self.commit(o, UnrollFlags::CUT_STREAM);
                 }
             }
-            eprintln!("replay: {e}; committed every open unroll");
+            tracing::info!("{e}; committed every open unroll");
             open = OpenUnroll::new(id, header.episode_id, header.step);
             self.store.push_frame(&mut open, header, body)?;
         }
@@ -283,8 +280,8 @@ impl FanInSink for IngestSink {
             return Admit::Take;
         }
         if !self.refused_logged {
-            eprintln!(
-                "replay: refusing collector {id}: replay.max_collectors = {} are connected",
+            tracing::warn!(
+                "refusing collector {id}: replay.max_collectors = {} are connected",
                 self.config.replay.max_collectors
             );
             self.refused_logged = true;

@@ -1,13 +1,14 @@
 //! `sacnav-replay`: the replay process, and tools for its run directories.
 
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_replay::{Ingest, ReplayStatus, clean_run_dir};
-use sacnav_shared::{Config, RunDir, RunIpc, write_atomic};
+use sacnav_shared::{Config, ProcessLog, RunDir, RunIpc, write_atomic};
 use sacnav_store::{ShardStore, verify_run_dir};
 
 /// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
@@ -61,17 +62,6 @@ enum Command {
         #[arg(long, conflicts_with = "dir")]
         orphans: bool,
     },
-    /// Print the run directory's paths as shell assignments (`status_json='…'`, …; with
-    /// `--process NAME`, also `log[NAME]`, `out[NAME]` and `pid_file[NAME]`), for scripts to
-    /// `eval`. The directory is made absolute but not created.
-    Paths {
-        /// Run directory.
-        #[arg(long)]
-        dir: PathBuf,
-        /// A process of the launcher (letters, digits, `-` and `_`); repeatable.
-        #[arg(long = "process", value_parser = process_name)]
-        processes: Vec<String>,
-    },
     /// List iceoryx2 files left by the run's processes (exit 1 if there are any).
     Leftovers {
         /// Run directory.
@@ -80,10 +70,15 @@ enum Command {
     },
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
-    match Args::parse().command {
+    let args = Args::parse();
+    ProcessLog::new("replay").run(|| command(args))
+}
+
+fn command(args: Args) -> anyhow::Result<()> {
+    match args.command {
         Command::Run { dir, config } => run(&dir, config.as_deref()),
         Command::Verify { dir } => {
             let report = verify_run_dir(&dir)?;
@@ -109,12 +104,6 @@ fn main() -> anyhow::Result<()> {
             };
             Ok(clean_run_dir(&dir, keep_shards)?)
         }
-        Command::Paths { dir, processes } => {
-            let dir = std::path::absolute(&dir)
-                .with_context(|| format!("resolving {}", dir.display()))?;
-            print!("{}", RunDir::new(dir).shell_assignments(&processes)?);
-            Ok(())
-        }
         Command::Leftovers { dir } => {
             let run = RunIpc::for_dir(&dir)?;
             let files = run.leftover_files();
@@ -138,8 +127,8 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
     let (store, recovery) = ShardStore::open(dir, &config)?;
-    eprintln!(
-        "replay: store {} slots of {} bytes; recovered {} unrolls ({} frames), discarded {}",
+    tracing::info!(
+        "store {} slots of {} bytes; recovered {} unrolls ({} frames), discarded {}",
         store.total_slots(),
         config.layout.frame_bytes(),
         recovery.unrolls,
@@ -164,23 +153,11 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         let _ = write_atomic(&txt_path, line.as_bytes());
     })?;
     let c = ingest.counters();
-    eprintln!(
-        "replay: stopped after {} frames, {} unrolls, {} invalid",
-        c.frames, c.unrolls, c.invalid
+    tracing::info!(
+        "stopped after {} frames, {} unrolls, {} invalid",
+        c.frames,
+        c.unrolls,
+        c.invalid
     );
     Ok(())
-}
-
-/// A launcher process name: a file-name stem and a shell array key at once.
-fn process_name(s: &str) -> Result<String, String> {
-    if !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-    {
-        Ok(s.to_string())
-    } else {
-        Err(format!(
-            "{s:?} is not a process name (letters, digits, '-' and '_' only)"
-        ))
-    }
 }

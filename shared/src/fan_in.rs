@@ -138,7 +138,7 @@ impl FanIn {
                         Ok(Some(f)) => f,
                         Ok(None) => break,
                         Err(e) => {
-                            eprintln!("{}: receive from collector {id} failed: {e}", self.name);
+                            tracing::warn!(fan_in = %self.name, "receive from collector {id} failed: {e}");
                             break;
                         }
                     };
@@ -178,7 +178,9 @@ impl FanIn {
                         },
                     );
                 }
-                Err(e) => eprintln!("{}: cannot subscribe to collector {id}: {e}", self.name),
+                Err(e) => {
+                    tracing::warn!(fan_in = %self.name, "cannot subscribe to collector {id}: {e}")
+                }
             }
         }
         let gone: Vec<u32> = self

@@ -28,6 +28,7 @@
 
 mod action_bound;
 mod checkpoint_dir;
+mod checkpoint_intact;
 mod checksum;
 mod config;
 mod crop_batch;
@@ -42,6 +43,7 @@ mod keep_freed_heap;
 mod layout;
 mod learner_config;
 mod owner_only;
+mod process_log;
 mod publisher_presence;
 mod rate_meter;
 mod rng;
@@ -62,6 +64,7 @@ pub use checkpoint_dir::{
     CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
     remove_incomplete, write_checkpoint,
 };
+pub use checkpoint_intact::{IntactCheckpoint, newest_intact_checkpoint};
 pub use checksum::frame_checksum;
 pub use config::{
     CollectorConfig, Config, ConfigError, MAX_UNROLL_LIMIT, MIN_CROP_LEN, RawCollectorConfig,
@@ -79,11 +82,12 @@ pub use keep_freed_heap::{MMAP_THRESHOLD, TRIM_THRESHOLD, keep_freed_heap};
 pub use layout::{FrameLayout, LIDAR_RAYS, LayoutConfig, LayoutError, Modality};
 pub use learner_config::{LearnerConfig, MAX_ACT_WINDOW, NetPreset, RawLearnerConfig};
 pub use owner_only::owner_only;
+pub use process_log::{DEFAULT_LOG_FILTER, LOG_FORMAT_ENV, LogFormat, LogInitError, ProcessLog};
 pub use publisher_presence::PublisherPresence;
 pub use rate_meter::RateMeter;
 pub use rng::{SplitMix64, mix64};
 pub use run::{FrameService, RunIpc, RunIpcError, WakeService, WeightsService};
-pub use run_dir::{NotUtf8Path, RunDir};
+pub use run_dir::RunDir;
 pub use sample_rate_limit::SampleRateLimit;
 pub use sim_config::{CollisionMode, RawSimConfig, SimConfig};
 pub use synthetic::{SyntheticFrames, SyntheticSource, episode_len};

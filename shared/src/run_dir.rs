@@ -8,6 +8,7 @@
 //!   replay-status.txt      the same as one line
 //!   shards                 the shard directory, or a symlink to /dev/shm/sacnav-shards-<hash>
 //!   learner/metrics.jsonl  the learner's metrics
+//!   learner/starts.jsonl   one record per learner start: fresh, or resumed from a checkpoint
 //!   learner/checkpoints/   ckpt-<updates>/ (see CheckpointDir)
 //!   logs/NAME.log          what the launcher's process NAME wrote (launch.log: the launcher)
 //!   logs/NAME.out          a process's standard output, where it is kept apart
@@ -21,26 +22,9 @@
 //!     episodes/            pictures of the learned policy's final episodes
 //! ```
 //!
-//! Scripts get these paths from `sacnav-replay paths --dir DIR` ([`RunDir::shell_assignments`]),
-//! so no file name is spelled twice.
+//! Every program takes its paths from here, so no file name is spelled twice.
 
 use std::path::{Path, PathBuf};
-
-/// A run-directory path that a shell script could not spell.
-#[derive(Debug, thiserror::Error)]
-#[error("the path {0:?} is not valid UTF-8")]
-pub struct NotUtf8Path(pub PathBuf);
-
-/// `s` single-quoted for a POSIX shell.
-fn shell_quote_str(s: &str) -> String {
-    format!("'{}'", s.replace('\'', "'\\''"))
-}
-
-fn shell_quote(path: &Path) -> Result<String, NotUtf8Path> {
-    path.to_str()
-        .map(shell_quote_str)
-        .ok_or_else(|| NotUtf8Path(path.to_path_buf()))
-}
 
 /// Where shared-memory shard directories live, and their name prefix.
 const SHM_SHARDS_PREFIX: &str = "/dev/shm/sacnav-shards-";
@@ -108,6 +92,12 @@ impl RunDir {
         self.learner().join("metrics.jsonl")
     }
 
+    /// The learner's starts, one JSON object a line: the update count it started from and the
+    /// checkpoint it resumed, if any.
+    pub fn learner_starts(&self) -> PathBuf {
+        self.learner().join("starts.jsonl")
+    }
+
     /// The count of steps the learner has sampled, mapped by the learner (writing) and the
     /// collectors (reading) to hold `learner.sample_ratio`.
     pub fn sample_counter(&self) -> PathBuf {
@@ -149,7 +139,7 @@ impl RunDir {
         self.pids().join(format!("{name}.pid"))
     }
 
-    /// The result of `scripts/soak.sh` on this run (its kills, restarts, frames and memory).
+    /// The result of `sacnav soak` on this run (its kills, restarts, frames and memory).
     pub fn soak_json(&self) -> PathBuf {
         self.root.join("soak.json")
     }
@@ -215,52 +205,6 @@ impl RunDir {
         self.report().join("episodes")
     }
 
-    /// The directory's paths as POSIX shell assignments, one a line, each value single-quoted:
-    /// `run_dir`, `config_file`, `layout_file`, `status_json`, `status_txt`, `shards`,
-    /// `learner`, `metrics_file`, `checkpoints`, `logs`, `launch_log`, `pids`, `report_dir`,
-    /// `progress_file`, `heldout_file`, `report_index`, `soak_json`, `bridge_export_json` and
-    /// `bridge_import_json`; then, for each
-    /// of `processes`, the associative-array entries `log[NAME]`, `out[NAME]` and
-    /// `pid_file[NAME]`. Fails on a path that is not UTF-8 (a shell script could not spell it).
-    pub fn shell_assignments(&self, processes: &[String]) -> Result<String, NotUtf8Path> {
-        let mut out = String::new();
-        let named = [
-            ("run_dir", self.root.clone()),
-            ("config_file", self.config_file()),
-            ("layout_file", self.layout_file()),
-            ("status_json", self.status_json()),
-            ("status_txt", self.status_txt()),
-            ("shards", self.shards()),
-            ("learner", self.learner()),
-            ("metrics_file", self.metrics_file()),
-            ("checkpoints", self.checkpoints()),
-            ("logs", self.logs()),
-            ("launch_log", self.launch_log()),
-            ("pids", self.pids()),
-            ("report_dir", self.report()),
-            ("progress_file", self.progress_file()),
-            ("heldout_file", self.heldout_file()),
-            ("report_index", self.report_index()),
-            ("soak_json", self.soak_json()),
-            ("bridge_export_json", self.bridge_export_json()),
-            ("bridge_import_json", self.bridge_import_json()),
-        ];
-        for (key, path) in named {
-            out.push_str(&format!("{key}={}\n", shell_quote(&path)?));
-        }
-        for name in processes {
-            let key = shell_quote_str(name);
-            for (array, path) in [
-                ("log", self.process_log(name)),
-                ("out", self.process_out(name)),
-                ("pid_file", self.pid_file(name)),
-            ] {
-                out.push_str(&format!("{array}[{key}]={}\n", shell_quote(&path)?));
-            }
-        }
-        Ok(out)
-    }
-
     /// The `/dev/shm` shard directory of the run whose directory has the canonical path
     /// `canonical`.
     pub fn shm_shards_for(canonical: &Path) -> PathBuf {
@@ -282,53 +226,5 @@ impl RunDir {
     /// prefix): of the directory's canonical path.
     pub fn hash_of(canonical: &Path) -> u64 {
         xxhash_rust::xxh3::xxh3_64(canonical.as_os_str().as_encoded_bytes())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shell_assignments_give_the_same_paths_to_bash() {
-        let dir = RunDir::new("/tmp/a run's \"dir\" $HOME `x`");
-        let script = dir.shell_assignments(&["collector-0".to_string()]).unwrap();
-        let out = std::process::Command::new("bash")
-            .args([
-                "-c",
-                r#"declare -A log out pid_file; eval "$1"; printf '%s\n' "$run_dir" "$status_json" "$launch_log" "$metrics_file" "$heldout_file" "${log[collector-0]}" "${out[collector-0]}" "${pid_file[collector-0]}""#,
-                "bash",
-                &script,
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let got: Vec<PathBuf> = String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(PathBuf::from)
-            .collect();
-        let want = vec![
-            dir.root().to_path_buf(),
-            dir.status_json(),
-            dir.launch_log(),
-            dir.metrics_file(),
-            dir.heldout_file(),
-            dir.process_log("collector-0"),
-            dir.process_out("collector-0"),
-            dir.pid_file("collector-0"),
-        ];
-        assert_eq!(got, want);
-    }
-
-    #[test]
-    fn a_path_that_is_not_utf8_is_refused() {
-        use std::os::unix::ffi::OsStrExt;
-        let dir = RunDir::new(std::ffi::OsStr::from_bytes(b"/tmp/\xff"));
-        assert!(dir.shell_assignments(&[]).is_err());
     }
 }

@@ -362,7 +362,7 @@ impl EvalPolicy for LearnedPolicy {
             Ok(None) => [0.0; 2],
             Err(e) => {
                 if !self.failed {
-                    eprintln!("eval: the learned policy cannot act ({e}); it stands still");
+                    tracing::warn!("the learned policy cannot act ({e}); it stands still");
                     self.failed = true;
                 }
                 [0.0; 2]

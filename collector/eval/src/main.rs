@@ -1,6 +1,7 @@
 //! `sacnav-eval`: a policy on a fixed, seeded episode set of held-out homes.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
@@ -10,7 +11,7 @@ use sacnav_eval::{
     threads_or_every_core, write_episode_pages,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
-use sacnav_shared::{CollisionMode, Config, Modality};
+use sacnav_shared::{CollisionMode, Config, Modality, ProcessLog};
 use sacnav_sim::home::Split;
 
 /// Evaluate a policy on a fixed, seeded episode set of a split: success rate, SPL, soft SPL,
@@ -98,10 +99,14 @@ fn parse_mode(value: &str) -> Result<ModeArg, String> {
     parse_known("mode", value)
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
-    let a = Args::parse();
+    let args = Args::parse();
+    ProcessLog::new("eval").run(|| evaluate(args))
+}
+
+fn evaluate(a: Args) -> anyhow::Result<()> {
     let split = Split::from(a.split);
     let split_name = split.name();
     let mut config = Config::load(a.config.as_deref())?;
@@ -141,7 +146,7 @@ fn main() -> anyhow::Result<()> {
                     ckpt.display()
                 )
             })?;
-            eprintln!("eval: the learned policy of {}", ckpt.display());
+            tracing::info!("the learned policy of {}", ckpt.display());
             run_eval_learned_blanking(&config, &record, &a.blank, &specs, threads)?
         }
         (policy, _) => run_eval(&config, policy, &specs, threads)?,
@@ -155,7 +160,7 @@ fn main() -> anyhow::Result<()> {
     let report = EvalReport::new(&name, split_name, mode_name, &results);
     let table = report.markdown();
     println!("{table}");
-    eprintln!(
+    tracing::info!(
         "{} episodes in {secs:.1} s on {threads} threads",
         results.len()
     );

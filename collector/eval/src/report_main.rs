@@ -2,6 +2,7 @@
 //! `DIR/report/`).
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -10,7 +11,7 @@ use sacnav_eval::{
     HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, register_plot_font,
     threads_or_every_core, write_report,
 };
-use sacnav_shared::{Config, RunDir};
+use sacnav_shared::{Config, ProcessLog, RunDir};
 use sacnav_sim::home::Split;
 
 /// The report of a training run: progress samples and held-out evaluations while it trains,
@@ -89,10 +90,15 @@ impl EvalArgs {
     }
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    ProcessLog::new("report").run(|| command(cli))
+}
+
+fn command(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Sample { dir } => {
             let run = RunDir::new(dir);
             let sample = ProgressSample::take(&run)?;
@@ -129,7 +135,7 @@ fn main() -> anyhow::Result<()> {
             )
             .context("the final evaluation")?;
             println!("{}", report.markdown());
-            eprintln!(
+            tracing::info!(
                 "final evaluation: {} policies in {:.1} s; {}",
                 report.reports.len(),
                 start.elapsed().as_secs_f64(),

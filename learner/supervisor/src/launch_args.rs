@@ -122,3 +122,34 @@ pub struct LaunchArgs {
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
 }
+
+impl LaunchArgs {
+    /// The launch of a learning run on this machine (what `sacnav train` and `sacnav soak`
+    /// run): the replay, the learner and `collectors` sim collectors of `envs` environments
+    /// acting with its weights, for `seconds` (0: until stopped).
+    pub fn learning(
+        dir: PathBuf,
+        config: Option<PathBuf>,
+        collectors: u32,
+        envs: u32,
+        seconds: u64,
+        bin_dir: Option<PathBuf>,
+    ) -> Self {
+        Self {
+            collectors,
+            seconds,
+            source: Source::Sim,
+            dir,
+            config,
+            rate: 0.0,
+            envs,
+            learner: true,
+            policy: None,
+            listen: None,
+            remote_collectors: None,
+            first_id: 0,
+            run_name: "sacnav".into(),
+            bin_dir,
+        }
+    }
+}

@@ -114,6 +114,12 @@ pub struct LaunchPlan {
     pub run_name: String,
     /// The id of collector 0 of this machine.
     pub first_id: u32,
+    /// Where the status line goes every second: standard output when `None` (as `sacnav
+    /// launch` and `sacnav train` have it), else appended to this file (as `sacnav soak` has
+    /// it, which prints its own progress).
+    pub status_out: Option<PathBuf>,
+    /// The form of the records of the processes it starts (`SACNAV_LOG_FORMAT`).
+    pub log_format: sacnav_shared::LogFormat,
 }
 
 impl LaunchPlan {
@@ -205,6 +211,8 @@ impl LaunchPlan {
             duration: (args.seconds > 0).then(|| Duration::from_secs(args.seconds)),
             run_name: args.run_name.clone(),
             first_id,
+            status_out: None,
+            log_format: sacnav_shared::LogFormat::Text,
         })
     }
 

@@ -2,17 +2,20 @@
 //! prints the status every second and stops everything in order.
 
 use std::ffi::OsString;
+use std::io::Write;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use sacnav_replay::clean_run_dir;
+use sacnav_shared::LOG_FORMAT_ENV;
 use tracing::{error, info, warn};
 
 use crate::log_excerpt::{crash_excerpt, last_lines, read_log_tail};
 use crate::{
-    LaunchPlan, ProcessRole, RestartPolicy, RunStatus, Side, Spawn, SpawnError, Stdout, Supervised,
-    Verdict, shutdown_order,
+    LaunchPlan, ProcessRole, RestartCounts, RestartPolicy, RunStatus, Side, Spawn, SpawnError,
+    Stdout, Supervised, Verdict, shutdown_order,
 };
 
 /// How long the replay gets to write its first status.
@@ -53,7 +56,7 @@ pub struct Launcher {
     plan: LaunchPlan,
     policy: RestartPolicy,
     procs: Vec<Supervised>,
-    restarts: u64,
+    restarts: Arc<RestartCounts>,
     failed: bool,
 }
 
@@ -74,9 +77,14 @@ impl Launcher {
             plan,
             policy: RestartPolicy::default(),
             procs: Vec::new(),
-            restarts: 0,
+            restarts: Arc::default(),
             failed: false,
         })
+    }
+
+    /// The restarts it makes, counted while it runs.
+    pub fn restart_counts(&self) -> Arc<RestartCounts> {
+        Arc::clone(&self.restarts)
     }
 
     /// Runs until the plan's duration is over, `stop` is set (SIGINT, SIGTERM) or the run
@@ -259,6 +267,7 @@ impl Launcher {
             args,
             log: plan.run.process_log(&name),
             stdout,
+            env: vec![(LOG_FORMAT_ENV.into(), plan.log_format.name().into())],
         }
     }
 
@@ -277,18 +286,32 @@ impl Launcher {
             }
             next += Duration::from_secs(1);
             let status = RunStatus::read(&self.plan.run, collector_machine, self.plan.learner);
-            println!(
-                "{}",
-                status.line(
-                    began.elapsed().as_secs(),
-                    collector_machine,
-                    self.plan.learner,
-                    self.restarts
-                )
+            let line = status.line(
+                began.elapsed().as_secs(),
+                collector_machine,
+                self.plan.learner,
+                self.restarts.total(),
             );
+            self.print_status(&line);
             if self.plan.duration.is_some_and(|d| began.elapsed() >= d) {
                 return;
             }
+        }
+    }
+
+    /// Prints the status line where the plan says.
+    fn print_status(&self, line: &str) {
+        let Some(path) = &self.plan.status_out else {
+            println!("{line}");
+            return;
+        };
+        let written = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .and_then(|mut f| writeln!(f, "{line}"));
+        if let Err(err) = written {
+            warn!("writing the status line to {}: {err}", path.display());
         }
     }
 
@@ -333,7 +356,7 @@ impl Launcher {
                 self.failed = true;
                 return false;
             }
-            self.restarts += 1;
+            self.restarts.record(role);
             warn!(
                 "{role} (pid {}) died ({}); restarting it{}",
                 death.pid,
@@ -380,7 +403,7 @@ impl Launcher {
         info!(
             "final: {} | restarts {}",
             status.pipeline_line(collector_machine),
-            self.restarts
+            self.restarts.total()
         );
         let logs = plan.run.logs();
         if collector_machine {

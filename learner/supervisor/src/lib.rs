@@ -7,7 +7,11 @@
 //! ([`RunStatus`]), and stops everything in [`shutdown_order`]: collectors, learner, bridge,
 //! replay. `sacnav train` runs such a launch with the learner, evaluates the newest intact
 //! checkpoint on held-out episodes while it trains ([`EvalSchedule`]), then makes the final
-//! table and the report. `scripts/launch.sh` and `scripts/train.sh` are their entry points.
+//! table and the report. `sacnav soak` runs the learning loop while it SIGKILLs collectors,
+//! the replay and the learner on a [`KillSchedule`], then checks the store, the learner's
+//! resumes and every long-lived process's memory ([`MemoryWatch`]) and writes a
+//! [`SoakReport`]. `scripts/launch.sh`, `scripts/train.sh` and `scripts/soak.sh` are their
+//! entry points.
 //!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
@@ -33,14 +37,22 @@ mod eval_schedule;
 mod exit;
 mod interrupts;
 mod json_tail;
+mod kill_schedule;
 mod launch_args;
 mod launch_plan;
 mod launcher;
 mod log_excerpt;
 mod logging;
+mod memory_watch;
+mod process_memory;
 mod process_role;
 mod report_step;
+mod restart_counts;
 mod restart_policy;
+mod soak;
+mod soak_args;
+mod soak_plan;
+mod soak_report;
 mod status_line;
 mod supervised;
 mod train_args;
@@ -50,17 +62,23 @@ pub use eval_schedule::{EvalSchedule, SAMPLE_EVERY};
 pub use exit::Exit;
 pub use interrupts::Interrupts;
 pub use json_tail::{last_line, last_record, read_record};
+pub use kill_schedule::{KillSchedule, Victim};
 pub use launch_args::{LAUNCH_HELP, LaunchArgs, PolicyArg, Source};
 pub use launch_plan::{LaunchPlan, LaunchPlanError, Side};
 pub use launcher::{LaunchError, Launcher, Outcome};
 pub use log_excerpt::{crash_excerpt, is_error_line, last_lines, read_log_tail};
-pub use logging::{DEFAULT_FILTER, LogFormat, LoggingError, init_logging};
+pub use logging::{LogFormat, init_logging};
+pub use memory_watch::{JUDGED_SPAN_S, JudgedProcess, MemoryWatch};
+pub use process_memory::ProcessMemory;
 pub use process_role::{ProcessRole, shutdown_order};
 pub use report_step::{ReportStep, StepEnd};
+pub use restart_counts::RestartCounts;
 pub use restart_policy::{RestartPolicy, Verdict};
+pub use soak::{Soak, SoakError};
+pub use soak_args::{SOAK_HELP, SoakArgs};
+pub use soak_plan::{SoakPlan, SoakPlanError, WATCHED};
+pub use soak_report::{Kills, MemoryAtBothEnds, SoakReport, learner_resumed_and_grew};
 pub use status_line::RunStatus;
 pub use supervised::{Death, Spawn, SpawnError, Stdout, Supervised};
 pub use train_args::{TRAIN_HELP, TrainArgs};
-pub use trainer::{
-    TrainError, TrainOutcome, TrainPlan, TrainPlanError, Trainer, newest_intact_checkpoint,
-};
+pub use trainer::{TrainError, TrainOutcome, TrainPlan, TrainPlanError, Trainer};

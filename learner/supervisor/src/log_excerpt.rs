@@ -8,10 +8,22 @@ use crate::json_tail::read_tail;
 const TAIL_BYTES: u64 = 256 * 1024;
 
 /// Whether `line` reports an error: a word `error`, `Error` or `ERROR` at the line's start or
-/// after white space, followed by `:` or `[` (`error: …`, `Error: …`, `error[E0…]`), or a
-/// panic.
+/// after white space, followed by `:` or `[` (`error: …`, `Error: …`, `error[E0…]`); a
+/// record of level `ERROR` as sacnav's processes write them (` ERROR replay: …`, or
+/// `"level":"ERROR"` in JSON); or a panic.
 pub fn is_error_line(line: &str) -> bool {
-    if line.contains("panicked at") {
+    if line.contains("panicked at") || line.contains("\"level\":\"ERROR\"") {
+        return true;
+    }
+    if line
+        .split_whitespace()
+        .nth(1)
+        .is_some_and(|level| level == "ERROR")
+        && line
+            .split_whitespace()
+            .next()
+            .is_some_and(|t| t.starts_with("20"))
+    {
         return true;
     }
     ["error", "Error", "ERROR"].iter().any(|word| {
@@ -82,6 +94,8 @@ mod tests {
             "error[E0433]: failed to resolve",
             "  ERROR: out of memory",
             "thread 'main' panicked at src/main.rs:3:5:",
+            "2026-12-22T04:32:45.075121Z ERROR collector id=0: no Vulkan adapter found",
+            r#"{"process":"replay","timestamp":"2026-12-22T04:32:45Z","level":"ERROR","fields":{}}"#,
         ] {
             assert!(is_error_line(line), "{line}");
         }
@@ -90,6 +104,8 @@ mod tests {
             "mean_error: 0.5",
             "terror: none",
             "errors: 0",
+            "2026-12-22T04:32:45.075121Z  WARN replay: ERROR counts are 0",
+            r#"{"process":"replay","level":"INFO","fields":{"message":"level ERROR"}}"#,
             "",
         ] {
             assert!(!is_error_line(line), "{line}");

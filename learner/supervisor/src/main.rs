@@ -6,8 +6,8 @@ use std::sync::atomic::AtomicBool;
 
 use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
 use sacnav_supervisor::{
-    Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, TRAIN_HELP,
-    TrainArgs, TrainOutcome, TrainPlan, Trainer, init_logging,
+    Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, SOAK_HELP, Soak,
+    SoakArgs, SoakPlan, TRAIN_HELP, TrainArgs, TrainOutcome, TrainPlan, Trainer, init_logging,
 };
 
 /// The sacnav supervisor: runs the processes of a run, restarts the ones that die and stops
@@ -31,6 +31,9 @@ enum Command {
     /// Train a policy for a while, evaluating it as it learns, and leave a report.
     #[command(long_about = TRAIN_HELP)]
     Train(TrainArgs),
+    /// Run the learning loop while killing its processes, then check that nothing was lost.
+    #[command(long_about = SOAK_HELP)]
+    Soak(SoakArgs),
 }
 
 /// The exit status of a training run skipped by a second interrupt.
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Launch(args) => launch(&args, cli.log_format),
         Command::Train(args) => train(&args, cli.log_format),
+        Command::Soak(args) => soak(&args, cli.log_format),
     }
 }
 
@@ -57,7 +61,8 @@ fn refuse(subcommand: &str, err: impl std::fmt::Display) -> ! {
 }
 
 fn launch(args: &LaunchArgs, format: LogFormat) -> ExitCode {
-    let plan = LaunchPlan::new(args).unwrap_or_else(|err| refuse("launch", err));
+    let mut plan = LaunchPlan::new(args).unwrap_or_else(|err| refuse("launch", err));
+    plan.log_format = format.into();
     let run = || -> anyhow::Result<Outcome> {
         let launch_log = plan.run.launch_log();
         let launcher = Launcher::new(plan.clone())?;
@@ -76,7 +81,8 @@ fn launch(args: &LaunchArgs, format: LogFormat) -> ExitCode {
 }
 
 fn train(args: &TrainArgs, format: LogFormat) -> ExitCode {
-    let plan = TrainPlan::new(args).unwrap_or_else(|err| refuse("train", err));
+    let mut plan = TrainPlan::new(args).unwrap_or_else(|err| refuse("train", err));
+    plan.launch.log_format = format.into();
     let run = || -> anyhow::Result<TrainOutcome> {
         plan.create_dirs()?;
         init_logging(&plan.run().launch_log(), format)?;
@@ -97,6 +103,28 @@ fn train(args: &TrainArgs, format: LogFormat) -> ExitCode {
         Ok(TrainOutcome::Failed) => ExitCode::FAILURE,
         Ok(TrainOutcome::Interrupted) => ExitCode::from(INTERRUPTED),
         Err(err) => failed("train", &err),
+    }
+}
+
+fn soak(args: &SoakArgs, format: LogFormat) -> ExitCode {
+    let mut plan = SoakPlan::new(args).unwrap_or_else(|err| refuse("soak", err));
+    plan.launch.log_format = format.into();
+    let run = || -> anyhow::Result<bool> {
+        let launch_log = plan.run().launch_log();
+        let logs = plan.run().logs();
+        std::fs::create_dir_all(&logs)
+            .map_err(|e| anyhow::anyhow!("creating {}: {e}", logs.display()))?;
+        init_logging(&launch_log, format)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+            signal_hook::flag::register(signal, Arc::clone(&stop))?;
+        }
+        Ok(Soak::new(plan.clone()).run(&stop)?.passed)
+    };
+    match run() {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(err) => failed("soak", &err),
     }
 }
 

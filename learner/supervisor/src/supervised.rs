@@ -36,6 +36,8 @@ pub struct Spawn {
     pub log: PathBuf,
     /// Its standard output.
     pub stdout: Stdout,
+    /// Variables set in its environment (on top of the supervisor's).
+    pub env: Vec<(OsString, OsString)>,
 }
 
 /// Why a process could not be started.
@@ -175,6 +177,7 @@ fn spawn_child(spawn: &Spawn, pid_file: &Path) -> std::io::Result<Child> {
     };
     let child = Command::new(&spawn.program)
         .args(&spawn.args)
+        .envs(spawn.env.iter().map(|(k, v)| (k, v)))
         .stdin(Stdio::null())
         .stdout(stdout)
         .stderr(log)
@@ -198,6 +201,7 @@ mod tests {
             program: "sh".into(),
             args: vec!["-c".into(), script.into()],
             log: dir.join("p.log"),
+            env: Vec::new(),
             stdout: Stdout::Log,
         }
     }

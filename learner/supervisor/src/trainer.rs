@@ -7,13 +7,13 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use sacnav_shared::{CheckpointDir, RunDir, complete_checkpoints};
+use sacnav_shared::{RunDir, newest_intact_checkpoint};
 use tracing::{error, info, warn};
 
 use crate::report_step::wait;
 use crate::{
     EvalSchedule, Interrupts, LaunchArgs, LaunchError, LaunchPlan, LaunchPlanError, Launcher,
-    Outcome, ReportStep, Source, StepEnd, TrainArgs,
+    Outcome, ReportStep, StepEnd, TrainArgs,
 };
 
 /// How often the training is looked at.
@@ -90,22 +90,14 @@ impl TrainPlan {
     /// [`TrainPlanError`] naming what is wrong.
     pub fn new(args: &TrainArgs) -> Result<Self, TrainPlanError> {
         let total = Duration::from_secs(args.seconds.unwrap_or(args.minutes * 60));
-        let launch = LaunchPlan::new(&LaunchArgs {
-            collectors: args.collectors,
-            seconds: total.as_secs(),
-            source: Source::Sim,
-            dir: args.dir.clone(),
-            config: args.config.clone(),
-            rate: 0.0,
-            envs: args.envs,
-            learner: true,
-            policy: None,
-            listen: None,
-            remote_collectors: None,
-            first_id: 0,
-            run_name: "sacnav".into(),
-            bin_dir: args.bin_dir.clone(),
-        })?;
+        let launch = LaunchPlan::new(&LaunchArgs::learning(
+            args.dir.clone(),
+            args.config.clone(),
+            args.collectors,
+            args.envs,
+            total.as_secs(),
+            args.bin_dir.clone(),
+        ))?;
         let root = launch.run.root();
         if std::fs::read_dir(root).is_ok_and(|mut entries| entries.next().is_some()) {
             return Err(TrainPlanError::DirHoldsRun(args.dir.clone()));
@@ -136,15 +128,9 @@ impl TrainPlan {
     }
 }
 
-/// The newest complete checkpoint of `run` whose files match their checksums.
-pub fn newest_intact_checkpoint(run: &RunDir) -> Option<PathBuf> {
-    let mut all = complete_checkpoints(&run.checkpoints()).ok()?;
-    while let Some(path) = all.pop() {
-        if CheckpointDir::new(&path).verify().is_ok() {
-            return Some(path);
-        }
-    }
-    None
+/// The checkpoint to evaluate: the newest intact one of `run`.
+fn newest_intact(run: &RunDir) -> Option<PathBuf> {
+    newest_intact_checkpoint(&run.checkpoints()).ok()?.newest
 }
 
 /// A training run and its report.
@@ -233,7 +219,7 @@ impl Trainer {
                 Some(Ok(None)) => false,
             };
             if schedule.eval_due(t, idle)
-                && let Some(ckpt) = newest_intact_checkpoint(&run)
+                && let Some(ckpt) = newest_intact(&run)
                 && self.last_evaluated.as_ref() != Some(&ckpt)
             {
                 let step = heldout.clone().arg("--threads").arg("1");
@@ -298,7 +284,7 @@ impl Trainer {
         {
             return Ok(ended(interrupts));
         }
-        let Some(ckpt) = newest_intact_checkpoint(&run) else {
+        let Some(ckpt) = newest_intact(&run) else {
             error!(
                 "the learner left no checkpoint; see {}",
                 run.process_log("learner").display()

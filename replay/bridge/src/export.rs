@@ -162,9 +162,10 @@ fn register(
         }
         match answer {
             Some(Ok(())) => {
-                eprintln!(
-                    "bridge export: the import admitted {:?} with collector ids {}",
-                    opts.name, opts.ids
+                tracing::info!(
+                    "the import admitted {:?} with collector ids {}",
+                    opts.name,
+                    opts.ids
                 );
                 return Ok(());
             }
@@ -174,9 +175,10 @@ fn register(
             Some(Err(e)) => return Err(ExportError::Refused(e)),
             None => {
                 if !said_waiting {
-                    eprintln!(
-                        "bridge export: waiting for the import at {:?} (run {:?})",
-                        opts.connect, opts.run
+                    tracing::info!(
+                        "waiting for the import at {:?} (run {:?})",
+                        opts.connect,
+                        opts.run
                     );
                     said_waiting = true;
                 }
@@ -219,7 +221,7 @@ fn spawn_weights(
                             Ok(p) => publisher = Some(p),
                             Err(e) => {
                                 if !failed_logged {
-                                    eprintln!("bridge export: weights publisher: {e}");
+                                    tracing::warn!("weights publisher: {e}");
                                     failed_logged = true;
                                 }
                                 continue;
@@ -235,7 +237,7 @@ fn spawn_weights(
                                     .version
                                     .store(header.version + 1, Ordering::Relaxed);
                             }
-                            Err(e) => eprintln!("bridge export: passing weights on: {e}"),
+                            Err(e) => tracing::warn!("passing weights on: {e}"),
                         }
                     }
                 }

@@ -103,8 +103,8 @@ impl FanInSink for ExportSink {
             return Admit::Take;
         }
         if !self.outside.contains(&id) {
-            eprintln!(
-                "bridge export: collector {id} is outside this export's ids {}; its frames are not carried",
+            tracing::warn!(
+                "collector {id} is outside this export's ids {}; its frames are not carried",
                 self.ids
             );
             self.outside.push(id);
@@ -143,7 +143,7 @@ impl FanInSink for ExportSink {
         if let Err(e) = out.put(message).wait() {
             // Only a closed session fails a blocking put: the frame is lost with the
             // connection, and the replay ends the broken unroll.
-            eprintln!("bridge export: zenoh put for collector {id} failed: {e}");
+            tracing::warn!("zenoh put for collector {id} failed: {e}");
             return Ok(Flow::NextStream);
         }
         self.status.frames += 1;

@@ -267,12 +267,12 @@ impl Import {
                 Ok(()) => {}
                 Err(e) => {
                     self.status.registrations_refused += 1;
-                    eprintln!("bridge import: refused an export: {e}");
+                    tracing::warn!("refused an export: {e}");
                 }
             }
             let json = serde_json::to_vec(&answer).unwrap_or_default();
             if let Err(e) = query.reply(query.key_expr().clone(), json).wait() {
-                eprintln!("bridge import: answering a registration: {e}");
+                tracing::warn!("answering a registration: {e}");
             }
         }
         while let Ok(Some(sample)) = self.tokens.try_recv() {
@@ -282,7 +282,7 @@ impl Import {
             match sample.kind() {
                 SampleKind::Put => token_up(&mut self.registry, &name, ids, now),
                 SampleKind::Delete => {
-                    eprintln!("bridge import: export {name:?} (ids {ids}) is gone");
+                    tracing::warn!("export {name:?} (ids {ids}) is gone");
                     self.leaving.push_back((name, ids, now + LEAVE_GRACE));
                 }
             }
@@ -349,9 +349,10 @@ impl Import {
             });
         }
         self.registry.admit(&reg, now)?;
-        eprintln!(
-            "bridge import: admitted export {:?} with collector ids {}",
-            reg.name, reg.ids
+        tracing::info!(
+            "admitted export {:?} with collector ids {}",
+            reg.name,
+            reg.ids
         );
         Ok(())
     }
@@ -412,7 +413,7 @@ impl Import {
         let n = self.status.refused.entry(reason).or_default();
         *n += 1;
         if *n <= LOGGED_PER_KIND {
-            eprintln!("bridge import: not passed on ({reason}): {}", detail());
+            tracing::warn!("not passed on ({reason}): {}", detail());
         }
     }
 
@@ -443,8 +444,8 @@ impl Import {
 /// Admits export `name`'s token for `ids`, seen at `now`, and says whether it is carried.
 fn token_up(registry: &mut Registry, name: &str, ids: IdRange, now: Instant) {
     match registry.token_up(name, ids, now) {
-        Ok(()) => eprintln!("bridge import: export {name:?} (ids {ids}) is connected"),
-        Err(e) => eprintln!("bridge import: not carrying export {name:?}: {e}"),
+        Ok(()) => tracing::info!("export {name:?} (ids {ids}) is connected"),
+        Err(e) => tracing::warn!("not carrying export {name:?}: {e}"),
     }
 }
 
@@ -479,7 +480,7 @@ fn spawn_weights(run: RunIpc, newest: NewestWeights) -> Worker {
                     Ok(s) => subscriber = Some(s),
                     Err(e) => {
                         if !failed_logged {
-                            eprintln!("bridge import: weights subscriber: {e}");
+                            tracing::warn!("weights subscriber: {e}");
                             failed_logged = true;
                         }
                     }

@@ -1,13 +1,14 @@
 //! `sacnav-bridge`: collectors on other machines, through zenoh.
 
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_bridge::{Export, ExportOptions, IdRange, Import, ImportOptions};
-use sacnav_shared::{Config, RunDir};
+use sacnav_shared::{Config, ProcessLog, RunDir};
 
 /// The sacnav bridge: carries a run's frames from collectors on other machines to the replay,
 /// and the learner's weights back, over zenoh (TCP). Run `import` next to the replay and one
@@ -91,10 +92,15 @@ fn prepare(dir: &Path, explicit: Option<PathBuf>) -> anyhow::Result<(Config, Arc
     Ok((config, stop))
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
-    match Args::parse().command {
+    let args = Args::parse();
+    ProcessLog::new("bridge").run(|| command(args))
+}
+
+fn command(args: Args) -> anyhow::Result<()> {
+    match args.command {
         Command::Export {
             dir,
             connect,
@@ -116,13 +122,13 @@ fn main() -> anyhow::Result<()> {
                 Ok(e) => e,
                 Err(sacnav_bridge::ExportError::Stopped) => return Ok(()),
                 Err(e @ sacnav_bridge::ExportError::Refused(_)) => {
-                    eprintln!("sacnav-bridge export: {e}");
+                    tracing::error!("{e}");
                     std::process::exit(2);
                 }
                 Err(e) => return Err(e.into()),
             };
             export.run(&stop)?;
-            eprintln!("bridge export: stopped after {} frames", export.frames());
+            tracing::info!("stopped after {} frames", export.frames());
             Ok(())
         }
         Command::Import {
@@ -138,9 +144,9 @@ fn main() -> anyhow::Result<()> {
                 listen,
                 run,
             })?;
-            eprintln!("bridge import: listening");
+            tracing::info!("listening");
             import.run(&stop)?;
-            eprintln!("bridge import: stopped after {} frames", import.frames());
+            tracing::info!("stopped after {} frames", import.frames());
             Ok(())
         }
     }

@@ -18,7 +18,10 @@ mod table;
 pub use bridge::bridge_run;
 pub use ingest::{clean, fill_store, ingest_run};
 pub use measure::{BenchOptions, measure_all};
-pub use peer::{PeerFigures, PeerRun, learner_against_peer, peer_bench, peer_script};
+pub use peer::{
+    PeerFigures, PeerRun, learner_against_peer, peer_bench, peer_python, peer_requirements,
+    peer_script,
+};
 pub use render::render_worker;
 pub use report::*;
 pub use sample::sample_worker;

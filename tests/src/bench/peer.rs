@@ -75,7 +75,7 @@ pub fn peer_bench(python: &Path, learner: &LearnerFigures) -> anyhow::Result<Pee
         let out = Proc::spawn(&format!("learner peer ({t} threads)"), &mut cmd)
             .with_context(|| {
                 format!(
-                    "starting {} (set up by scripts/bench.sh --peer)",
+                    "starting {} (set up by sacnav-bench --peer)",
                     python.display()
                 )
             })?
@@ -116,4 +116,44 @@ pub fn learner_against_peer(
     let dir = fill_store(&base.join("learner"), 4096)?;
     let learner = learner_bench(&dir, "small", updates, batch, crop_len)?;
     peer_bench(python, &learner)
+}
+
+/// The peer's pinned requirements, next to its program.
+pub fn peer_requirements() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("peer/requirements.txt")
+}
+
+/// A Python interpreter with the peer's requirements: that of the virtual environment
+/// `env_dir`, made the first time (or when the requirements changed) with `python3 -m venv`
+/// and `pip install -r tests/peer/requirements.txt` (PyTorch from PyPI, about 5 GB). A copy of
+/// the requirements inside `env_dir` says what it holds.
+pub fn peer_python(env_dir: &Path) -> anyhow::Result<PathBuf> {
+    let wanted = peer_requirements();
+    let want = std::fs::read(&wanted).with_context(|| format!("reading {}", wanted.display()))?;
+    let held = env_dir.join("requirements.txt");
+    let python = env_dir.join("bin/python");
+    if std::fs::read(&held).ok().as_deref() == Some(want.as_slice()) && python.is_file() {
+        return Ok(python);
+    }
+    eprintln!(
+        "bench: setting up the PyTorch peer in {} (once)",
+        env_dir.display()
+    );
+    let run = |cmd: &mut Process, what: &str| -> anyhow::Result<()> {
+        let status = cmd.status().with_context(|| format!("running {what}"))?;
+        anyhow::ensure!(status.success(), "{what} failed ({status})");
+        Ok(())
+    };
+    run(
+        Process::new("python3").args(["-m", "venv"]).arg(env_dir),
+        "python3 -m venv (Debian: apt-get install python3-venv)",
+    )?;
+    run(
+        Process::new(env_dir.join("bin/pip"))
+            .args(["install", "--quiet", "-r"])
+            .arg(&wanted),
+        "pip install -r tests/peer/requirements.txt",
+    )?;
+    std::fs::write(&held, &want).with_context(|| format!("writing {}", held.display()))?;
+    Ok(python)
 }

@@ -6,12 +6,17 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
-    BenchOptions, clean, fill_store, learner_against_peer, measure_all, render_worker,
+    BenchOptions, clean, fill_store, learner_against_peer, measure_all, peer_python, render_worker,
     sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
 /// machine's memcpy bandwidth and a socket + serializer baseline measured in the same run.
+///
+/// Prints a table; with --json also writes the figures (keys: frame_bytes, layout,
+/// memcpy_gbps, memcpy_samples_gbps, publish, ingest, ingest_disk, bridge, sample,
+/// socket_baseline, home_generation, sim, learner, learner_paper, learner_peer, render,
+/// collector, collector_learned, collector_learned_paper, ratios, targets_met).
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
@@ -29,11 +34,27 @@ struct Args {
     /// Directory for the benchmark's run directories (default: a temporary one).
     #[arg(long)]
     dir: Option<PathBuf>,
-    /// A Python interpreter with PyTorch (`scripts/bench.sh --peer` sets one up): also time
-    /// the learner's update written in PyTorch on the same network and batch
-    /// (`learner_peer`).
-    #[arg(long, value_name = "PYTHON")]
-    peer: Option<PathBuf>,
+    /// Also time the learner's update written in PyTorch (tests/peer/learner_peer.py) on the
+    /// same network and batch (key `learner_peer`), with this Python interpreter; without
+    /// one, with that of a virtual environment made the first time with
+    /// tests/peer/requirements.txt (PyTorch from PyPI, about 5 GB) in $SACNAV_PEER_ENV, else
+    /// in target/peer-env.
+    #[arg(long, value_name = "PYTHON", num_args = 0..=1)]
+    peer: Option<Option<PathBuf>>,
+}
+
+/// Where `--peer` without an interpreter keeps its virtual environment: `$SACNAV_PEER_ENV`,
+/// else `peer-env` in the target directory this program was built in.
+fn peer_env_dir() -> anyhow::Result<PathBuf> {
+    if let Some(dir) = std::env::var_os("SACNAV_PEER_ENV") {
+        return Ok(PathBuf::from(dir));
+    }
+    let exe = std::env::current_exe().context("finding this program's path")?;
+    let target = exe
+        .parent()
+        .and_then(|release| release.parent())
+        .context("this program is not inside a target directory; set SACNAV_PEER_ENV")?;
+    Ok(target.join("peer-env"))
 }
 
 #[derive(Debug, Subcommand)]
@@ -118,10 +139,15 @@ fn main() -> anyhow::Result<()> {
             let tmp = tempfile::tempdir()?;
             let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
             std::fs::create_dir_all(&base)?;
+            let peer = match &args.peer {
+                None => None,
+                Some(Some(python)) => Some(python.clone()),
+                Some(None) => Some(peer_python(&peer_env_dir()?)?),
+            };
             let opts = BenchOptions {
                 frames: args.frames,
                 sample_seconds: args.sample_seconds,
-                peer: args.peer.clone(),
+                peer,
             };
             let result = measure_all(&opts, &base);
             // Shards live on /dev/shm: remove them whether or not the measurements succeeded.

@@ -15,4 +15,5 @@ mod sample_ratio;
 mod shm;
 mod sigkill;
 mod sim;
+mod soak;
 mod train;
