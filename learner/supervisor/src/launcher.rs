@@ -13,6 +13,7 @@ use sacnav_shared::LOG_FORMAT_ENV;
 use tracing::{error, info, warn};
 
 use crate::log_excerpt::{crash_excerpt, last_lines, read_log_tail};
+use crate::supervised::append;
 use crate::{
     LaunchPlan, ProcessRole, RestartCounts, RestartPolicy, RunStatus, Side, Spawn, SpawnError,
     Stdout, Supervised, Verdict, shutdown_order,
@@ -305,11 +306,7 @@ impl Launcher {
             println!("{line}");
             return;
         };
-        let written = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .and_then(|mut f| writeln!(f, "{line}"));
+        let written = append(path).and_then(|mut f| writeln!(f, "{line}"));
         if let Err(err) = written {
             warn!("writing the status line to {}: {err}", path.display());
         }

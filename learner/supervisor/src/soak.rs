@@ -196,7 +196,13 @@ impl Soak {
             if faults.shm_dir.is_none() && run.shards().is_symlink() {
                 faults.shm_dir = std::fs::canonicalize(run.shards()).ok();
             }
-            for victim in schedule.due(t, || learner_checkpointed_since_start(run)) {
+            // The newest checkpoint's update count, when the learner's kill was due and ready.
+            let mut checkpoint = None;
+            let due = schedule.due(t, || {
+                checkpoint = checkpoint_past_learner_start(run);
+                checkpoint.is_some()
+            });
+            for victim in due {
                 match victim {
                     Victim::Collector => {
                         let i = 1 + rng.next_u64() % victims;
@@ -215,7 +221,7 @@ impl Soak {
                             faults.kills.learner += 1;
                             info!(
                                 "killed the learner ({t} s, newest checkpoint at {} updates)",
-                                newest_checkpoint_updates(run)
+                                checkpoint.unwrap_or_default()
                             );
                         }
                     }
@@ -409,19 +415,12 @@ fn kill(run: &RunDir, name: &str) -> bool {
     kill_process(target, Signal::KILL).is_ok()
 }
 
-/// The update count of the newest intact checkpoint (0: none).
-fn newest_checkpoint_updates(run: &RunDir) -> u64 {
-    newest_intact_checkpoint(&run.checkpoints()).map_or(0, |found| found.updates())
-}
-
-/// Whether the running learner has recorded its start and written a checkpoint past it.
-fn learner_checkpointed_since_start(run: &RunDir) -> bool {
-    let Some(pid) = pid_of(run, "learner") else {
-        return false;
-    };
+/// The update count of the newest intact checkpoint when the running learner has recorded its
+/// start and written that checkpoint past it; `None` otherwise.
+fn checkpoint_past_learner_start(run: &RunDir) -> Option<u64> {
+    let pid = pid_of(run, "learner")?;
     let starts = LearnerStart::read_all(&run.learner_starts()).unwrap_or_default();
-    let Some(start) = starts.last().filter(|s| s.pid == pid) else {
-        return false;
-    };
-    newest_checkpoint_updates(run) > start.updates
+    let start = starts.last().filter(|s| s.pid == pid)?;
+    let newest = newest_intact_checkpoint(&run.checkpoints()).map_or(0, |found| found.updates());
+    (newest > start.updates).then_some(newest)
 }
