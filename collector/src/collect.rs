@@ -221,10 +221,7 @@ pub fn collect(
                 FrameSource::advance(source)?;
                 publishers[0].publish(stop, |h, body| FrameSource::write(source, h, body))?
             }
-            Stepper::Sim(batch) => {
-                batch.advance()?;
-                publish_batch(batch, &mut publishers, stop)?
-            }
+            Stepper::Sim(batch) => publish_step(batch, &mut publishers, stop)?,
         };
         if !delivered {
             break;
@@ -262,10 +259,11 @@ pub fn collect(
     })
 }
 
-/// Publishes the current frame of every lane of `batch`: one loaned sample per lane, all views
-/// rendered into them at once, then sent. A lane whose frame reached no replay writes it again
-/// alone until one takes it. False when stopped first.
-fn publish_batch(
+/// Steps every lane of `batch` once and publishes the step's frames: one loaned sample per
+/// lane, every view rendered into them at once (the learned policy reads its observations
+/// there), then sent. A lane whose frame reached no replay writes it again alone until one
+/// takes it. False when stopped first (before the step).
+fn publish_step(
     batch: &mut SimBatch,
     publishers: &mut [FramePublisher],
     stop: &AtomicBool,
@@ -280,7 +278,7 @@ fn publish_batch(
     let mut headers = vec![<FrameHeader as bytemuck::Zeroable>::zeroed(); samples.len()];
     {
         let mut bodies: Vec<&mut [u8]> = samples.iter_mut().map(|s| s.payload_mut()).collect();
-        batch.write_all(&mut headers, &mut bodies)?;
+        batch.step(&mut headers, &mut bodies)?;
     }
     for (k, (mut sample, header)) in samples.into_iter().zip(headers).enumerate() {
         *sample.user_header_mut() = header;

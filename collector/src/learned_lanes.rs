@@ -1,5 +1,5 @@
-//! The learned policy of a collector's lanes: the weights it listens for, one network that
-//! steps every lane in one batched forward pass, and the lanes' observation frames it reads.
+//! The learned policy of a collector's lanes: the weights it listens for and one network that
+//! steps every lane in one batched forward pass on the lanes' observation frames.
 
 use sacnav_policy::{FramePolicy, NavNetSpec};
 use sacnav_shared::{Config, FrameHeader, RunIpc, WeightsSubscribeError, WeightsSubscriber};
@@ -16,12 +16,7 @@ pub struct LearnedLanes {
     spec: NavNetSpec,
     config: Config,
     seed: u64,
-    /// Lane `k`'s current observation frame: header and body (8-byte words).
-    pub(crate) headers: Vec<FrameHeader>,
-    pub(crate) bodies: Vec<Vec<u64>>,
-    /// Whether `bodies` hold the observations the lanes' last actions were chosen on, i.e.
-    /// the images of the frames those steps publish.
-    pub(crate) fresh: bool,
+    lanes: usize,
     /// Blobs that passed their checksum but did not decode as this network's weights.
     undecodable: u64,
 }
@@ -29,7 +24,7 @@ pub struct LearnedLanes {
 impl std::fmt::Debug for LearnedLanes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LearnedLanes")
-            .field("lanes", &self.headers.len())
+            .field("lanes", &self.lanes)
             .field("version", &self.version())
             .finish_non_exhaustive()
     }
@@ -51,16 +46,13 @@ impl LearnedLanes {
             &format!("collector-{first_id}-weights"),
             spec.hash(config),
         )?;
-        let words = config.layout.body_bytes() / 8;
         Ok(Self {
             weights,
             policy: None,
             spec,
             config: config.clone(),
             seed,
-            headers: vec![bytemuck::Zeroable::zeroed(); lanes],
-            bodies: vec![vec![0; words]; lanes],
-            fresh: false,
+            lanes,
             undecodable: 0,
         })
     }
@@ -76,7 +68,7 @@ impl LearnedLanes {
                 &self.spec,
                 &self.config,
                 self.seed,
-                self.headers.len(),
+                self.lanes,
             )?),
         };
         if let Err(e) = policy.policy_mut().load(&bytes, version) {
@@ -116,18 +108,16 @@ impl LearnedLanes {
         self.policy.as_ref().map_or(0, |p| p.policy().version())
     }
 
-    /// Every lane's action for the observation frames in `headers` and `bodies`, in one
-    /// forward pass; `None` before any weights arrived.
-    pub fn act(&mut self) -> Result<Option<Vec<[f32; 2]>>, SourceError> {
+    /// Every lane's action for its observation frame (`frames[k]`: lane `k`'s header and
+    /// body, where they were rendered), in one forward pass; `None` before any weights
+    /// arrived.
+    pub fn act(
+        &mut self,
+        frames: &[(&FrameHeader, &[u8])],
+    ) -> Result<Option<Vec<[f32; 2]>>, SourceError> {
         let Some(policy) = self.policy.as_mut() else {
             return Ok(None);
         };
-        let frames: Vec<(&FrameHeader, &[u8])> = self
-            .headers
-            .iter()
-            .zip(&self.bodies)
-            .map(|(h, b)| (h, bytemuck::cast_slice::<u64, u8>(b)))
-            .collect();
-        Ok(Some(policy.act_frames(&frames)?))
+        Ok(Some(policy.act_frames(frames)?))
     }
 }

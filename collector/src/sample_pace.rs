@@ -4,32 +4,31 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use sacnav_shared::{RunDir, SampleRateLimit};
-use sacnav_store::{
-    SampleCountView, SampleCounterError, StoreCounterView, StoreCounters, StoreOpenError,
-};
+use sacnav_shared::{CountFileError, CountView, RunDir, SampleRateLimit};
 
 /// Why a collector could not keep pace with the learner.
 #[derive(Debug, thiserror::Error)]
 pub enum SamplePaceError {
-    /// The store is there but cannot be read.
-    #[error("reading the store's counters to hold learner.sample_ratio")]
-    Store(#[source] StoreOpenError),
-    /// The learner's sample counter is there but cannot be read.
-    #[error("reading the learner's sample counter to hold learner.sample_ratio")]
-    Counter(#[source] SampleCounterError),
+    /// The replay's count of committed frames is there but cannot be read.
+    #[error("reading the replay's count of committed frames to hold learner.sample_ratio")]
+    Inserted(#[source] CountFileError),
+    /// The learner's count of sampled steps is there but cannot be read.
+    #[error("reading the learner's count of sampled steps to hold learner.sample_ratio")]
+    Sampled(#[source] CountFileError),
 }
 
 /// Waits before each step of a collector while it is ahead of the learner by more than the
-/// limit's slack. Until the replay has created its store nothing is inserted, and until the
-/// learner has created its counter nothing is sampled: the collectors fill the store to
-/// `min_stored_steps` + slack and then wait for the learner.
+/// limit's slack. It reads two count files of the run directory, never the store: the frames
+/// the replay has committed ([`RunDir::insert_counter`]) and the steps the learner has sampled
+/// ([`RunDir::sample_counter`]). Until the replay has written its count nothing is inserted,
+/// and until the learner has written its count nothing is sampled: the collectors fill the
+/// store to `min_stored_steps` + slack and then wait for the learner.
 #[derive(Debug)]
 pub struct SamplePace {
     limit: SampleRateLimit,
     dir: RunDir,
-    store: Option<StoreCounterView>,
-    sampled: Option<SampleCountView>,
+    inserted: Option<CountView>,
+    sampled: Option<CountView>,
     waited: Duration,
 }
 
@@ -39,7 +38,7 @@ impl SamplePace {
         Self {
             limit,
             dir: dir.clone(),
-            store: None,
+            inserted: None,
             sampled: None,
             waited: Duration::ZERO,
         }
@@ -75,33 +74,18 @@ impl SamplePace {
     }
 
     fn may_insert(&mut self) -> Result<bool, SamplePaceError> {
-        let Some(counters) = self.store_counters()? else {
+        if self.inserted.is_none() {
+            self.inserted =
+                CountView::open(&self.dir.insert_counter()).map_err(SamplePaceError::Inserted)?;
+        }
+        let Some(inserted) = self.inserted.as_ref().map(CountView::get) else {
             return Ok(true);
         };
         if self.sampled.is_none() {
-            self.sampled = SampleCountView::open(&self.dir.sample_counter())
-                .map_err(SamplePaceError::Counter)?;
+            self.sampled =
+                CountView::open(&self.dir.sample_counter()).map_err(SamplePaceError::Sampled)?;
         }
-        let sampled = self.sampled.as_ref().map_or(0, SampleCountView::get);
-        Ok(self
-            .limit
-            .collector_may_insert(sampled, counters.committed_frames))
-    }
-
-    /// The store's counters; `None` while the replay has not created the store.
-    fn store_counters(&mut self) -> Result<Option<StoreCounters>, SamplePaceError> {
-        if self.store.is_none() {
-            match StoreCounterView::open(self.dir.root()) {
-                Ok(view) => self.store = Some(view),
-                Err(StoreOpenError::Missing(_)) => return Ok(None),
-                Err(StoreOpenError::Io { source, .. })
-                    if source.kind() == std::io::ErrorKind::NotFound =>
-                {
-                    return Ok(None);
-                }
-                Err(e) => return Err(SamplePaceError::Store(e)),
-            }
-        }
-        Ok(self.store.as_ref().map(StoreCounterView::counters))
+        let sampled = self.sampled.as_ref().map_or(0, CountView::get);
+        Ok(self.limit.collector_may_insert(sampled, inserted))
     }
 }

@@ -125,15 +125,44 @@ impl SimBatch {
         &mut self.lanes[k]
     }
 
-    /// Steps every lane once (starting new episodes where one ended).
-    pub fn advance(&mut self) -> Result<(), SourceError> {
+    /// Steps every lane once (starting new episodes where one ended) and writes the step's
+    /// frames: `bodies[k]` gets lane `k`'s body (images rendered together, in place),
+    /// `headers[k]` its header. Both slices hold one entry per lane; the bodies are usually the
+    /// loaned samples themselves. A learned policy renders each lane's observation into
+    /// `bodies[k]`, reads it there to act, and that render is the frame's image: each step is
+    /// rendered once and never copied.
+    pub fn step(
+        &mut self,
+        headers: &mut [FrameHeader],
+        bodies: &mut [&mut [u8]],
+    ) -> Result<(), SourceError> {
+        assert_eq!(bodies.len(), self.lanes.len(), "one body per lane");
+        assert_eq!(headers.len(), self.lanes.len(), "one header per lane");
+        if !self.act_learned(headers, bodies)? {
+            self.render_frames(bodies)?;
+        }
+        for ((lane, header), body) in self.lanes.iter().zip(headers).zip(bodies.iter_mut()) {
+            lane.env()
+                .finish_frame(lane.collector_id(), lane.episode_id(), header, body);
+        }
+        Ok(())
+    }
+
+    /// Steps every lane once. With learned weights acting, every lane's observation is
+    /// rendered into `bodies` in one pass, finished as a frame in `headers`, and acted on in
+    /// one forward pass read from there: then true, and `bodies` hold this step's frame
+    /// images. Otherwise the lanes' own policies step and the bodies are left as they are.
+    fn act_learned(
+        &mut self,
+        headers: &mut [FrameHeader],
+        bodies: &mut [&mut [u8]],
+    ) -> Result<bool, SourceError> {
         let Some(learned) = self.learned.as_mut() else {
             for lane in &mut self.lanes {
                 lane.advance()?;
             }
-            return Ok(());
+            return Ok(false);
         };
-        learned.fresh = false;
         for (k, lane) in self.lanes.iter_mut().enumerate() {
             if lane.begin_episode_if_ended()? {
                 learned.episode_started(k);
@@ -144,62 +173,34 @@ impl SimBatch {
             for lane in &mut self.lanes {
                 lane.step_scripted();
             }
-            return Ok(());
+            return Ok(false);
         }
-        // Every lane's observation in one render pass, then one forward pass for all.
-        let mut targets: Vec<&mut [u8]> = learned
-            .bodies
-            .iter_mut()
-            .map(|b| bytemuck::cast_slice_mut(b))
-            .collect();
         render_lanes(
             &mut self.lanes,
             self.renderer.as_deref(),
             &self.layout,
             (&mut self.views, &mut self.lane_of_view),
-            &mut targets,
+            bodies,
             Env::observation_view,
         )?;
         for ((lane, header), body) in self
             .lanes
             .iter()
-            .zip(&mut learned.headers)
-            .zip(&mut learned.bodies)
+            .zip(headers.iter_mut())
+            .zip(bodies.iter_mut())
         {
-            lane.env()
-                .finish_observation(header, bytemuck::cast_slice_mut(body));
+            lane.env().finish_observation(header, body);
         }
-        let actions = learned.act()?.unwrap_or_default();
+        let frames: Vec<(&FrameHeader, &[u8])> = headers
+            .iter()
+            .zip(bodies.iter())
+            .map(|(h, b)| (h, &**b))
+            .collect();
+        let actions = learned.act(&frames)?.unwrap_or_default();
         for (lane, action) in self.lanes.iter_mut().zip(actions) {
             lane.step_with(action);
         }
-        learned.fresh = true;
-        Ok(())
-    }
-
-    /// Writes every lane's frame of the current step: `bodies[k]` gets lane `k`'s body (images
-    /// rendered together, in place), `headers[k]` its header. Both slices hold one entry per lane.
-    pub fn write_all(
-        &mut self,
-        headers: &mut [FrameHeader],
-        bodies: &mut [&mut [u8]],
-    ) -> Result<(), RenderError> {
-        assert_eq!(bodies.len(), self.lanes.len(), "one body per lane");
-        assert_eq!(headers.len(), self.lanes.len(), "one header per lane");
-        if let Some(learned) = self.learned.as_mut().filter(|l| l.fresh) {
-            // The observations the actions were chosen on are these frames' images.
-            for (body, observed) in bodies.iter_mut().zip(&learned.bodies) {
-                body.copy_from_slice(bytemuck::cast_slice(observed));
-            }
-            learned.fresh = false;
-        } else {
-            self.render_frames(bodies)?;
-        }
-        for ((lane, header), body) in self.lanes.iter().zip(headers).zip(bodies.iter_mut()) {
-            lane.env()
-                .finish_frame(lane.collector_id(), lane.episode_id(), header, body);
-        }
-        Ok(())
+        Ok(true)
     }
 
     /// Renders every lane's frame images into `bodies` in one pass.

@@ -29,14 +29,13 @@ fn a_batch_of_environments_publishes_what_single_environments_would() {
     let (mut image_pixels, mut image_off, mut episodes_started) = (0usize, 0usize, 0usize);
     // 130 steps: every lane finishes its first 100-step episode (or succeeds) and starts another.
     for _ in 0..130 {
-        batch.advance().unwrap();
         let mut headers = vec![<FrameHeader as bytemuck::Zeroable>::zeroed(); lanes as usize];
         {
             let mut bodies: Vec<&mut [u8]> = storages
                 .iter_mut()
                 .map(|s| bytemuck::cast_slice_mut::<u64, u8>(s))
                 .collect();
-            batch.write_all(&mut headers, &mut bodies).unwrap();
+            batch.step(&mut headers, &mut bodies).unwrap();
         }
         for (k, single) in singles.iter_mut().enumerate() {
             single.advance().unwrap();

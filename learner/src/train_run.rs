@@ -8,13 +8,11 @@ use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
 use sacnav_shared::{
-    CheckpointError, Config, CropBatch, NetPreset, RunDir, RunIpc, RunIpcError, SampleRateLimit,
-    WeightsPublishError, WeightsPublisher, latest_checkpoint, newest_intact_checkpoint,
-    remove_incomplete, write_checkpoint,
+    CheckpointError, Config, CountFile, CountFileError, CropBatch, NetPreset, RunDir, RunIpc,
+    RunIpcError, SampleRateLimit, WeightsPublishError, WeightsPublisher, latest_checkpoint,
+    newest_intact_checkpoint, remove_incomplete, write_checkpoint,
 };
-use sacnav_store::{
-    CropSampler, SampleCounter, SampleCounterError, SampleError, StoreCounterView, StoreOpenError,
-};
+use sacnav_store::{CropSampler, SampleError, StoreCounterView, StoreOpenError};
 
 use crate::crop_prefetcher::CropPrefetcher;
 use crate::device::{DeviceError, choose_device};
@@ -46,7 +44,7 @@ pub enum TrainError {
     Sample(#[from] SampleError),
     /// The count of sampled steps the collectors pace themselves by could not be set up.
     #[error(transparent)]
-    SampleCounter(#[from] SampleCounterError),
+    SampleCounter(#[from] CountFileError),
     /// A batch could not be turned into transitions.
     #[error(transparent)]
     Batch(#[from] NavBatchError),
@@ -219,7 +217,7 @@ impl TrainRun {
             source,
         })?;
         // The collectors read this count to hold learner.sample_ratio.
-        let sample_counter = SampleCounter::create(&self.dir.sample_counter(), sampled_steps)?;
+        let sample_counter = CountFile::create(&self.dir.sample_counter(), sampled_steps)?;
         let limit = SampleRateLimit::of(config);
         let band = SampleRateLimit::of_learner(lc);
         let mut prefetch = CropPrefetcher::spawn(sampler, CropBatch::new(&layout, batch, crop_len));

@@ -5,14 +5,19 @@
 use burn::tensor::Tensor;
 use sacnav_learner::{NavTraining, Sac, SacConfig, Transitions, select_device};
 use sacnav_policy::{
-    Encoder, EncoderInput, NavEncoderConfig, NavInput, NavInputConfig, NavInputError, NavNetSpec,
-    ResNetConfig,
+    Encoder, EncoderInput, LaneFrames, NavEncoderConfig, NavInput, NavInputConfig, NavInputError,
+    NavNetSpec, ResNetConfig,
 };
 use sacnav_shared::CropBatch;
 use sacnav_shared::{Config, FrameFlags, NetPreset};
 
 fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().unwrap()
+}
+
+/// The bits of a tensor's values, if there is one.
+fn bits<const D: usize>(t: Option<Tensor<D>>) -> Option<Vec<u32>> {
+    t.map(|t| values(t).into_iter().map(f32::to_bits).collect())
 }
 
 /// A default-layout batch (64×64 RGB, depth, mask, LiDAR) with recognisable contents.
@@ -74,6 +79,68 @@ fn the_small_preset_reads_the_same_observations_unfolded() {
         bits(pixels.prev_action.clone()),
         bits(unfolded.prev_action.clone())
     );
+}
+
+/// A collector's lanes act on their frames read where they were rendered: the same inputs,
+/// bit for bit, as the same observations copied into a crop batch, in both presets' forms.
+#[test]
+fn lane_frames_read_in_place_give_the_inputs_of_the_same_crops() {
+    let (config, mut c) = crops(5, 1);
+    for (i, v) in c.lidar.iter_mut().enumerate() {
+        *v = (i % 23) as f32 - 11.0;
+    }
+    for (i, v) in c.depth.iter_mut().enumerate() {
+        *v = (i % 31) as f32 * 0.4;
+    }
+    let layout = &config.layout;
+    let px = 64 * 64;
+    let mut storage: Vec<Vec<u64>> = (0..5)
+        .map(|_| vec![0u64; layout.body_bytes() / 8])
+        .collect();
+    for (i, words) in storage.iter_mut().enumerate() {
+        let mut body = layout.body_mut(bytemuck::cast_slice_mut(words));
+        body.rgb_mut()
+            .unwrap()
+            .copy_from_slice(&c.rgb[i * px * 3..(i + 1) * px * 3]);
+        body.depth_mut()
+            .unwrap()
+            .copy_from_slice(&c.depth[i * px..(i + 1) * px]);
+        body.mask_mut()
+            .unwrap()
+            .copy_from_slice(&c.mask[i * px..(i + 1) * px]);
+        let lidar: &mut [f32] = bytemuck::cast_slice_mut(body.lidar_mut().unwrap());
+        lidar.copy_from_slice(&c.lidar[i * 666..(i + 1) * 666]);
+    }
+    let frames: Vec<_> = c
+        .headers
+        .iter()
+        .zip(&storage)
+        .map(|(h, b)| (h, bytemuck::cast_slice::<u64, u8>(b)))
+        .collect();
+    let lanes = LaneFrames::new(layout, &frames);
+    let device = select_device("flex").unwrap();
+    for input in [
+        NavInputConfig::default(),
+        NavEncoderConfig::small(NavInputConfig::default(), 64).input,
+    ] {
+        let a = NavInput::from_crops(&c, layout, &input, &device).unwrap();
+        let b = NavInput::from_steps(&lanes, (5, 1), layout, &input, &device).unwrap();
+        assert_eq!((b.batch, b.crop_len), (5, 1));
+        // Each form carries its images and its scans once: no comparison below is of nothing.
+        assert!(a.images.is_some() != a.image_patches.is_some());
+        assert!(a.lidar.is_some() != a.lidar_patches.is_some());
+        assert_eq!(bits(a.images), bits(b.images));
+        assert_eq!(bits(a.image_patches), bits(b.image_patches));
+        assert_eq!(bits(a.lidar), bits(b.lidar));
+        assert_eq!(bits(a.lidar_patches), bits(b.lidar_patches));
+        assert_eq!(bits(Some(a.prev_action)), bits(Some(b.prev_action)));
+        assert_eq!(bits(Some(a.bumped)), bits(Some(b.bumped)));
+        assert_eq!(bits(Some(a.goal)), bits(Some(b.goal)));
+    }
+    // Five frames are not two crops of two steps.
+    let e = NavInput::from_steps(&lanes, (2, 2), layout, &NavInputConfig::default(), &device)
+        .unwrap_err();
+    assert_eq!(e.to_string(), "5 observed steps are not 2 crops of 2");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use sacnav_shared::{Config, FanIn, FanInError, RunIpc};
+use sacnav_shared::{Config, CountFile, FanIn, FanInError, RunIpc};
 use sacnav_store::{Recovery, ShardStore, StoreWriteError};
 
 use crate::ingest_sink::IngestSink;
@@ -52,6 +52,13 @@ impl Ingest {
             fan_in,
             sink: IngestSink::new(config, store, recovery),
         })
+    }
+
+    /// Sets `counter` to the frames the store has committed, now and after every commit: the
+    /// replay's half of `learner.sample_ratio`, which the collectors read.
+    pub fn count_inserts(mut self, counter: CountFile) -> Self {
+        self.sink.count_inserts(counter);
+        self
     }
 
     /// Counters so far.

@@ -5,8 +5,8 @@ use std::collections::{BTreeMap, VecDeque};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use sacnav_shared::{
-    Admit, Config, FanInSink, Flow, FrameError, FrameFlags, FrameHeader, FrameReceived, RateMeter,
-    validate_frame,
+    Admit, Config, CountFile, FanInSink, Flow, FrameError, FrameFlags, FrameHeader, FrameReceived,
+    RateMeter, validate_frame,
 };
 use sacnav_store::format::UnrollFlags;
 use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
@@ -81,6 +81,8 @@ pub(crate) struct IngestSink {
     started: Instant,
     rate: RateMeter,
     refused_logged: bool,
+    /// Where the store's committed frames are published, if anywhere.
+    inserted: Option<CountFile>,
 }
 
 impl IngestSink {
@@ -97,7 +99,14 @@ impl IngestSink {
             started: now,
             rate,
             refused_logged: false,
+            inserted: None,
         }
+    }
+
+    /// Publishes the store's committed frames to `counter`, now and after every commit.
+    pub(crate) fn count_inserts(&mut self, counter: CountFile) {
+        counter.set(self.store.counters().committed_frames);
+        self.inserted = Some(counter);
     }
 
     pub(crate) fn streams(&self) -> usize {
@@ -222,6 +231,9 @@ impl IngestSink {
     fn commit(&mut self, open: OpenUnroll, flags: u32) {
         if self.store.commit(open, flags).is_some() {
             self.counters.unrolls += 1;
+            if let Some(inserted) = &self.inserted {
+                inserted.set(self.store.counters().committed_frames);
+            }
         }
     }
 

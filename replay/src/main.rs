@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_replay::{Ingest, ReplayStatus, clean_run_dir};
-use sacnav_shared::{Config, ProcessLog, RunDir, RunIpc, write_atomic};
+use sacnav_shared::{Config, CountFile, ProcessLog, RunDir, RunIpc, write_atomic};
 use sacnav_store::{ShardStore, verify_run_dir};
 
 /// The sacnav replay: subscribes to every collector of a run, validates each frame, groups
@@ -25,8 +25,9 @@ struct Args {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run the replay until SIGINT/SIGTERM. Writes `<dir>/replay-status.json` (and a one-line
-    /// `<dir>/replay-status.txt`) every `replay.status_interval_ms`.
+    /// Run the replay until SIGINT/SIGTERM. Writes `<dir>/replay-status.json` every
+    /// `replay.status_interval_ms`, and the frames it has committed to `<dir>/inserted-frames`
+    /// (what collectors read to hold `learner.sample_ratio`).
     Run {
         /// Run directory: shards (or a `shards` symlink to /dev/shm), status, layout.
         #[arg(long)]
@@ -141,16 +142,14 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         format!("{}\n", config.layout).as_bytes(),
     )?;
     write_atomic(&run_dir.config_file(), config.to_toml().as_bytes())?;
+    let inserted = CountFile::create(&run_dir.insert_counter(), store.counters().committed_frames)?;
     let run = RunIpc::for_dir(dir)?;
-    let mut ingest = Ingest::new(run, config, store, recovery)?;
+    let mut ingest = Ingest::new(run, config, store, recovery)?.count_inserts(inserted);
     let json_path = run_dir.status_json();
-    let txt_path = run_dir.status_txt();
     ingest.run(&stop, |status: &ReplayStatus| {
         if let Ok(json) = serde_json::to_vec(status) {
             let _ = write_atomic(&json_path, &json);
         }
-        let line = format!("{}\n", status.line());
-        let _ = write_atomic(&txt_path, line.as_bytes());
     })?;
     let c = ingest.counters();
     tracing::info!(

@@ -1,11 +1,11 @@
-//! Why a sample counter could not be opened.
+//! Why a count file could not be opened.
 
 use std::path::PathBuf;
 
-/// Why [`SampleCounter::create`](crate::SampleCounter::create) or
-/// [`SampleCountView::open`](crate::SampleCountView::open) failed.
+/// Why [`CountFile::create`](crate::CountFile::create) or
+/// [`CountView::open`](crate::CountView::open) failed.
 #[derive(Debug, thiserror::Error)]
-pub enum SampleCounterError {
+pub enum CountFileError {
     /// A file operation failed.
     #[error("{path}: {source}")]
     Io {
@@ -14,9 +14,9 @@ pub enum SampleCounterError {
         /// Why.
         source: std::io::Error,
     },
-    /// The file is not a sample counter.
-    #[error("{path} is not a sample counter: {reason}")]
-    NotACounter {
+    /// The file is not a count file.
+    #[error("{path} is not a count file: {reason}")]
+    NotACountFile {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.

@@ -1,4 +1,4 @@
-//! A collector's read-only view of the learner's sample counter.
+//! A reader's view of a count file (a collector's, of the learner's and the replay's counts).
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -6,35 +6,35 @@ use std::sync::atomic::Ordering;
 
 use memmap2::{Mmap, MmapOptions};
 
-use crate::sample_counter::{check_file, check_magic, io, word};
-use crate::sample_counter_error::SampleCounterError;
+use crate::count_file::{check_file, check_magic, io, word};
+use crate::count_file_error::CountFileError;
 
-/// A reader's map of a counter file (a collector's).
-pub struct SampleCountView {
+/// A reader's map of a count file ([`CountFile`](crate::CountFile)).
+pub struct CountView {
     path: PathBuf,
     map: Mmap,
 }
 
-impl std::fmt::Debug for SampleCountView {
+impl std::fmt::Debug for CountView {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SampleCountView")
+        f.debug_struct("CountView")
             .field("path", &self.path)
-            .field("sampled", &self.get())
+            .field("count", &self.get())
             .finish()
     }
 }
 
-impl SampleCountView {
-    /// Maps the counter at `path` read-only; `None` while there is none (the learner has not
+impl CountView {
+    /// Maps the count file at `path` read-only; `None` while there is none (its writer has not
     /// started).
-    pub fn open(path: &Path) -> Result<Option<Self>, SampleCounterError> {
+    pub fn open(path: &Path) -> Result<Option<Self>, CountFileError> {
         let file = match File::open(path) {
             Ok(file) => file,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) => return Err(io(path)(e)),
         };
         check_file(path, &file)?;
-        // SAFETY: read-only mapping of a 16-byte counter; its writer stores the count word
+        // SAFETY: read-only mapping of a 16-byte count file; its writer stores the count word
         // atomically and never shrinks the file (a replacement is a new file, renamed).
         let map = unsafe { MmapOptions::new().map(&file) }.map_err(io(path))?;
         check_magic(path, &map)?;

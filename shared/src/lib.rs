@@ -31,6 +31,9 @@ mod checkpoint_dir;
 mod checkpoint_intact;
 mod checksum;
 mod config;
+mod count_file;
+mod count_file_error;
+mod count_view;
 mod crop_batch;
 mod crop_starts;
 mod fan_in;
@@ -70,6 +73,9 @@ pub use config::{
     CollectorConfig, Config, ConfigError, MAX_UNROLL_LIMIT, MIN_CROP_LEN, RawCollectorConfig,
     RawConfig, RawReplayConfig, RawSamplerConfig, ReplayConfig, SamplerConfig, StorageKind,
 };
+pub use count_file::{COUNT_FILE_MAGIC, CountFile};
+pub use count_file_error::CountFileError;
+pub use count_view::CountView;
 pub use crop_batch::{CropBatch, CropInfo};
 pub use crop_starts::CropStarts;
 pub use fan_in::{BATCH_PER_STREAM, FanIn, FanInError};

@@ -5,10 +5,11 @@
 //!   config.toml            the effective config (written by the replay)
 //!   layout.txt             the frame layout (written by the replay, checked by collectors)
 //!   replay-status.json     the replay's status, rewritten every status interval
-//!   replay-status.txt      the same as one line
+//!   inserted-frames        the frames the replay has committed (a CountFile)
 //!   shards                 the shard directory, or a symlink to /dev/shm/sacnav-shards-<hash>
 //!   learner/metrics.jsonl  the learner's metrics
 //!   learner/starts.jsonl   one record per learner start: fresh, or resumed from a checkpoint
+//!   learner/sampled-steps  the steps the learner has sampled (a CountFile)
 //!   learner/checkpoints/   ckpt-<updates>/ (see CheckpointDir)
 //!   logs/NAME.log          what the launcher's process NAME wrote (launch.log: the launcher)
 //!   logs/NAME.out          a process's standard output, where it is kept apart
@@ -72,9 +73,10 @@ impl RunDir {
         self.root.join("replay-status.json")
     }
 
-    /// The replay's status as one line of text.
-    pub fn status_txt(&self) -> PathBuf {
-        self.root.join("replay-status.txt")
+    /// The count of frames the replay has committed to the store, mapped by the replay
+    /// (writing) and the collectors (reading) to hold `learner.sample_ratio`.
+    pub fn insert_counter(&self) -> PathBuf {
+        self.root.join("inserted-frames")
     }
 
     /// The shard directory, or the symlink to it in `/dev/shm`.
@@ -99,7 +101,7 @@ impl RunDir {
     }
 
     /// The count of steps the learner has sampled, mapped by the learner (writing) and the
-    /// collectors (reading) to hold `learner.sample_ratio`.
+    /// collectors (reading) to hold `learner.sample_ratio` (a [`CountFile`](crate::CountFile)).
     pub fn sample_counter(&self) -> PathBuf {
         self.learner().join("sampled-steps")
     }

@@ -51,6 +51,7 @@ mod nav_encoder;
 mod nav_input;
 mod nav_net_spec;
 mod nav_policy;
+mod observed_steps;
 mod patches;
 mod resnet;
 mod sac_actor;
@@ -76,6 +77,7 @@ pub use nav_net_spec::NavNetSpec;
 pub use nav_policy::{
     NavPolicy, NavPolicyError, policy_bytes_from_checkpoint, policy_to_bytes, resolve_checkpoint,
 };
+pub use observed_steps::{LaneFrames, ObservedSteps};
 pub use patches::Patches;
 pub use resnet::{ResNet, ResNetConfig};
 pub use sac_actor::{SacActor, SacCritic};

@@ -1,11 +1,13 @@
-//! The navigation observations of a batch of crops as tensors: images stacked on channels,
-//! LiDAR, previous action, bump bit and goal one-hot, each uploaded once.
+//! The navigation observations of a batch of crops (or of a collector's lanes) as tensors:
+//! images stacked on channels, LiDAR, previous action, bump bit and goal one-hot, each read in
+//! place and uploaded once.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use sacnav_shared::CropBatch;
-use sacnav_shared::{ActionBound, FrameFlags, FrameLayout, LIDAR_RAYS, NUM_GOAL_CLASSES};
+use sacnav_shared::{ActionBound, FrameFlags, FrameLayout, LIDAR_RAYS, Modality, NUM_GOAL_CLASSES};
 
 use crate::encoder::EncoderInput;
+use crate::observed_steps::ObservedSteps;
 use crate::patches::Patches;
 
 /// Which observations the policy sees and how they are scaled (the paper's ablations switch
@@ -64,6 +66,16 @@ impl NavInputConfig {
 /// Why crops cannot become navigation inputs.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NavInputError {
+    /// The steps are not `batch × crop_len` of them.
+    #[error("{steps} observed steps are not {batch} crops of {crop_len}")]
+    Steps {
+        /// Steps given.
+        steps: usize,
+        /// Crops asked for.
+        batch: usize,
+        /// Steps per crop asked for.
+        crop_len: usize,
+    },
     /// The policy wants a modality the frames do not carry.
     #[error("the policy reads {0}, but the frame layout does not carry it")]
     Missing(&'static str),
@@ -138,16 +150,36 @@ impl NavInput {
         config: &NavInputConfig,
         device: &Device,
     ) -> Result<Self, NavInputError> {
-        let (b, t) = (crops.batch(), crops.crop_len());
+        let shape = (crops.batch(), crops.crop_len());
+        Self::from_steps(crops, shape, layout, config, device)
+    }
+
+    /// The observations of `steps`, read in place, as `batch` crops of `crop_len` steps (row
+    /// `b·T + t`; frames of `layout`) on `device`: the lanes of a collector are `lanes` crops
+    /// of one step.
+    pub fn from_steps(
+        steps: &impl ObservedSteps,
+        (b, t): (usize, usize),
+        layout: &FrameLayout,
+        config: &NavInputConfig,
+        device: &Device,
+    ) -> Result<Self, NavInputError> {
         let n = b * t;
+        if steps.steps() != n {
+            return Err(NavInputError::Steps {
+                steps: steps.steps(),
+                batch: b,
+                crop_len: t,
+            });
+        }
         let (w, h) = layout.image_size();
-        for (wanted, empty, name) in [
-            (config.rgb, crops.rgb.is_empty(), "rgb"),
-            (config.depth, crops.depth.is_empty(), "depth"),
-            (config.mask, crops.mask.is_empty(), "mask"),
-            (config.lidar, crops.lidar.is_empty(), "lidar"),
+        for (wanted, modality, name) in [
+            (config.rgb, Modality::Rgb, "rgb"),
+            (config.depth, Modality::Depth, "depth"),
+            (config.mask, Modality::Mask, "mask"),
+            (config.lidar, Modality::Lidar, "lidar"),
         ] {
-            if wanted && empty {
+            if wanted && !steps.carries(modality) {
                 return Err(NavInputError::Missing(name));
             }
         }
@@ -162,7 +194,7 @@ impl NavInput {
                 }
             }
             let (oh, ow) = (h / s, w / s);
-            let pooled = pool_images(crops, config, n, (w, h), s);
+            let pooled = pool_images(steps, config, n, (w, h), s);
             match config.image_patches {
                 Some(p) => {
                     let side = p.out_len(oh);
@@ -191,7 +223,8 @@ impl NavInput {
                         kernel: p.kernel,
                     });
                 }
-                let rows = p.unfold_1d(&crops.lidar, n, LIDAR_RAYS, 3, 1.0 / config.lidar_range);
+                let scan = |i| steps.lidar(i);
+                let rows = p.unfold_1d_each(scan, n, LIDAR_RAYS, 3, 1.0 / config.lidar_range);
                 Some(Tensor::<2>::from_data(
                     TensorData::new(rows, [n * len, p.width_1d(3)]),
                     device,
@@ -203,8 +236,8 @@ impl NavInput {
             // [N, 222, 3] points → [N, 3, 222] channels, scaled.
             let inv = 1.0 / config.lidar_range;
             let mut v = vec![0.0f32; n * 3 * LIDAR_RAYS];
-            for (i, scan) in crops.lidar.chunks_exact(LIDAR_RAYS * 3).enumerate().take(n) {
-                let out = &mut v[i * 3 * LIDAR_RAYS..(i + 1) * 3 * LIDAR_RAYS];
+            for (i, out) in v.chunks_exact_mut(3 * LIDAR_RAYS).enumerate() {
+                let scan = steps.lidar(i);
                 for (r, p) in scan.chunks_exact(3).enumerate() {
                     for k in 0..3 {
                         out[k * LIDAR_RAYS + r] = p[k] * inv;
@@ -217,11 +250,12 @@ impl NavInput {
         let mut prev = Vec::with_capacity(n * 2);
         let mut bumped = Vec::with_capacity(n);
         let mut goal = vec![0.0f32; n * classes];
-        for (i, hd) in crops.headers.iter().enumerate().take(n) {
+        for i in 0..n {
+            let hd = steps.header(i);
             prev.push(config.actions[0].normalize(hd.prev_action[0]));
             prev.push(config.actions[1].normalize(hd.prev_action[1]));
             bumped.push(f32::from(u8::from(hd.flags & FrameFlags::BUMPED != 0)));
-            if crops.valid[i] == 1 && (hd.goal_class as usize) < classes {
+            if steps.is_valid(i) && (hd.goal_class as usize) < classes {
                 goal[i * classes + hd.goal_class as usize] = 1.0;
             }
         }
@@ -251,7 +285,7 @@ impl NavInput {
 /// W/s]` f32 channels: RGB / 255, depth clamped to `max_depth` / `max_depth`, mask. One pass
 /// over the bytes, split across the cores.
 fn pool_images(
-    crops: &CropBatch,
+    steps: &impl ObservedSteps,
     config: &NavInputConfig,
     n: usize,
     (w, h): (usize, usize),
@@ -261,7 +295,6 @@ fn pool_images(
     let (oh, ow) = (h / s, w / s);
     let per_image = c * oh * ow;
     let mut out = vec![0.0f32; n * per_image];
-    let px = w * h;
     let inv = 1.0 / (s * s) as f32;
     let pool_one = |i: usize, dst: &mut [f32]| {
         let mut plane = 0;
@@ -280,7 +313,7 @@ fn pool_images(
             }
         };
         if config.rgb {
-            let rgb = &crops.rgb[i * px * 3..(i + 1) * px * 3];
+            let rgb = steps.rgb(i);
             for k in 0..3 {
                 let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
                 pool(d, &|p| f32::from(rgb[p * 3 + k]) * (1.0 / 255.0));
@@ -288,14 +321,14 @@ fn pool_images(
             }
         }
         if config.depth {
-            let depth = &crops.depth[i * px..(i + 1) * px];
+            let depth = steps.depth(i);
             let (max, inv_max) = (config.max_depth, 1.0 / config.max_depth);
             let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
             pool(d, &|p| depth[p].clamp(0.0, max) * inv_max);
             plane += 1;
         }
         if config.mask {
-            let mask = &crops.mask[i * px..(i + 1) * px];
+            let mask = steps.mask(i);
             let d = &mut dst[plane * oh * ow..(plane + 1) * oh * ow];
             pool(d, &|p| f32::from(mask[p]));
         }

@@ -7,7 +7,6 @@ use burn::module::Module;
 use burn::nn::LstmState;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device, Tensor, TensorData};
-use sacnav_shared::CropBatch;
 use sacnav_shared::{CheckpointDir, Config, FrameHeader, RunDir, SplitMix64, latest_checkpoint};
 
 use crate::act_window::ActWindow;
@@ -15,6 +14,7 @@ use crate::gaussian_actor::standard_normals;
 use crate::nav_encoder::NavEncoder;
 use crate::nav_input::{NavInput, NavInputConfig, NavInputError};
 use crate::nav_net_spec::NavNetSpec;
+use crate::observed_steps::LaneFrames;
 use crate::sac_actor::{SacActor, SacCritic};
 use crate::twin_critic::TwinCriticConfig;
 
@@ -64,8 +64,6 @@ pub struct NavPolicy {
     /// `learner.act_window` > 0: each lane's last steps, which the LSTM reads from a zero
     /// state once its episode is longer.
     window: Option<ActWindow>,
-    /// One step of every lane: `lanes` crops of one step.
-    crop: CropBatch,
     rng: SplitMix64,
     version: u64,
     deterministic: bool,
@@ -97,7 +95,6 @@ impl NavPolicy {
             keep: vec![1.0; lanes],
             window: (config.learner.act_window > 0)
                 .then(|| ActWindow::new(config.learner.act_window, lanes)),
-            crop: CropBatch::new(&config.layout, lanes, 1),
             rng: SplitMix64::new(seed),
             version: 0,
             deterministic: false,
@@ -174,27 +171,10 @@ impl NavPolicy {
                 given: frames.len(),
             });
         }
-        let (w, h) = self.layout.image_size();
-        let (px, rays) = (w * h, sacnav_shared::LIDAR_RAYS * 3);
-        for (k, (header, body)) in frames.iter().enumerate() {
-            self.crop.headers[k] = **header;
-            self.crop.valid[k] = 1;
-            let view = self.layout.body(body);
-            if let Some(rgb) = view.rgb() {
-                self.crop.rgb[k * px * 3..(k + 1) * px * 3].copy_from_slice(rgb);
-            }
-            if let Some(depth) = view.depth() {
-                self.crop.depth[k * px..(k + 1) * px].copy_from_slice(depth);
-            }
-            if let Some(mask) = view.mask() {
-                self.crop.mask[k * px..(k + 1) * px].copy_from_slice(mask);
-            }
-            if let Some(lidar) = view.lidar() {
-                self.crop.lidar[k * rays..(k + 1) * rays]
-                    .copy_from_slice(bytemuck::cast_slice(lidar));
-            }
-        }
-        let input = NavInput::from_crops(&self.crop, &self.layout, &self.input, &self.device)?;
+        // Read where the frames lie (a collector's loaned samples), uploaded once.
+        let steps = LaneFrames::new(&self.layout, frames);
+        let input =
+            NavInput::from_steps(&steps, (lanes, 1), &self.layout, &self.input, &self.device)?;
         let state = self.state.take().map(|s| self.restart_lanes(s));
         self.keep.fill(1.0);
         let (features, state) = match self.window.is_some() {

@@ -78,6 +78,22 @@ impl Patches {
         c: usize,
         scale: f32,
     ) -> Vec<f32> {
+        let scan = |i: usize| points.get(i * len * c..(i + 1) * len * c).unwrap_or(&[]);
+        self.unfold_1d_each(scan, n, len, c, scale)
+    }
+
+    /// The same, scan `i` read where it lies (`scan(i)`: `[len, c]`, e.g. in its frame).
+    ///
+    /// # Panics
+    /// When a scan holds fewer than `len · c` values.
+    pub fn unfold_1d_each<'a>(
+        &self,
+        scan: impl Fn(usize) -> &'a [f32],
+        n: usize,
+        len: usize,
+        c: usize,
+        scale: f32,
+    ) -> Vec<f32> {
         let (k, s, p) = (self.kernel, self.stride, self.out_len(len));
         let width = self.width_1d(c);
         if p == 0 || width == 0 {
@@ -85,7 +101,7 @@ impl Patches {
         }
         let mut out = vec![0.0f32; n * p * width];
         for (i, rows) in out.chunks_exact_mut(p * width).enumerate() {
-            let scan = &points[i * len * c..(i + 1) * len * c];
+            let scan = scan(i);
             for (pos, row) in rows.chunks_exact_mut(width).enumerate() {
                 for ch in 0..c {
                     for tap in 0..k {

@@ -41,9 +41,6 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod format;
-mod sample_count_view;
-mod sample_counter;
-mod sample_counter_error;
 mod sampler;
 mod shard_dir;
 mod store;
@@ -59,9 +56,6 @@ mod store_read;
 mod stream_copy;
 mod verify;
 
-pub use sample_count_view::SampleCountView;
-pub use sample_counter::{SAMPLE_COUNTER_MAGIC, SampleCounter};
-pub use sample_counter_error::SampleCounterError;
 pub use sampler::{CropSampler, SampleError, SamplerStats};
 pub use shard_dir::{
     existing_shard_dir, prepare_shard_dir, remove_orphans, remove_store, writer_is_running,

@@ -3,8 +3,8 @@
 
 use std::time::{Duration, Instant};
 
-use sacnav_shared::RunDir;
-use sacnav_store::{SampleCountView, StoreCounterView};
+use sacnav_shared::{CountView, RunDir};
+use sacnav_store::StoreCounterView;
 
 use crate::learner_run::{LEARNER_CONFIG, LearnerRun};
 
@@ -80,7 +80,7 @@ fn a_fast_collector_waits_for_a_slow_learner_and_a_slow_collector_holds_a_fast_o
     assert_under_band(&lines);
     // With the learner stopped, the collector fills the store to the band's edge and waits
     // there.
-    let counter = SampleCountView::open(&RunDir::new(&run.run_dir).sample_counter())
+    let counter = CountView::open(&RunDir::new(&run.run_dir).sample_counter())
         .expect("the counter")
         .expect("the learner created it");
     assert_eq!(counter.get(), 30 * 32);
@@ -101,6 +101,11 @@ fn a_fast_collector_waits_for_a_slow_learner_and_a_slow_collector_holds_a_fast_o
         held <= edge + UNCOMMITTED,
         "the collector went on to {held} past the band's edge {edge}"
     );
+    // What the collector paced itself by: the replay's count of committed frames, the store's.
+    let inserted = CountView::open(&RunDir::new(&run.run_dir).insert_counter())
+        .expect("the replay's count")
+        .expect("the replay created it");
+    assert_eq!(inserted.get(), store.counters().committed_frames);
     let (status, out) = collector
         .stop(Duration::from_secs(20))
         .expect("the collector stops");
