@@ -121,7 +121,7 @@ impl TrainRun {
         // The store, once the replay made it, and enough steps in it.
         let sampler = loop {
             match CropSampler::open(root, Some(&config.layout), lc.seed ^ 0x5A3B) {
-                Ok(s) => break s.with_starts(config.sampler.crop_starts, lc.burn_in as u32),
+                Ok(s) => break s.with_starts(config.sampler.crop_starts(), lc.burn_in as u32),
                 Err(e) => {
                     if stop.load(Ordering::Relaxed) || out_of_time() {
                         tracing::warn!("stopped while waiting for a replay store ({e})");
@@ -149,7 +149,7 @@ impl TrainRun {
 
         let layout = config.layout.clone();
         let (w, h) = layout.image_size();
-        if lc.preset == NetPreset::Small && (lc.rgb || lc.depth || lc.mask) && w != h {
+        if lc.preset() == NetPreset::Small && (lc.rgb() || lc.depth() || lc.mask()) && w != h {
             return Err(TrainError::Layout(format!(
                 "the small preset needs square images, the layout has {w}x{h}"
             )));
@@ -160,7 +160,7 @@ impl TrainRun {
         let mut sac: Sac<NavEncoder> = spec.sac(lc, &chosen.device, lc.seed);
         tracing::info!(
             "preset {} ({} parameters), crops of {} steps ({} burn-in)",
-            lc.preset.name(),
+            lc.preset().name(),
             sac.num_params(),
             spec.crop_len(config),
             spec.burn_in

@@ -101,7 +101,7 @@ pub fn bench_updates(
     })?;
     let layout = sampler.layout().clone();
     let (w, h) = layout.image_size();
-    if lc.preset == NetPreset::Small && w != h {
+    if lc.preset() == NetPreset::Small && w != h {
         return Err(UpdateBenchError::Layout(format!(
             "the small preset needs square images, the layout has {w}x{h}"
         )));
@@ -111,7 +111,7 @@ pub fn bench_updates(
     let mut sac = spec.sac(lc, &chosen.device, lc.seed);
     tracing::info!(
         "preset {} ({} parameters), {batch} crops of {crop_len} steps ({} burn-in)",
-        lc.preset.name(),
+        lc.preset().name(),
         sac.num_params(),
         spec.burn_in
     );
@@ -149,7 +149,7 @@ pub fn bench_updates(
     input_ms.sort_by(f64::total_cmp);
     update_ms.sort_by(f64::total_cmp);
     Ok(UpdateBenchReport {
-        preset: lc.preset.name(),
+        preset: lc.preset().name(),
         device: chosen.backend,
         adapter: chosen.detail,
         parameters: sac.num_params(),

@@ -25,7 +25,7 @@ pub struct UpdateBenchArgs {
     pub modalities: Option<Vec<String>>,
     /// Warm-up steps before each crop's trained steps (default: `learner.burn_in`).
     #[arg(long)]
-    pub burn_in: Option<u32>,
+    pub burn_in: Option<usize>,
     /// Crops per batch (default: `sampler.batch`).
     #[arg(long)]
     pub batch: Option<u32>,
@@ -45,25 +45,25 @@ impl UpdateBenchArgs {
     /// checked.
     pub fn config(&self) -> Result<Config, ConfigError> {
         let path = RunDir::new(&self.dir).config_or(self.config.clone());
-        let mut raw = Config::load(path.as_deref())?.raw;
+        let mut file = Config::load(path.as_deref())?.to_file();
         if let Some(p) = &self.preset {
-            raw.learner.preset = p.clone();
+            file.learner.preset = p.clone();
         }
         if let Some(m) = &self.modalities {
-            raw.learner.modalities = m.iter().filter(|m| !m.is_empty()).cloned().collect();
+            file.learner.modalities = m.iter().filter(|m| !m.is_empty()).cloned().collect();
         }
         if let Some(b) = self.burn_in {
-            raw.learner.burn_in = b;
+            file.learner.burn_in = b;
         }
         if let Some(d) = &self.device {
-            raw.learner.device = d.clone();
+            file.learner.device = d.clone();
         }
         if let Some(b) = self.batch {
-            raw.sampler.batch = b;
+            file.sampler.batch = b;
         }
         if let Some(c) = self.crop_len {
-            raw.sampler.crop_len = c;
+            file.sampler.crop_len = c;
         }
-        Config::from_raw(raw)
+        Config::from_file(file)
     }
 }

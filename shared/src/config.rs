@@ -1,15 +1,18 @@
-//! The run configuration: one TOML file, every field optional with a documented default,
-//! validated once at start-up into checked values.
+//! The run configuration: one TOML file ([`ConfigFile`]), every field optional with a
+//! documented default, each table's fields declared once with their checks, checked once at
+//! start-up.
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
-use crate::crop_starts::CropStarts;
-use crate::home_config::{HomeConfig, RawHomeConfig};
-use crate::layout::{FrameLayout, LayoutConfig, LayoutError};
-use crate::learner_config::{LearnerConfig, RawLearnerConfig};
-use crate::sim_config::{RawSimConfig, SimConfig};
+use crate::collector_config::CollectorConfig;
+use crate::config_error::{ConfigError, field_err};
+use crate::config_file::ConfigFile;
+use crate::home_config::HomeConfig;
+use crate::layout::FrameLayout;
+use crate::learner_config::LearnerConfig;
+use crate::replay_config::ReplayConfig;
+use crate::sampler_config::SamplerConfig;
+use crate::sim_config::SimConfig;
 
 /// Longest unroll a record can hold: the slots of one index record of the replay store, and
 /// the most `replay.max_unroll` may be.
@@ -18,221 +21,8 @@ pub const MAX_UNROLL_LIMIT: u32 = 116;
 /// Shortest `sampler.crop_len`: a transition needs a step and the step after it.
 pub const MIN_CROP_LEN: u32 = 2;
 
-/// The config file as written. Every table and field may be left out.
-///
-/// ```toml
-/// [layout]            # frame layout, see LayoutConfig
-/// width = 64
-/// height = 64
-/// [replay]
-/// storage = "shm"     # "shm": shards on /dev/shm (tmpfs), "dir": in the run directory
-/// capacity_mib = 1024 # total shard size
-/// shard_count = 4
-/// max_unroll = 100
-/// [collector]
-/// episode_len_min = 5
-/// episode_len_max = 250
-/// [sampler]
-/// crop_len = 20
-/// batch = 32
-/// ```
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RawConfig {
-    /// `[layout]`.
-    pub layout: LayoutConfig,
-    /// `[replay]`.
-    pub replay: RawReplayConfig,
-    /// `[collector]`.
-    pub collector: RawCollectorConfig,
-    /// `[sampler]`.
-    pub sampler: RawSamplerConfig,
-    /// `[home]`.
-    pub home: RawHomeConfig,
-    /// `[sim]`.
-    pub sim: RawSimConfig,
-    /// `[learner]`.
-    pub learner: RawLearnerConfig,
-}
-
-/// Where the replay keeps its shard files.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StorageKind {
-    /// On `/dev/shm` (tmpfs, RAM): survives any process crash, not a reboot; no page-fault or
-    /// writeback cost. The run directory gets a `shards` symlink to it.
-    Shm,
-    /// In `<run dir>/shards` on whatever file system holds the run directory.
-    Dir,
-}
-
-/// `[replay]` as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RawReplayConfig {
-    /// Shard location (default `"shm"`).
-    pub storage: StorageKind,
-    /// Total size of all shard files in MiB (default 1024).
-    pub capacity_mib: u64,
-    /// Number of shard files (default 4).
-    pub shard_count: u32,
-    /// Longest unroll in steps (default 100, at most 116).
-    pub max_unroll: u32,
-    /// Most collectors connected at once (default 64).
-    pub max_collectors: u32,
-    /// Frames each collector may have queued towards the replay (default 32).
-    pub subscriber_buffer: u32,
-    /// Period of the status file and of collector discovery, ms (default 250).
-    pub status_interval_ms: u64,
-}
-
-impl Default for RawReplayConfig {
-    fn default() -> Self {
-        Self {
-            storage: StorageKind::Shm,
-            capacity_mib: 1024,
-            shard_count: 4,
-            max_unroll: 100,
-            max_collectors: 64,
-            subscriber_buffer: 32,
-            status_interval_ms: 250,
-        }
-    }
-}
-
-/// `[collector]` as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RawCollectorConfig {
-    /// Shortest synthetic episode, steps (default 5).
-    pub episode_len_min: u32,
-    /// Longest synthetic episode, steps (default 250).
-    pub episode_len_max: u32,
-    /// How long a send may wait for a full replay queue before the replay is presumed dead
-    /// and the collector reconnects, ms (default 2000).
-    pub send_timeout_ms: u64,
-}
-
-impl Default for RawCollectorConfig {
-    fn default() -> Self {
-        Self {
-            episode_len_min: 5,
-            episode_len_max: 250,
-            send_timeout_ms: 2000,
-        }
-    }
-}
-
-/// `[sampler]` as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RawSamplerConfig {
-    /// Crop length T, steps (default 20; at least 2, at most `replay.max_unroll`).
-    pub crop_len: u32,
-    /// Crops per batch B (default 32).
-    pub batch: u32,
-    /// Where crops may start: "inside" (the default; every crop lies inside its unroll, so an
-    /// unroll's last step is in one crop position where a middle step is in T) or
-    /// "every_step" (a crop may start at every step, padded past the unroll's end, so the
-    /// last step is in T positions like the others).
-    pub crop_starts: String,
-}
-
-impl Default for RawSamplerConfig {
-    fn default() -> Self {
-        Self {
-            crop_len: 20,
-            batch: 32,
-            crop_starts: CropStarts::Inside.name().into(),
-        }
-    }
-}
-
-/// A config value that cannot be used, naming the field.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("cannot read config file {path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for this schema.
-    #[error("config file {path}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// The parser's message (names the line and the field).
-        message: String,
-    },
-    /// A field is out of range.
-    #[error("{field} = {value}: {reason}")]
-    Field {
-        /// Dotted field name, e.g. `replay.capacity_mib`.
-        field: &'static str,
-        /// The value given.
-        value: String,
-        /// What is allowed.
-        reason: String,
-    },
-    /// The layout is invalid.
-    #[error(transparent)]
-    Layout(#[from] LayoutError),
-}
-
-/// Checked `[replay]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReplayConfig {
-    /// Shard location.
-    pub storage: StorageKind,
-    /// The capacity as configured, MiB (for messages; the slots below are what it gives).
-    pub capacity_mib: u64,
-    /// Number of shard files.
-    pub shard_count: u32,
-    /// Frame slots per shard file.
-    pub slots_per_shard: u64,
-    /// Longest unroll, steps.
-    pub max_unroll: u32,
-    /// Most collectors connected at once.
-    pub max_collectors: u32,
-    /// Subscriber queue depth per collector.
-    pub subscriber_buffer: u32,
-    /// Status and discovery period.
-    pub status_interval: std::time::Duration,
-}
-
-impl ReplayConfig {
-    /// Frame slots over all shards.
-    pub fn total_slots(&self) -> u64 {
-        self.slots_per_shard * u64::from(self.shard_count)
-    }
-}
-
-/// Checked `[collector]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CollectorConfig {
-    /// Shortest synthetic episode.
-    pub episode_len_min: u32,
-    /// Longest synthetic episode.
-    pub episode_len_max: u32,
-    /// Bounded wait on a full replay queue.
-    pub send_timeout: std::time::Duration,
-}
-
-/// Checked `[sampler]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SamplerConfig {
-    /// Crop length T.
-    pub crop_len: u32,
-    /// Crops per batch B.
-    pub batch: u32,
-    /// Where crops may start.
-    pub crop_starts: CropStarts,
-}
-
-/// The checked configuration of a run.
+/// The checked configuration of a run: the config file's tables, each checked, and the frame
+/// layout they give.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
     /// The frame layout.
@@ -249,23 +39,15 @@ pub struct Config {
     pub sim: SimConfig,
     /// Learner settings.
     pub learner: LearnerConfig,
-    /// The raw values the checked ones came from.
-    pub raw: RawConfig,
-}
-
-fn field_err(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
-    ConfigError::Field {
-        field,
-        value: value.to_string(),
-        reason: reason.into(),
-    }
+    /// Frame slots per shard file, from `replay.capacity_mib` and the frame size.
+    slots_per_shard: u64,
 }
 
 impl Config {
     /// Reads and checks `path`, or the defaults when `path` is `None`.
     pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
         let Some(path) = path else {
-            return Self::from_raw(RawConfig::default());
+            return Self::from_file(ConfigFile::default());
         };
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
             path: path.display().to_string(),
@@ -276,52 +58,18 @@ impl Config {
 
     /// Parses and checks TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let raw: RawConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let file: ConfigFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: origin.to_string(),
             message: e.to_string(),
         })?;
-        Self::from_raw(raw)
+        Self::from_file(file)
     }
 
-    /// Checks raw values.
-    pub fn from_raw(raw: RawConfig) -> Result<Self, ConfigError> {
-        let layout = FrameLayout::new(&raw.layout)?;
-        let r = &raw.replay;
-        if r.shard_count == 0 || r.shard_count > 4096 {
-            return Err(field_err(
-                "replay.shard_count",
-                r.shard_count,
-                "must be within 1..=4096",
-            ));
-        }
-        if r.max_unroll == 0 || r.max_unroll > MAX_UNROLL_LIMIT {
-            return Err(field_err(
-                "replay.max_unroll",
-                r.max_unroll,
-                format!("must be within 1..={MAX_UNROLL_LIMIT}"),
-            ));
-        }
-        if r.max_collectors == 0 || r.max_collectors > 4096 {
-            return Err(field_err(
-                "replay.max_collectors",
-                r.max_collectors,
-                "must be within 1..=4096",
-            ));
-        }
-        if r.subscriber_buffer == 0 || r.subscriber_buffer > 4096 {
-            return Err(field_err(
-                "replay.subscriber_buffer",
-                r.subscriber_buffer,
-                "must be within 1..=4096",
-            ));
-        }
-        if r.status_interval_ms == 0 || r.status_interval_ms > 60_000 {
-            return Err(field_err(
-                "replay.status_interval_ms",
-                r.status_interval_ms,
-                "must be within 1..=60000",
-            ));
-        }
+    /// Checks a config file's values: each table's own ranges, then the rules between tables.
+    pub fn from_file(file: ConfigFile) -> Result<Self, ConfigError> {
+        let layout = FrameLayout::new(&file.layout)?;
+        let r = &file.replay;
+        r.check()?;
         let slot_bytes = layout.frame_bytes() as u64;
         let slots_per_shard =
             r.capacity_mib.saturating_mul(1 << 20) / slot_bytes / u64::from(r.shard_count);
@@ -339,25 +87,9 @@ impl Config {
                 ),
             ));
         }
-        let c = &raw.collector;
-        if c.episode_len_min == 0 || c.episode_len_min > c.episode_len_max {
-            return Err(field_err(
-                "collector.episode_len_min",
-                c.episode_len_min,
-                format!(
-                    "must be within 1..=collector.episode_len_max ({})",
-                    c.episode_len_max
-                ),
-            ));
-        }
-        if c.send_timeout_ms == 0 {
-            return Err(field_err(
-                "collector.send_timeout_ms",
-                0,
-                "must be positive",
-            ));
-        }
-        let s = &raw.sampler;
+        file.collector.check()?;
+        let s = &file.sampler;
+        let l = &file.learner;
         if s.crop_len < MIN_CROP_LEN || s.crop_len > r.max_unroll {
             return Err(field_err(
                 "sampler.crop_len",
@@ -369,36 +101,26 @@ impl Config {
                 ),
             ));
         }
-        if s.crop_len.saturating_add(raw.learner.burn_in) > r.max_unroll {
+        let crop_len = s.crop_len as usize;
+        if crop_len.saturating_add(l.burn_in) > r.max_unroll as usize {
             return Err(field_err(
                 "learner.burn_in",
-                raw.learner.burn_in,
+                l.burn_in,
                 format!(
                     "sampler.crop_len ({}) + learner.burn_in must be within replay.max_unroll ({})",
                     s.crop_len, r.max_unroll
                 ),
             ));
         }
-        if raw.learner.n_step == 0 || raw.learner.n_step > s.crop_len {
+        if l.n_step == 0 || l.n_step > crop_len {
             return Err(field_err(
                 "learner.n_step",
-                raw.learner.n_step,
+                l.n_step,
                 format!("must be within 1..=sampler.crop_len ({})", s.crop_len),
             ));
         }
-        if s.batch == 0 || s.batch > 65_536 {
-            return Err(field_err(
-                "sampler.batch",
-                s.batch,
-                "must be within 1..=65536",
-            ));
-        }
-        let crop_starts = s
-            .crop_starts
-            .parse::<CropStarts>()
-            .map_err(|reason| field_err("sampler.crop_starts", &s.crop_starts, reason))?;
-        let l = &raw.learner;
-        let per_update = u64::from(s.batch) * u64::from(s.crop_len.saturating_add(l.burn_in));
+        s.check()?;
+        let per_update = u64::from(s.batch) * (crop_len + l.burn_in) as u64;
         if l.sample_ratio > 0.0
             && l.sample_ratio * (l.sample_ratio_slack as f64) < per_update as f64
         {
@@ -412,50 +134,70 @@ impl Config {
                 ),
             ));
         }
+        file.home.check()?;
+        file.sim.check()?;
+        file.learner.check()?;
+        let ConfigFile {
+            layout: _,
+            replay,
+            collector,
+            sampler,
+            home,
+            sim,
+            learner,
+        } = file;
         Ok(Self {
             layout,
-            replay: ReplayConfig {
-                storage: r.storage,
-                capacity_mib: r.capacity_mib,
-                shard_count: r.shard_count,
-                slots_per_shard,
-                max_unroll: r.max_unroll,
-                max_collectors: r.max_collectors,
-                subscriber_buffer: r.subscriber_buffer,
-                status_interval: std::time::Duration::from_millis(r.status_interval_ms),
-            },
-            collector: CollectorConfig {
-                episode_len_min: c.episode_len_min,
-                episode_len_max: c.episode_len_max,
-                send_timeout: std::time::Duration::from_millis(c.send_timeout_ms),
-            },
-            home: HomeConfig::from_raw(&raw.home)?,
-            sim: SimConfig::from_raw(&raw.sim)?,
-            learner: LearnerConfig::from_raw(&raw.learner)?,
-            sampler: SamplerConfig {
-                crop_len: s.crop_len,
-                batch: s.batch,
-                crop_starts,
-            },
-            raw,
+            replay,
+            collector,
+            sampler,
+            home,
+            sim,
+            learner,
+            slots_per_shard,
         })
+    }
+
+    /// Frame slots per shard file.
+    pub fn slots_per_shard(&self) -> u64 {
+        self.slots_per_shard
+    }
+
+    /// Frame slots over all shards.
+    pub fn total_slots(&self) -> u64 {
+        self.slots_per_shard * u64::from(self.replay.shard_count)
+    }
+
+    /// The config file these values came from (every field, defaults filled in), e.g. to
+    /// change a field and check it again with [`Config::from_file`].
+    pub fn to_file(&self) -> ConfigFile {
+        ConfigFile {
+            layout: self.layout.config().clone(),
+            replay: self.replay.clone(),
+            collector: self.collector.clone(),
+            sampler: self.sampler.clone(),
+            home: self.home.clone(),
+            sim: self.sim.clone(),
+            learner: self.learner.clone(),
+        }
     }
 
     /// The configuration as TOML (every field, defaults filled in).
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(&self.raw).unwrap_or_default()
+        toml::to_string_pretty(&self.to_file()).unwrap_or_default()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::crop_starts::CropStarts;
 
     #[test]
     fn defaults_are_valid() {
         let c = Config::load(None).unwrap();
         assert_eq!(c.layout.frame_bytes(), 35584);
-        assert_eq!(c.replay.total_slots(), 30172);
+        assert_eq!(c.total_slots(), 30172);
         assert_eq!(Config::from_toml(&c.to_toml(), "round trip").unwrap(), c);
     }
 
@@ -515,7 +257,7 @@ mod tests {
 
         assert!(e.to_string().starts_with("sampler.crop_starts"), "{e}");
         let ok = Config::from_toml("[sampler]\ncrop_starts = \"every_step\"\n", "t").unwrap();
-        assert_eq!(ok.sampler.crop_starts, CropStarts::EveryStep);
+        assert_eq!(ok.sampler.crop_starts(), CropStarts::EveryStep);
         let e = Config::from_toml("[learner]\nburn_in = 90\n", "t").unwrap_err();
         assert!(e.to_string().starts_with("learner.burn_in"), "{e}");
         let e = Config::from_toml("[learner]\npreset = \"huge\"\n", "t").unwrap_err();
@@ -546,9 +288,12 @@ mod tests {
         );
         let paper =
             Config::from_toml("[learner]\npreset = \"paper\"\nburn_in = 40\n", "t").unwrap();
-        assert_eq!(paper.learner.preset, crate::NetPreset::Paper);
-        assert_eq!((paper.learner.image_scale, paper.learner.burn_in), (1, 40));
-        assert_eq!(Config::load(None).unwrap().learner.image_scale, 4);
+        assert_eq!(paper.learner.preset(), crate::NetPreset::Paper);
+        assert_eq!(
+            (paper.learner.image_scale(), paper.learner.burn_in),
+            (1, 40)
+        );
+        assert_eq!(Config::load(None).unwrap().learner.image_scale(), 4);
         let e = Config::from_toml("[replay]\nbogus = 1\n", "t").unwrap_err();
         assert!(e.to_string().contains("bogus"), "{e}");
         let e = Config::from_toml("[home]\nextra_room_types = [\"garage\"]\n", "t").unwrap_err();

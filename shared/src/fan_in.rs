@@ -99,7 +99,7 @@ impl FanIn {
         stop: &AtomicBool,
         mut tick: impl FnMut(&mut S, &Self) -> Result<(), S::Error>,
     ) -> Result<(), S::Error> {
-        let interval = self.config.replay.status_interval;
+        let interval = self.config.replay.status_interval();
         let mut next_tick = Instant::now();
         while !stop.load(Ordering::Relaxed) {
             let now = Instant::now();

@@ -75,7 +75,7 @@ impl FramePublisher {
         let node = run.node(&format!("collector-{collector_id}"))?;
         RunIpc::cleanup_dead_nodes(&node);
         let service = RunIpc::frames_service(&node, collector_id, config)?;
-        let timeout = config.collector.send_timeout;
+        let timeout = config.collector.send_timeout();
         let publisher = service
             .publisher_builder()
             .initial_max_slice_len(config.layout.body_bytes())

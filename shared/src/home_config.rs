@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::config_error::ConfigError;
 
 /// Room types of generated homes, with their config names.
 pub const ROOM_TYPE_NAMES: [&str; 7] = [
@@ -15,10 +15,11 @@ pub const ROOM_TYPE_NAMES: [&str; 7] = [
     "office",
 ];
 
-/// `[home]` as written. Sizes in metres, areas in square metres.
+/// The `[home]` table. Sizes in metres, areas in square metres; [`HomeConfig::check`] holds
+/// each field's range.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RawHomeConfig {
+pub struct HomeConfig {
     /// Fewest rooms per floor (default 4).
     pub rooms_min: u32,
     /// Most rooms per floor (default 12).
@@ -44,7 +45,7 @@ pub struct RawHomeConfig {
     pub extra_room_types: Vec<String>,
 }
 
-impl Default for RawHomeConfig {
+impl Default for HomeConfig {
     fn default() -> Self {
         Self {
             rooms_min: 4,
@@ -64,33 +65,6 @@ impl Default for RawHomeConfig {
     }
 }
 
-/// Checked `[home]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct HomeConfig {
-    /// Fewest rooms per floor.
-    pub rooms_min: u32,
-    /// Most rooms per floor.
-    pub rooms_max: u32,
-    /// Smallest floor area.
-    pub area_min: f32,
-    /// Largest floor area.
-    pub area_max: f32,
-    /// Narrowest ordinary door.
-    pub door_min: f32,
-    /// Widest door.
-    pub door_max: f32,
-    /// Width of narrow doors.
-    pub narrow_door: f32,
-    /// Chance an extra door is narrow.
-    pub narrow_door_chance: f32,
-    /// Chance of a second floor.
-    pub second_floor_chance: f32,
-    /// Chance a goal object is misplaced.
-    pub misplaced_chance: f32,
-    /// Indices into [`ROOM_TYPE_NAMES`] of the extra room types.
-    pub extra_room_types: Vec<usize>,
-}
-
 fn bad(field: &'static str, value: impl ToString, reason: impl Into<String>) -> ConfigError {
     ConfigError::Field {
         field,
@@ -100,8 +74,9 @@ fn bad(field: &'static str, value: impl ToString, reason: impl Into<String>) -> 
 }
 
 impl HomeConfig {
-    /// Checks raw values.
-    pub fn from_raw(r: &RawHomeConfig) -> Result<Self, ConfigError> {
+    /// Checks every field; the error names the first that is out of range.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let r = self;
         if r.rooms_min < 2 || r.rooms_min > r.rooms_max || r.rooms_max > 24 {
             return Err(bad(
                 "home.rooms_min",
@@ -166,34 +141,25 @@ impl HomeConfig {
                 return Err(bad(field, v, "must be a probability within 0..=1"));
             }
         }
-        let mut extra = Vec::new();
         for name in &r.extra_room_types {
-            match ROOM_TYPE_NAMES.iter().position(|n| n == name) {
-                Some(i) => extra.push(i),
-                None => {
-                    return Err(bad(
-                        "home.extra_room_types",
-                        format!("{name:?}"),
-                        format!("unknown room type; known: {}", ROOM_TYPE_NAMES.join(", ")),
-                    ));
-                }
+            if !ROOM_TYPE_NAMES.contains(&name.as_str()) {
+                return Err(bad(
+                    "home.extra_room_types",
+                    format!("{name:?}"),
+                    format!("unknown room type; known: {}", ROOM_TYPE_NAMES.join(", ")),
+                ));
             }
         }
-        if extra.is_empty() {
-            extra.push(2);
-        }
-        Ok(Self {
-            rooms_min: r.rooms_min,
-            rooms_max: r.rooms_max,
-            area_min: r.area_min,
-            area_max: r.area_max,
-            door_min: r.door_min,
-            door_max: r.door_max,
-            narrow_door: r.narrow_door,
-            narrow_door_chance: r.narrow_door_chance,
-            second_floor_chance: r.second_floor_chance,
-            misplaced_chance: r.misplaced_chance,
-            extra_room_types: extra,
-        })
+        Ok(())
+    }
+
+    /// Indices into [`ROOM_TYPE_NAMES`] of the extra room types (bedrooms when none is named).
+    pub fn extra_room_type_indices(&self) -> Vec<usize> {
+        let extra: Vec<usize> = self
+            .extra_room_types
+            .iter()
+            .filter_map(|name| ROOM_TYPE_NAMES.iter().position(|n| n == name))
+            .collect();
+        if extra.is_empty() { vec![2] } else { extra }
     }
 }

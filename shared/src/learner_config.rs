@@ -3,16 +3,16 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::config_error::ConfigError;
 
 /// The longest `learner.act_window`: each step of a lane re-runs the LSTM over that many
 /// steps.
 pub const MAX_ACT_WINDOW: u32 = 1000;
 
-/// `[learner]` as written.
+/// The `[learner]` table; [`LearnerConfig::check`] holds each field's range.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RawLearnerConfig {
+pub struct LearnerConfig {
     /// Device the networks train on: "auto" (burn's wgpu backend where a GPU is present, else
     /// "flex"), "wgpu" (the GPU backend, whatever adapter there is) or "flex" (burn's CPU
     /// backend; "cpu" is the same). Default "auto".
@@ -27,12 +27,12 @@ pub struct RawLearnerConfig {
     /// Steps at the start of each crop that only warm up the LSTM state: no loss, no gradient
     /// (default 0: every crop starts from a zero state). The sampler then cuts crops of
     /// `sampler.crop_len + burn_in` steps.
-    pub burn_in: u32,
+    pub burn_in: usize,
     /// Steps of context the LSTM acts on, in the collectors and in evaluation: 0 (the
     /// default) carries its state through the whole episode; N runs it, at every step, from a
     /// zero state over the episode's last N steps, as the learner trains it on crops (within
     /// an episode's first N steps the two are the same).
-    pub act_window: u32,
+    pub act_window: usize,
     /// Steps that must be stored before training starts (default 2000).
     pub min_stored_steps: u64,
     /// Most sampled steps per inserted step; training waits when it would exceed it
@@ -51,7 +51,7 @@ pub struct RawLearnerConfig {
     /// Updates between checkpoints (default 500).
     pub checkpoint_every: u64,
     /// Checkpoints kept (default 2).
-    pub keep_checkpoints: u32,
+    pub keep_checkpoints: usize,
     /// Updates between metrics lines (default 10).
     pub metrics_every: u64,
     /// Updates between publications of the actor's weights to the collectors (default 50).
@@ -67,7 +67,7 @@ pub struct RawLearnerConfig {
     /// one-step target r + γ v′; n sums up to n rewards of the crop, γ-discounted, stopping
     /// at an episode's end, a truncation or the crop's end, then adds the discounted value
     /// after the last. Within 1..=`sampler.crop_len`.
-    pub n_step: u32,
+    pub n_step: usize,
     /// Polyak step of the target critics, every update (default 0.005).
     pub tau: f32,
     /// Entropy temperature α when training starts; it is learned from there (default 1.0).
@@ -78,7 +78,7 @@ pub struct RawLearnerConfig {
     pub target_entropy: f32,
 }
 
-impl Default for RawLearnerConfig {
+impl Default for LearnerConfig {
     fn default() -> Self {
         Self {
             device: "auto".into(),
@@ -125,6 +125,13 @@ impl NetPreset {
         }
     }
 
+    /// The preset named `name` in the config file.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Small, Self::Paper]
+            .into_iter()
+            .find(|p| p.name() == name)
+    }
+
     /// The image pooling factor used when `learner.image_scale` is not given.
     pub fn default_image_scale(self) -> u32 {
         match self {
@@ -134,62 +141,10 @@ impl NetPreset {
     }
 }
 
-/// Checked `[learner]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LearnerConfig {
-    /// Device name.
-    pub device: String,
-    /// Network preset.
-    pub preset: NetPreset,
-    /// RGB is read.
-    pub rgb: bool,
-    /// Depth is read.
-    pub depth: bool,
-    /// The goal mask is read.
-    pub mask: bool,
-    /// LiDAR is read.
-    pub lidar: bool,
-    /// Image pooling factor.
-    pub image_scale: usize,
-    /// Warm-up steps at the start of each crop.
-    pub burn_in: usize,
-    /// Steps of LSTM context when acting (0: the whole episode).
-    pub act_window: usize,
-    /// Steps stored before training.
-    pub min_stored_steps: u64,
-    /// Cap of sampled per inserted steps.
-    pub max_sample_ratio: f64,
-    /// Sampled per inserted steps held in both directions (0: off).
-    pub sample_ratio: f64,
-    /// Inserted steps either side may run ahead of `sample_ratio`.
-    pub sample_ratio_slack: u64,
-    /// Updates between checkpoints.
-    pub checkpoint_every: u64,
-    /// Checkpoints kept.
-    pub keep_checkpoints: usize,
-    /// Updates between metrics lines.
-    pub metrics_every: u64,
-    /// Updates between weight publications.
-    pub publish_every: u64,
-    /// Seed.
-    pub seed: u64,
-    /// Adam learning rate.
-    pub lr: f64,
-    /// Discount.
-    pub gamma: f32,
-    /// Rewards summed before the target bootstraps.
-    pub n_step: usize,
-    /// Polyak step.
-    pub tau: f32,
-    /// Initial entropy temperature.
-    pub initial_alpha: f32,
-    /// Target entropy, nats.
-    pub target_entropy: f32,
-}
-
 impl LearnerConfig {
     /// Checks `r`; the error names the field.
-    pub fn from_raw(r: &RawLearnerConfig) -> Result<Self, ConfigError> {
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let r = self;
         let err = |field: &'static str, value: String, reason: &str| ConfigError::Field {
             field,
             value,
@@ -202,32 +157,19 @@ impl LearnerConfig {
                 "must be \"auto\", \"flex\" (or \"cpu\") or \"wgpu\"",
             ));
         }
-        let preset = match r.preset.as_str() {
-            "small" => NetPreset::Small,
-            "paper" => NetPreset::Paper,
-            other => {
-                return Err(err(
-                    "learner.preset",
-                    other.to_string(),
-                    "must be \"small\" or \"paper\"",
-                ));
-            }
+        let Some(preset) = NetPreset::from_name(&r.preset) else {
+            return Err(err(
+                "learner.preset",
+                r.preset.clone(),
+                "must be \"small\" or \"paper\"",
+            ));
         };
-        let (mut rgb, mut depth, mut mask, mut lidar) = (false, false, false, false);
-        for m in &r.modalities {
-            match m.as_str() {
-                "rgb" => rgb = true,
-                "depth" => depth = true,
-                "mask" | "det" => mask = true,
-                "lidar" => lidar = true,
-                other => {
-                    return Err(err(
-                        "learner.modalities",
-                        other.to_string(),
-                        "must be among rgb, depth, mask, lidar",
-                    ));
-                }
-            }
+        if let Some(other) = r.modalities.iter().find(|m| modality(m).is_none()) {
+            return Err(err(
+                "learner.modalities",
+                other.clone(),
+                "must be among rgb, depth, mask, lidar",
+            ));
         }
         let image_scale = r.image_scale.unwrap_or(preset.default_image_scale());
         if image_scale == 0 || image_scale > 64 {
@@ -237,7 +179,7 @@ impl LearnerConfig {
                 "must be within 1..=64",
             ));
         }
-        if r.act_window > MAX_ACT_WINDOW {
+        if r.act_window > MAX_ACT_WINDOW as usize {
             return Err(err(
                 "learner.act_window",
                 r.act_window.to_string(),
@@ -269,7 +211,7 @@ impl LearnerConfig {
             ("learner.checkpoint_every", r.checkpoint_every),
             ("learner.metrics_every", r.metrics_every),
             ("learner.publish_every", r.publish_every),
-            ("learner.keep_checkpoints", u64::from(r.keep_checkpoints)),
+            ("learner.keep_checkpoints", r.keep_checkpoints as u64),
         ] {
             if v == 0 {
                 return Err(err(field, v.to_string(), "must be positive"));
@@ -297,32 +239,53 @@ impl LearnerConfig {
                 "must be a finite number",
             ));
         }
-        Ok(Self {
-            device: r.device.clone(),
-            preset,
-            rgb,
-            depth,
-            mask,
-            lidar,
-            image_scale: image_scale as usize,
-            burn_in: r.burn_in as usize,
-            act_window: r.act_window as usize,
-            min_stored_steps: r.min_stored_steps,
-            max_sample_ratio: r.max_sample_ratio,
-            sample_ratio: r.sample_ratio,
-            sample_ratio_slack: r.sample_ratio_slack,
-            checkpoint_every: r.checkpoint_every,
-            keep_checkpoints: r.keep_checkpoints as usize,
-            metrics_every: r.metrics_every,
-            publish_every: r.publish_every,
-            seed: r.seed,
-            lr: r.lr,
-            gamma: r.gamma,
-            n_step: r.n_step as usize,
-            tau: r.tau,
+        Ok(())
+    }
 
-            initial_alpha: r.initial_alpha,
-            target_entropy: r.target_entropy,
-        })
+    /// The network preset.
+    pub fn preset(&self) -> NetPreset {
+        NetPreset::from_name(&self.preset).unwrap_or(NetPreset::Small)
+    }
+
+    /// Whether the policy reads `m` (its name in `learner.modalities`; "det" is the mask).
+    fn reads(&self, m: &str) -> bool {
+        self.modalities.iter().any(|n| modality(n) == Some(m))
+    }
+
+    /// RGB is read.
+    pub fn rgb(&self) -> bool {
+        self.reads("rgb")
+    }
+
+    /// Depth is read.
+    pub fn depth(&self) -> bool {
+        self.reads("depth")
+    }
+
+    /// The goal mask is read.
+    pub fn mask(&self) -> bool {
+        self.reads("mask")
+    }
+
+    /// LiDAR is read.
+    pub fn lidar(&self) -> bool {
+        self.reads("lidar")
+    }
+
+    /// The image pooling factor: `image_scale`, else the preset's.
+    pub fn image_scale(&self) -> usize {
+        self.image_scale
+            .unwrap_or(self.preset().default_image_scale()) as usize
+    }
+}
+
+/// The modality a `learner.modalities` entry names (`None`: none).
+fn modality(name: &str) -> Option<&'static str> {
+    match name {
+        "rgb" => Some("rgb"),
+        "depth" => Some("depth"),
+        "mask" | "det" => Some("mask"),
+        "lidar" => Some("lidar"),
+        _ => None,
     }
 }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::action_bound::ActionBound;
-use crate::config::ConfigError;
+use crate::config_error::ConfigError;
 
 /// What happens when the robot drives into an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -25,10 +25,10 @@ impl CollisionMode {
     }
 }
 
-/// `[sim]` as written. Defaults are LoCoBot-like.
+/// The `[sim]` table. Defaults are LoCoBot-like; [`SimConfig::check`] holds each field's range.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RawSimConfig {
+pub struct SimConfig {
     /// Collision behaviour (default "stuck").
     pub collision: CollisionMode,
     /// Seconds per action (default 0.25).
@@ -59,7 +59,7 @@ pub struct RawSimConfig {
     pub success_bonus: f32,
 }
 
-impl Default for RawSimConfig {
+impl Default for SimConfig {
     fn default() -> Self {
         Self {
             collision: CollisionMode::Stuck,
@@ -80,39 +80,6 @@ impl Default for RawSimConfig {
     }
 }
 
-/// Checked `[sim]` values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimConfig {
-    /// Collision behaviour.
-    pub collision: CollisionMode,
-    /// Seconds per action.
-    pub control_period: f32,
-    /// Fastest forward speed.
-    pub max_linear: f32,
-    /// Fastest backward speed (positive).
-    pub max_reverse: f32,
-    /// Fastest turn.
-    pub max_angular: f32,
-    /// LiDAR range.
-    pub lidar_range: f32,
-    /// Step limit while collecting.
-    pub collect_steps: u32,
-    /// Step limit while evaluating.
-    pub eval_steps: u32,
-    /// Nearest start (geodesic metres).
-    pub min_start_distance: f32,
-    /// Farthest start.
-    pub max_start_distance: f32,
-    /// Reward per metre of progress.
-    pub progress_weight: f32,
-    /// Reward of a blocked step (≤ 0).
-    pub collision_penalty: f32,
-    /// Reward of every step (≤ 0).
-    pub step_penalty: f32,
-    /// Reward of reaching the goal.
-    pub success_bonus: f32,
-}
-
 impl SimConfig {
     /// The ranges of the two action components, linear `[−max_reverse, max_linear]` m/s and
     /// angular `[−max_angular, max_angular]` rad/s: what a policy's [−1, 1]² maps onto.
@@ -123,8 +90,9 @@ impl SimConfig {
         ]
     }
 
-    /// Checks raw values.
-    pub fn from_raw(r: &RawSimConfig) -> Result<Self, ConfigError> {
+    /// Checks every field against its range; the error names the first that is out of it.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let r = self;
         let check = |field: &'static str, v: f32, lo: f32, hi: f32| {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(v)
@@ -147,26 +115,24 @@ impl SimConfig {
                 })
             }
         };
-        Ok(Self {
-            collision: r.collision,
-            control_period: check("sim.control_period_s", r.control_period_s, 0.01, 2.0)?,
-            max_linear: check("sim.max_linear", r.max_linear, 0.0, 3.0)?,
-            max_reverse: check("sim.max_reverse", r.max_reverse, 0.0, 3.0)?,
-            max_angular: check("sim.max_angular", r.max_angular, 0.0, 10.0)?,
-            lidar_range: check("sim.lidar_range", r.lidar_range, 0.5, 100.0)?,
-            collect_steps: steps("sim.collect_steps", r.collect_steps)?,
-            eval_steps: steps("sim.eval_steps", r.eval_steps)?,
-            min_start_distance: check(
-                "sim.min_start_distance",
-                r.min_start_distance,
-                0.0,
-                r.max_start_distance,
-            )?,
-            max_start_distance: check("sim.max_start_distance", r.max_start_distance, 0.5, 100.0)?,
-            progress_weight: check("sim.progress_weight", r.progress_weight, 0.0, 100.0)?,
-            collision_penalty: check("sim.collision_penalty", r.collision_penalty, -100.0, 0.0)?,
-            step_penalty: check("sim.step_penalty", r.step_penalty, -10.0, 0.0)?,
-            success_bonus: check("sim.success_bonus", r.success_bonus, 0.0, 1000.0)?,
-        })
+        check("sim.control_period_s", r.control_period_s, 0.01, 2.0)?;
+        check("sim.max_linear", r.max_linear, 0.0, 3.0)?;
+        check("sim.max_reverse", r.max_reverse, 0.0, 3.0)?;
+        check("sim.max_angular", r.max_angular, 0.0, 10.0)?;
+        check("sim.lidar_range", r.lidar_range, 0.5, 100.0)?;
+        steps("sim.collect_steps", r.collect_steps)?;
+        steps("sim.eval_steps", r.eval_steps)?;
+        check(
+            "sim.min_start_distance",
+            r.min_start_distance,
+            0.0,
+            r.max_start_distance,
+        )?;
+        check("sim.max_start_distance", r.max_start_distance, 0.5, 100.0)?;
+        check("sim.progress_weight", r.progress_weight, 0.0, 100.0)?;
+        check("sim.collision_penalty", r.collision_penalty, -100.0, 0.0)?;
+        check("sim.step_penalty", r.step_penalty, -10.0, 0.0)?;
+        check("sim.success_bonus", r.success_bonus, 0.0, 1000.0)?;
+        Ok(())
     }
 }

@@ -24,7 +24,7 @@ fn steer(env: &Env, target: [f32; 2], config: &SimConfig, drive: bool) -> [f32; 
     };
     let p = obs.pose;
     let err = wrap_angle((target[1] - p.y).atan2(target[0] - p.x) - p.yaw);
-    let w = (err / config.control_period).clamp(-config.max_angular, config.max_angular);
+    let w = (err / config.control_period_s).clamp(-config.max_angular, config.max_angular);
     let v = if drive && err.abs() < 0.25 {
         config.max_linear.min(0.4)
     } else {
@@ -252,7 +252,7 @@ impl EvalPolicy for TgtPolicy {
             self.next += 1;
             if look {
                 // One full turn in place.
-                let per_step = (self.config.max_angular * self.config.control_period).max(1e-3);
+                let per_step = (self.config.max_angular * self.config.control_period_s).max(1e-3);
                 self.spin = (std::f32::consts::TAU / per_step).ceil() as u32;
                 return [0.0, self.config.max_angular];
             }

@@ -158,7 +158,7 @@ impl World {
     /// Applies twist `action` (clipped) for one control period from `pose`.
     pub fn step(&self, pose: Pose2, action: [f32; 2]) -> MoveOutcome {
         let [v, w] = self.clip_action(action);
-        let dt = self.config.control_period / SUBSTEPS as f32;
+        let dt = self.config.control_period_s / SUBSTEPS as f32;
         let q = self.physics.query_pipeline();
         let (mut x, mut y, mut yaw) = (pose.x, pose.y, pose.yaw);
         let mut collided = false;
@@ -224,7 +224,7 @@ impl World {
                     pose: Pose2 {
                         x,
                         y,
-                        yaw: wrap_angle(pose.yaw + w * self.config.control_period),
+                        yaw: wrap_angle(pose.yaw + w * self.config.control_period_s),
                     },
                     collided,
                     travelled,

@@ -27,22 +27,22 @@ impl NavNetSpec {
     pub fn from_config(config: &Config) -> Self {
         let lc = &config.learner;
         let input = NavInputConfig {
-            rgb: lc.rgb,
-            depth: lc.depth,
-            mask: lc.mask,
-            lidar: lc.lidar,
-            image_scale: lc.image_scale,
+            rgb: lc.rgb(),
+            depth: lc.depth(),
+            mask: lc.mask(),
+            lidar: lc.lidar(),
+            image_scale: lc.image_scale(),
             lidar_range: config.sim.lidar_range,
             actions: config.sim.action_bounds(),
             ..NavInputConfig::default()
         };
         let (w, _) = config.layout.image_size();
-        let (encoder, hidden) = match lc.preset {
+        let (encoder, hidden) = match lc.preset() {
             NetPreset::Small => (NavEncoderConfig::small(input, w), vec![128]),
             NetPreset::Paper => (NavEncoderConfig::paper(input, w), vec![256]),
         };
         Self {
-            preset: lc.preset,
+            preset: lc.preset(),
             encoder,
             hidden,
             burn_in: lc.burn_in,

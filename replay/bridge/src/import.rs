@@ -211,7 +211,7 @@ impl Import {
 
     /// Passes frames on until `stop` is set, writing its status every status period.
     pub fn run(&mut self, stop: &AtomicBool) -> Result<(), ImportError> {
-        let interval = self.opts.config.replay.status_interval;
+        let interval = self.opts.config.replay.status_interval();
         let status_path = RunDir::new(&self.opts.dir).bridge_import_json();
         let mut next_tick = Instant::now();
         while !stop.load(Ordering::Relaxed) {

@@ -37,14 +37,14 @@ pub struct StoreGeometry {
 impl StoreGeometry {
     /// The geometry the configuration asks for.
     pub fn from_config(config: &Config) -> Self {
-        let total = config.replay.total_slots();
+        let total = config.total_slots();
         Self {
             layout: config.layout.config().clone(),
             layout_hash: config.layout.hash(),
             layout_version: FrameLayout::VERSION,
             layout_desc: config.layout.describe(),
             slot_bytes: config.layout.frame_bytes() as u64,
-            slots_per_shard: config.replay.slots_per_shard,
+            slots_per_shard: config.slots_per_shard(),
             shard_count: config.replay.shard_count,
             max_unroll: config.replay.max_unroll,
             record_capacity: total,

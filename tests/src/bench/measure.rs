@@ -39,7 +39,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
 
     // memcpy is measured at the start, in the middle and at the end; the ratios use the
     // median, so a shared machine's swings between phases count less.
-    let capacity = config.replay.total_slots() as usize * frame_bytes;
+    let capacity = config.total_slots() as usize * frame_bytes;
     let mut memcpy_samples = vec![memcpy_gbps(frame_bytes, capacity)];
     eprintln!(
         "memcpy (frame-sized copies into {} MiB): {:.2} GB/s",

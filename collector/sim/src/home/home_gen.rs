@@ -248,9 +248,9 @@ fn assign_types(rng: &mut SplitMix64, rects: &[Rect], config: &HomeConfig) -> Ve
     let b = rng.below(free.len().max(1) as u64) as usize;
     take(&mut free, b, &mut kinds, RoomType::Bedroom);
     let extra: Vec<RoomType> = config
-        .extra_room_types
-        .iter()
-        .map(|&i| RoomType::ALL[i])
+        .extra_room_type_indices()
+        .into_iter()
+        .map(|i| RoomType::ALL[i])
         .collect();
     for i in free {
         let r = rects[i];

@@ -319,7 +319,7 @@ fn a_room_type_named_in_the_config_is_the_type_of_that_name() {
             "test",
         )
         .unwrap();
-        let [index] = config.home.extra_room_types[..] else {
+        let [index] = config.home.extra_room_type_indices()[..] else {
             panic!("{name}: {:?}", config.home.extra_room_types);
         };
         // The generator turns the config's index into a type through `RoomType::ALL`.
