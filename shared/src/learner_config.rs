@@ -142,7 +142,7 @@ impl NetPreset {
 }
 
 impl LearnerConfig {
-    /// Checks `r`; the error names the field.
+    /// Checks every field against its range; the error names the first that is out of it.
     pub fn check(&self) -> Result<(), ConfigError> {
         let r = self;
         let err = |field: &'static str, value: String, reason: &str| ConfigError::Field {
@@ -242,7 +242,8 @@ impl LearnerConfig {
         Ok(())
     }
 
-    /// The network preset.
+    /// The network preset (`small` for a name that [`LearnerConfig::check`] refuses; a
+    /// [`Config`](crate::Config) holds only checked tables).
     pub fn preset(&self) -> NetPreset {
         NetPreset::from_name(&self.preset).unwrap_or(NetPreset::Small)
     }

@@ -32,7 +32,8 @@ impl Default for SamplerConfig {
 }
 
 impl SamplerConfig {
-    /// Where crops may start.
+    /// Where crops may start (`inside` for a name that [`SamplerConfig::check`] refuses; a
+    /// [`Config`](crate::Config) holds only checked tables).
     pub fn crop_starts(&self) -> CropStarts {
         self.crop_starts.parse().unwrap_or(CropStarts::Inside)
     }
