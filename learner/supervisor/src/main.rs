@@ -7,7 +7,8 @@ use std::sync::atomic::AtomicBool;
 use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
 use sacnav_supervisor::{
     Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, SOAK_HELP, Soak,
-    SoakArgs, SoakPlan, TRAIN_HELP, TrainArgs, TrainOutcome, TrainPlan, Trainer, init_logging,
+    SoakArgs, SoakPlan, StudyFile, StudyPlan, TRAIN_HELP, TrainArgs, TrainOutcome, TrainPlan,
+    Trainer, init_logging,
 };
 
 /// The sacnav supervisor: runs the processes of a run, restarts the ones that die and stops
@@ -34,6 +35,15 @@ enum Command {
     /// Run the learning loop while killing its processes, then check that nothing was lost.
     #[command(long_about = SOAK_HELP)]
     Soak(SoakArgs),
+    /// Check a study file and list its runs: every arm with every seed, each run's whole config
+    /// (base, the arm's values, the seed) checked as a run would check it.
+    PlanStudy {
+        /// The study file (TOML: base, seeds, budget, eval, [[arm]] name and config).
+        file: std::path::PathBuf,
+        /// Also write each run's config to DIR/<arm>-seed<seed>.toml.
+        #[arg(long, value_name = "DIR")]
+        write: Option<std::path::PathBuf>,
+    },
 }
 
 /// The exit status of a training run skipped by a second interrupt.
@@ -47,6 +57,7 @@ fn main() -> ExitCode {
         Command::Launch(args) => launch(&args, cli.log_format),
         Command::Train(args) => train(&args, cli.log_format),
         Command::Soak(args) => soak(&args, cli.log_format),
+        Command::PlanStudy { file, write } => plan_study(&file, write.as_deref()),
     }
 }
 
@@ -103,6 +114,27 @@ fn train(args: &TrainArgs, format: LogFormat) -> ExitCode {
         Ok(TrainOutcome::Failed) => ExitCode::FAILURE,
         Ok(TrainOutcome::Interrupted) => ExitCode::from(INTERRUPTED),
         Err(err) => failed("train", &err),
+    }
+}
+
+fn plan_study(file: &std::path::Path, write: Option<&std::path::Path>) -> ExitCode {
+    let run = || -> anyhow::Result<()> {
+        let study = StudyFile::load(file)?;
+        let plan = StudyPlan::new(&study, file)?;
+        for line in plan.lines() {
+            println!("{line}");
+        }
+        if let Some(dir) = write {
+            let written = plan
+                .write_configs(dir)
+                .map_err(|e| anyhow::anyhow!("writing the configs into {}: {e}", dir.display()))?;
+            println!("wrote {} configs into {}", written.len(), dir.display());
+        }
+        Ok(())
+    };
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => failed("plan-study", &err),
     }
 }
 
