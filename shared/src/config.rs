@@ -39,8 +39,6 @@ pub struct Config {
     pub sim: SimConfig,
     /// Learner settings.
     pub learner: LearnerConfig,
-    /// Frame slots per shard file, from `replay.capacity_mib` and the frame size.
-    slots_per_shard: u64,
 }
 
 impl Config {
@@ -71,8 +69,7 @@ impl Config {
         let r = &file.replay;
         r.check()?;
         let slot_bytes = layout.frame_bytes() as u64;
-        let slots_per_shard =
-            r.capacity_mib.saturating_mul(1 << 20) / slot_bytes / u64::from(r.shard_count);
+        let slots_per_shard = r.slots_per_shard(layout.frame_bytes());
         // Open unrolls pin their slots; the ring must always have room beyond them.
         let needed = 2 * u64::from(r.max_unroll) * u64::from(r.max_collectors);
         if slots_per_shard * u64::from(r.shard_count) < needed
@@ -154,18 +151,17 @@ impl Config {
             home,
             sim,
             learner,
-            slots_per_shard,
         })
     }
 
     /// Frame slots per shard file.
     pub fn slots_per_shard(&self) -> u64 {
-        self.slots_per_shard
+        self.replay.slots_per_shard(self.layout.frame_bytes())
     }
 
     /// Frame slots over all shards.
     pub fn total_slots(&self) -> u64 {
-        self.slots_per_shard * u64::from(self.replay.shard_count)
+        self.slots_per_shard() * u64::from(self.replay.shard_count)
     }
 
     /// The config file these values came from (every field, defaults filled in), e.g. to

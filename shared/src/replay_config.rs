@@ -54,6 +54,13 @@ impl Default for ReplayConfig {
 }
 
 impl ReplayConfig {
+    /// Frame slots per shard file that `capacity_mib` holds for frames of `frame_bytes`.
+    pub fn slots_per_shard(&self, frame_bytes: usize) -> u64 {
+        self.capacity_mib.saturating_mul(1 << 20)
+            / (frame_bytes as u64).max(1)
+            / u64::from(self.shard_count.max(1))
+    }
+
     /// The status and discovery period.
     pub fn status_interval(&self) -> Duration {
         Duration::from_millis(self.status_interval_ms)
