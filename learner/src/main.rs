@@ -31,6 +31,9 @@ struct RunArgs {
     /// Stop after this many updates in total (0: no limit).
     #[arg(long, default_value_t = 0)]
     updates: u64,
+    /// Stop once the replay has stored this many environment steps in all (0: no limit).
+    #[arg(long, default_value_t = 0)]
+    env_steps: u64,
     /// Stop after this many seconds (0: no limit).
     #[arg(long, default_value_t = 0.0)]
     seconds: f64,
@@ -202,6 +205,7 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         dir: RunDir::new(args.dir),
         resume: args.resume,
         updates: args.updates,
+        env_steps: args.env_steps,
         seconds: args.seconds,
     };
     let config = Config::load(run.dir.config_or(args.config).as_deref())?;

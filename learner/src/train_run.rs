@@ -97,13 +97,15 @@ pub struct TrainRun {
     pub resume: bool,
     /// Stop after this many updates in total (0: no limit).
     pub updates: u64,
+    /// Stop once the replay has stored this many environment steps in all (0: no limit).
+    pub env_steps: u64,
     /// Stop after this many seconds (0: no limit).
     pub seconds: f64,
 }
 
 impl TrainRun {
-    /// Trains `config`'s network on the run's replay until `stop`, the update limit or the
-    /// time limit. `None` when stopped before training started.
+    /// Trains `config`'s network on the run's replay until `stop`, the update limit, the
+    /// environment-step limit or the time limit. `None` when stopped before training started.
     pub fn train(
         &self,
         config: &Config,
@@ -234,15 +236,16 @@ impl TrainRun {
         let mut last_checkpoint = sac.updates();
         let mut last_try = last_checkpoint;
         loop {
+            let inserted = counters.counters().committed_frames;
             if stop.load(Ordering::Relaxed)
                 || out_of_time()
                 || (self.updates > 0 && sac.updates() >= self.updates)
+                || (self.env_steps > 0 && inserted >= self.env_steps)
             {
                 break;
             }
             // Rate limit: sampled steps stay under max_sample_ratio × inserted steps, and
             // inside the band of learner.sample_ratio when one is set.
-            let inserted = counters.counters().committed_frames;
             let capped =
                 (sampled_steps + steps_per_update) as f64 > lc.max_sample_ratio * inserted as f64;
             let ahead = limit

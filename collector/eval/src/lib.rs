@@ -21,7 +21,9 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod band_chart;
 mod curve_png;
+mod episode_outcome;
 mod episode_pages;
 mod episode_png;
 mod episode_set;
@@ -38,10 +40,12 @@ mod split_arg;
 mod time_to_sr;
 mod train_progress;
 
+pub use band_chart::{BAND_CHART_SIZE, BandChart, BandPoint, BandSeries};
 pub use curve_png::{
     COLLECTORS_COLOR, CURVE_SIZE, CurvePngError, HELD_OUT_SPL_COLOR, HELD_OUT_SR_COLOR,
     write_curve_png,
 };
+pub use episode_outcome::EpisodeOutcome;
 pub use episode_pages::{EpisodePagesError, write_episode_pages};
 pub use episode_png::write_episode_png;
 pub use episode_set::{EpisodeSpec, episode_set};

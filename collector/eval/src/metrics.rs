@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use sacnav_shared::GOAL_CLASSES;
 use serde::{Deserialize, Serialize};
 
+use crate::episode_outcome::EpisodeOutcome;
 use crate::episode_set::EpisodeSpec;
 
 /// What one evaluation episode did.
@@ -121,6 +122,10 @@ pub struct EvalReport {
     pub by_class: BTreeMap<String, Group>,
     /// By start distance, nearest range first: "0-5", "5-10", "10-15" metres.
     pub by_distance: Vec<DistanceGroup>,
+    /// Every episode's outcome, in episode order (empty in reports written before they were
+    /// kept).
+    #[serde(default)]
+    pub outcomes: Vec<EpisodeOutcome>,
 }
 
 /// What SPL divides by: the any-angle shortest path (Lazy Theta* over the navigation grid,
@@ -178,7 +183,21 @@ impl EvalReport {
                 / n,
             by_class,
             by_distance,
+            outcomes: results.iter().map(EpisodeOutcome::of).collect(),
         }
+    }
+
+    /// The start-distance range (its name) that `distance` metres fall in.
+    pub fn distance_range(distance: f32) -> &'static str {
+        BUCKETS
+            .iter()
+            .find(|&&(_, lo, hi)| distance >= lo && distance < hi)
+            .map_or(BUCKETS[0].0, |&(name, _, _)| name)
+    }
+
+    /// The start-distance ranges' names, nearest first.
+    pub fn distance_ranges() -> [&'static str; 3] {
+        BUCKETS.map(|(name, _, _)| name)
     }
 
     /// The header of a summary table, one row per report (see [`EvalReport::summary_row`]).

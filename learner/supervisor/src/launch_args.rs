@@ -66,6 +66,9 @@ collectors and `sacnav-bridge export`, which carries their frames to the import 
 address and the learner's weights back (no replay, no learner there). Both sides need the
 same config (its [layout] at least) and the same --run name.
 
+With --updates or --env-steps the run ends when the learner has spent that budget (and
+--seconds, if given, still caps it): a learner that exits cleanly is not restarted then.
+
 Exit status: 0 for a run that stored frames (or, on a collector machine, passed frames on),
 1 for a crash loop, a replay that did not start, a refused collector machine or a run that
 stored no frame, 2 for a bad command line.";
@@ -99,6 +102,14 @@ pub struct LaunchArgs {
     /// makes it checkpoint); with --source sim the collectors act with its published weights.
     #[arg(long)]
     pub learner: bool,
+    /// With --learner: end the run once the learner has made this many updates in all (it
+    /// checkpoints and exits; a learner restarted meanwhile resumes towards the same count).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub updates: Option<u64>,
+    /// With --learner: end the run once the replay has stored this many environment steps in
+    /// all (the learner checkpoints and exits).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub env_steps: Option<u64>,
     /// Policy of sim collectors (default: learned with --learner, else random).
     #[arg(long, value_enum)]
     pub policy: Option<PolicyArg>,
@@ -144,6 +155,8 @@ impl LaunchArgs {
             rate: 0.0,
             envs,
             learner: true,
+            updates: None,
+            env_steps: None,
             policy: None,
             listen: None,
             remote_collectors: None,

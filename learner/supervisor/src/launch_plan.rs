@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use sacnav_shared::RunDir;
 
-use crate::{LaunchArgs, PolicyArg, Source};
+use crate::{LaunchArgs, LearnerBudget, PolicyArg, Source};
 
 /// The binaries a launch starts.
 const BINARIES: [&str; 4] = [
@@ -77,6 +77,9 @@ pub enum LaunchPlanError {
         /// What failed.
         source: std::io::Error,
     },
+    /// A learner budget without the learner.
+    #[error("{0} needs --learner")]
+    BudgetWithoutLearner(&'static str),
     /// No directory of binaries could be found.
     #[error("cannot find this program's own directory ({0}); give --bin-dir or SACNAV_BIN")]
     NoBinDir(std::io::Error),
@@ -110,6 +113,8 @@ pub struct LaunchPlan {
     pub learner: bool,
     /// How long to run (`None`: until stopped).
     pub duration: Option<Duration>,
+    /// Updates and environment steps after which the learner ends the run.
+    pub budget: LearnerBudget,
     /// The run's name on the network.
     pub run_name: String,
     /// The id of collector 0 of this machine.
@@ -164,6 +169,14 @@ impl LaunchPlan {
         if !(args.rate.is_finite() && args.rate >= 0.0) {
             return Err(LaunchPlanError::Rate(args.rate));
         }
+        if !args.learner {
+            if args.updates.is_some() {
+                return Err(LaunchPlanError::BudgetWithoutLearner("--updates"));
+            }
+            if args.env_steps.is_some() {
+                return Err(LaunchPlanError::BudgetWithoutLearner("--env-steps"));
+            }
+        }
         let first_id = if remote { args.first_id } else { 0 };
         let count = u64::from(args.collectors) * u64::from(args.envs);
         if u64::from(first_id) + count > u64::from(u32::MAX) {
@@ -209,6 +222,10 @@ impl LaunchPlan {
             rate: args.rate,
             learner: args.learner,
             duration: (args.seconds > 0).then(|| Duration::from_secs(args.seconds)),
+            budget: LearnerBudget {
+                updates: args.updates,
+                env_steps: args.env_steps,
+            },
             run_name: args.run_name.clone(),
             first_id,
             status_out: None,
@@ -289,6 +306,14 @@ mod tests {
         assert_eq!(p.policy, Some(PolicyArg::Learned));
         let p = plan(bins.path(), &["--source", "sim"]).expect("plan");
         assert_eq!(p.policy, Some(PolicyArg::Random));
+        assert!(!p.budget.is_set());
+        let p = plan(
+            bins.path(),
+            &["--source", "sim", "--learner", "--updates", "50"],
+        )
+        .expect("plan");
+        assert_eq!(p.budget.updates, Some(50));
+        assert_eq!(p.budget.env_steps, None);
     }
 
     #[test]
@@ -303,6 +328,8 @@ mod tests {
         );
         assert!(refused(&["--source", "sim", "--policy", "learned"]).contains("needs --learner"));
         assert!(refused(&["--rate=-1"]).contains("--rate"));
+        assert!(refused(&["--updates", "100"]).contains("--updates needs --learner"));
+        assert!(refused(&["--env-steps", "100"]).contains("--env-steps needs --learner"));
         assert!(refused(&["--config", "/no/such/file.toml"]).contains("does not exist"));
         let empty = tempfile::tempdir().expect("tempdir");
         assert!(

@@ -214,7 +214,9 @@ impl Launcher {
                 ("sacnav-replay", Stdout::Inherit)
             }
             ProcessRole::Learner => {
-                push(&["run", "--resume", "--dir"]);
+                push(&["run", "--resume"]);
+                args.extend(plan.budget.learner_args());
+                args.push("--dir".into());
                 ("sacnav-learner", Stdout::File(plan.run.process_out(&name)))
             }
             ProcessRole::Bridge => {
@@ -312,7 +314,8 @@ impl Launcher {
         }
     }
 
-    /// Restarts every process that died; `false` when the run must stop instead.
+    /// Restarts every process that died; `false` when the run must stop instead (a crash
+    /// loop, or a learner that has spent its budget).
     fn restart_the_dead(&mut self) -> bool {
         // The replay first: the others wait on it.
         let mut order: Vec<usize> = (0..self.procs.len()).collect();
@@ -338,6 +341,11 @@ impl Launcher {
                     indent(&last_lines(&read_log_tail(&log), 3))
                 );
                 self.failed = true;
+                return false;
+            }
+            if role == ProcessRole::Learner && self.plan.budget.is_set() && death.exit.is_code(0) {
+                // A learner with a budget exits cleanly once it has spent it: the run is done.
+                info!("the learner has spent its budget; ending the run");
                 return false;
             }
             if policy.on_death(&mut p.quick_deaths, death.exit, death.lived) == Verdict::CrashLoop {

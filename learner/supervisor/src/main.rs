@@ -6,9 +6,9 @@ use std::sync::atomic::AtomicBool;
 
 use clap::{CommandFactory, Parser, Subcommand, error::ErrorKind};
 use sacnav_supervisor::{
-    Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, SOAK_HELP, Soak,
-    SoakArgs, SoakPlan, StudyFile, StudyPlan, TRAIN_HELP, TrainArgs, TrainOutcome, TrainPlan,
-    Trainer, init_logging,
+    Interrupts, LAUNCH_HELP, LaunchArgs, LaunchPlan, Launcher, LogFormat, Outcome, SOAK_HELP,
+    STUDY_HELP, Soak, SoakArgs, SoakPlan, Study, StudyArgs, StudyFile, StudyLayout, StudyOptions,
+    StudyPlan, TRAIN_HELP, TrainArgs, TrainOutcome, TrainPlan, Trainer, init_logging,
 };
 
 /// The sacnav supervisor: runs the processes of a run, restarts the ones that die and stops
@@ -35,6 +35,10 @@ enum Command {
     /// Run the learning loop while killing its processes, then check that nothing was lost.
     #[command(long_about = SOAK_HELP)]
     Soak(SoakArgs),
+    /// Run a study: every arm with every seed trained to its budget and evaluated, the
+    /// baselines on the same episodes, then tables with intervals; resumable.
+    #[command(long_about = STUDY_HELP)]
+    Study(StudyArgs),
     /// Check a study file and list its runs: every arm with every seed, each run's whole config
     /// (base, the arm's values, the seed) checked as a run would check it.
     PlanStudy {
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
         Command::Launch(args) => launch(&args, cli.log_format),
         Command::Train(args) => train(&args, cli.log_format),
         Command::Soak(args) => soak(&args, cli.log_format),
+        Command::Study(args) => study(&args, cli.log_format),
         Command::PlanStudy { file, write } => plan_study(&file, write.as_deref()),
     }
 }
@@ -135,6 +140,72 @@ fn plan_study(file: &std::path::Path, write: Option<&std::path::Path>) -> ExitCo
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => failed("plan-study", &err),
+    }
+}
+
+fn study(args: &StudyArgs, format: LogFormat) -> ExitCode {
+    let file = StudyFile::load(&args.file).unwrap_or_else(|err| refuse("study", err));
+    let plan = StudyPlan::new(&file, &args.file).unwrap_or_else(|err| {
+        let cause = std::error::Error::source(&err).map(|c| format!(": {c}"));
+        refuse("study", format!("{err}{}", cause.unwrap_or_default()))
+    });
+    let layout = StudyLayout::new(args.runs_dir(), args.results_dir());
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let options = StudyOptions {
+        parallel: args.parallel,
+        collectors: args.collectors,
+        envs: args.envs,
+        eval_threads: args
+            .eval_threads
+            .map_or_else(|| (cores / args.parallel as usize).max(1), |t| t as usize),
+        bin_dir: args.bin_dir.clone(),
+    };
+    let run = || -> anyhow::Result<sacnav_supervisor::StudyOutcome> {
+        for dir in [layout.results(), layout.runs()] {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+        }
+        init_logging(&layout.runs().join("study.log"), format)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let _interrupts = Interrupts::install(
+            Arc::clone(&stop),
+            || {
+                tracing::info!(
+                    "stopping the runs under way; the finished ones are kept (interrupt again to leave at once)"
+                );
+            },
+            || std::process::exit(i32::from(INTERRUPTED)),
+        )?;
+        let study = Study::new(plan, layout.clone(), options);
+        tracing::info!(
+            "study {}: {} runs, each evaluated on {} episodes; results in {}",
+            args.file.display(),
+            file.arms.len() * file.seeds.len(),
+            study.episodes(),
+            layout.results().display()
+        );
+        Ok(study.run(&stop)?)
+    };
+    match run() {
+        Ok(outcome) => {
+            for (name, why) in &outcome.failed {
+                tracing::error!("run {name} failed: {why}");
+            }
+            tracing::info!(
+                "{} runs done, {} failed; tables in {}",
+                outcome.done,
+                outcome.failed.len(),
+                layout.table_md().display()
+            );
+            if outcome.stopped {
+                ExitCode::from(INTERRUPTED)
+            } else if outcome.failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(err) => failed("study", &err),
     }
 }
 

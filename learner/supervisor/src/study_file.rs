@@ -4,6 +4,8 @@
 //! ```toml
 //! base = "../paper.toml"          # relative to the study file; none: the built-in defaults
 //! seeds = [0, 1]
+//! [config]                        # values every run sets over the base, before its arm's
+//! learner.sample_ratio = 4.0
 //! [budget]
 //! updates = 8000                  # or env_steps = 2000000: one of the two
 //! [eval]
@@ -15,6 +17,9 @@
 //! config.learner.modalities = ["rgb", "mask"]
 //! [[arm]]
 //! name = "rgbd-lidar-det"
+//! paper.stuck = { spl = 0.52, sr = 0.66 }   # what the paper reports, for the tables
+//! [paper_baselines]
+//! tgt = { spl = 0.32, sr = 0.50 }
 //! ```
 
 use std::collections::BTreeSet;
@@ -100,6 +105,43 @@ impl Default for StudyEval {
     }
 }
 
+/// A score the paper reports, to set beside the study's.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperScore {
+    /// SPL.
+    pub spl: f64,
+    /// Success rate, where the paper gives it.
+    #[serde(default)]
+    pub sr: Option<f64>,
+}
+
+/// What the paper reports for an arm: its score by collision mode (`stuck`, `slide`) and its
+/// SPL by goal class.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperArm {
+    /// With stuck collisions.
+    #[serde(default)]
+    pub stuck: Option<PaperScore>,
+    /// With sliding collisions.
+    #[serde(default)]
+    pub slide: Option<PaperScore>,
+    /// SPL by goal class (stuck collisions).
+    #[serde(default)]
+    pub by_class: std::collections::BTreeMap<String, f64>,
+}
+
+impl PaperArm {
+    /// The score with collisions `mode`, if the paper gives one.
+    pub fn score(&self, mode: CollisionMode) -> Option<PaperScore> {
+        match mode {
+            CollisionMode::Stuck => self.stuck,
+            CollisionMode::Slide => self.slide,
+        }
+    }
+}
+
 /// One arm of a study: a name and the config values it sets over the base.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -109,6 +151,17 @@ pub struct StudyArm {
     /// Config tables and fields set over the base config (none: the base as it is).
     #[serde(default)]
     pub config: toml::Table,
+    /// What the paper reports for it (for the tables; nothing is run from it).
+    #[serde(default)]
+    pub paper: PaperArm,
+}
+
+/// Whether config values `table` set `learner.seed`.
+fn sets_seed(table: &toml::Table) -> bool {
+    table
+        .get("learner")
+        .and_then(toml::Value::as_table)
+        .is_some_and(|l| l.contains_key("seed"))
 }
 
 /// A study as written, checked ([`StudyFile::load`]).
@@ -118,6 +171,10 @@ pub struct StudyFile {
     /// The base config, relative to the study file (none: the built-in defaults).
     #[serde(default)]
     pub base: Option<PathBuf>,
+    /// Config values every run (and the baselines) sets over the base, before its arm's own
+    /// (none: the base as it is).
+    #[serde(default)]
+    pub config: toml::Table,
     /// The seeds every arm is trained with (`learner.seed` of each run).
     pub seeds: Vec<u64>,
     /// What each run may spend.
@@ -128,6 +185,9 @@ pub struct StudyFile {
     /// The arms, in the order they run.
     #[serde(rename = "arm")]
     pub arms: Vec<StudyArm>,
+    /// What the paper reports for the baselines (`tgt`, `roomba`, ...), stuck collisions.
+    #[serde(default)]
+    pub paper_baselines: std::collections::BTreeMap<String, PaperScore>,
 }
 
 /// Most episodes one evaluation may have.
@@ -203,17 +263,18 @@ impl StudyFile {
             if !names.insert(arm.name.as_str()) {
                 return Err(bad(field, "two arms have this name"));
             }
-            let seed_set = arm
-                .config
-                .get("learner")
-                .and_then(toml::Value::as_table)
-                .is_some_and(|l| l.contains_key("seed"));
-            if seed_set {
+            if sets_seed(&arm.config) {
                 return Err(bad(
                     format!("arm {:?}.config.learner.seed", arm.name),
                     "the study's seeds set each run's learner.seed",
                 ));
             }
+        }
+        if sets_seed(&self.config) {
+            return Err(bad(
+                "config.learner.seed".into(),
+                "the study's seeds set each run's learner.seed",
+            ));
         }
         Ok(())
     }

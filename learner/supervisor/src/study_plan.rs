@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use sacnav_shared::{Config, ConfigError};
 
-use crate::study_file::{StudyBudget, StudyEval, StudyFile};
+use crate::study_file::{PaperArm, PaperScore, StudyBudget, StudyEval, StudyFile};
 
 /// Why a study's runs could not be planned.
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +16,16 @@ pub enum StudyPlanError {
         path: PathBuf,
         /// Why.
         reason: String,
+    },
+    /// An arm changes what the baselines' episodes are made of.
+    #[error(
+        "arm {arm:?} changes {field}: every arm is scored on the base config's episodes, beside the baselines"
+    )]
+    Episodes {
+        /// The arm.
+        arm: String,
+        /// The table or field it changes.
+        field: &'static str,
     },
     /// An arm's config, over the base and with a seed, is not a valid config.
     #[error("arm {arm:?}, seed {seed}")]
@@ -52,6 +62,12 @@ pub struct StudyPlan {
     pub budget: StudyBudget,
     /// How each run's policy is evaluated.
     pub eval: StudyEval,
+    /// The base config with the study's `[config]`: the baselines are scored with it.
+    pub base: Config,
+    /// The arms in order, each with what the paper reports for it.
+    pub arms: Vec<(String, PaperArm)>,
+    /// What the paper reports for the baselines.
+    pub paper_baselines: std::collections::BTreeMap<String, PaperScore>,
 }
 
 impl StudyPlan {
@@ -72,6 +88,16 @@ impl StudyPlan {
             }
             None => toml::Table::new(),
         };
+        let mut base = base;
+        merge(&mut base, &file.config);
+        let base_config =
+            Config::from_toml(&base.to_string(), "the study's base").map_err(|source| {
+                StudyPlanError::Config {
+                    arm: "(base)".into(),
+                    seed: 0,
+                    source,
+                }
+            })?;
         let mut runs = Vec::with_capacity(file.arms.len() * file.seeds.len());
         for arm in &file.arms {
             for &seed in &file.seeds {
@@ -92,6 +118,12 @@ impl StudyPlan {
                         source,
                     }
                 })?;
+                if let Some(field) = episodes_changed(&base_config, &config) {
+                    return Err(StudyPlanError::Episodes {
+                        arm: arm.name.clone(),
+                        field,
+                    });
+                }
                 runs.push(PlannedRun {
                     arm: arm.name.clone(),
                     seed,
@@ -104,8 +136,44 @@ impl StudyPlan {
             runs,
             budget: file.budget,
             eval: file.eval.clone(),
+            base: base_config,
+            arms: file
+                .arms
+                .iter()
+                .map(|a| (a.name.clone(), a.paper.clone()))
+                .collect(),
+            paper_baselines: file.paper_baselines.clone(),
         })
     }
+}
+
+/// What of `run` differs from `base` that would change the evaluation episodes or how a
+/// scripted policy drives them (the homes, the episodes' length and starts, the robot's
+/// motion); `None` when nothing does. Rewards, collisions and sensors may differ.
+fn episodes_changed(base: &Config, run: &Config) -> Option<&'static str> {
+    let (b, r) = (&base.sim, &run.sim);
+    let fields: [(&'static str, bool); 7] = [
+        ("[home]", base.home != run.home),
+        ("sim.eval_steps", b.eval_steps != r.eval_steps),
+        (
+            "sim.min_start_distance",
+            b.min_start_distance != r.min_start_distance,
+        ),
+        (
+            "sim.max_start_distance",
+            b.max_start_distance != r.max_start_distance,
+        ),
+        (
+            "sim.control_period_s",
+            b.control_period_s != r.control_period_s,
+        ),
+        ("sim.max_linear", b.max_linear != r.max_linear),
+        ("sim.max_angular", b.max_angular != r.max_angular),
+    ];
+    fields
+        .into_iter()
+        .find(|&(_, changed)| changed)
+        .map(|(f, _)| f)
 }
 
 impl StudyPlan {
@@ -171,6 +239,9 @@ mod tests {
     const TINY: &str = r#"
 base = "base.toml"
 seeds = [3, 1]
+[config]
+learner.lr = 0.002
+learner.modalities = ["rgb"]
 [budget]
 updates = 40
 [eval]
@@ -221,10 +292,12 @@ collision = "slide"
         assert!(rgb.config.learner.rgb() && rgb.config.learner.mask());
         assert!(!rgb.config.learner.depth() && !rgb.config.learner.lidar());
         assert_eq!(rgb.config.sim.collision, CollisionMode::Stuck);
-        assert!(slide.config.learner.depth() && !slide.config.learner.rgb());
+        // The study's [config] over the base's, the arm's over both.
+        assert!(slide.config.learner.rgb() && !slide.config.learner.depth());
         assert_eq!(slide.config.sim.collision, CollisionMode::Slide);
+        assert_eq!(plan.base.learner.lr, 0.002);
         for run in &plan.runs {
-            assert_eq!(run.config.learner.lr, 0.001);
+            assert_eq!(run.config.learner.lr, 0.002);
             assert_eq!(run.config.sim.progress_weight, 1.0);
             assert_eq!(run.config.learner.seed, run.seed);
         }
@@ -273,6 +346,7 @@ collision = "slide"
                 run.config.learner.initial_alpha,
                 paper.learner.initial_alpha
             );
+            assert_eq!(run.config.learner.sample_ratio, 4.0, "{}", run.name);
         }
     }
 
@@ -321,6 +395,11 @@ collision = "slide"
                 "arm \"slide\".config.learner.seed",
             ),
             (
+                "learner.lr = 0.002",
+                "learner.seed = 2",
+                "config.learner.seed: the study's seeds",
+            ),
+            (
                 "split = \"validation\"",
                 "split = \"train\"",
                 "unknown variant `train`",
@@ -335,6 +414,17 @@ collision = "slide"
                 "collision = \"slide\"",
                 "collision = \"slide\"\nbogus = 1",
                 "unknown field `bogus`",
+            ),
+            // The baselines' episodes are the base's: an arm may not change them.
+            (
+                "collision = \"slide\"",
+                "collision = \"slide\"\neval_steps = 99",
+                "arm \"slide\" changes sim.eval_steps",
+            ),
+            (
+                "collision = \"slide\"",
+                "collision = \"slide\"\n[arm.config.home]\nrooms_max = 11",
+                "arm \"slide\" changes [home]",
             ),
         ] {
             let text = defaults.replace(from, to);

@@ -16,4 +16,5 @@ mod shm;
 mod sigkill;
 mod sim;
 mod soak;
+mod study;
 mod train;

@@ -152,6 +152,27 @@ pub fn wait_committed(dir: &Path, id: u32, frames: u64, what: &str) {
     }
 }
 
+/// SIGKILLs every process a pid file of the run directory `dir` names: a launcher (or a
+/// supervisor) that failed or was killed part way leaves its processes running (they are in
+/// sessions of their own), and the pid files it keeps name them.
+pub fn kill_pid_files(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(sacnav_shared::RunDir::new(dir).pids()) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if let Some(pid) = std::fs::read_to_string(entry.path())
+            .ok()
+            .and_then(|t| t.trim().parse::<i32>().ok())
+            .filter(|&pid| pid > 0)
+        {
+            // SAFETY: kill(2) of a process the launcher under test started and named in its
+            // run directory (it removes the files of the processes it stopped); one that has
+            // exited meanwhile makes the call fail harmlessly.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
+    }
+}
+
 /// Asserts that every unroll of `before` is still committed in the store of `run_dir`,
 /// unchanged (`when`: the moment `before` was taken, for the message).
 pub fn assert_still_stored(run_dir: &Path, before: &[UnrollSummary], when: &str) {
@@ -172,22 +193,7 @@ pub fn assert_still_stored(run_dir: &Path, before: &[UnrollSummary], when: &str)
 
 impl Drop for Run {
     fn drop(&mut self) {
-        // A launcher test that failed part way leaves the launcher's processes running (they
-        // are in sessions of their own): the pid files the launcher keeps name them.
-        if let Ok(entries) = std::fs::read_dir(sacnav_shared::RunDir::new(self.path()).pids()) {
-            for entry in entries.flatten() {
-                if let Some(pid) = std::fs::read_to_string(entry.path())
-                    .ok()
-                    .and_then(|t| t.trim().parse::<i32>().ok())
-                    .filter(|&pid| pid > 0)
-                {
-                    // SAFETY: kill(2) of a process the launcher under test started and
-                    // named in its run directory (it removes the files of the processes it
-                    // stopped); one that has exited meanwhile makes the call fail harmlessly.
-                    unsafe { libc::kill(pid, libc::SIGKILL) };
-                }
-            }
-        }
+        kill_pid_files(self.path());
         let _ = Command::new(bin("sacnav-replay"))
             .args(["clean", "--dir"])
             .arg(self.path())

@@ -1,0 +1,144 @@
+//! Intervals by the bootstrap, resampling seeds and, within each seed's evaluation, floors:
+//! episodes of one floor share its rooms and goals, so they are not independent.
+
+use serde::{Deserialize, Serialize};
+
+/// Bootstrap resamples of each interval.
+pub const RESAMPLES: usize = 2000;
+/// The seed of the resampling (a table is the same every time it is made from the same
+/// results).
+const RESAMPLE_SEED: u64 = 0x5EED_0F_57_0D1E5;
+
+/// How every interval of a study is made, in words (for the tables).
+pub const INTERVAL_METHOD: &str = "95 % percentile bootstrap (2,000 resamples): seeds drawn with replacement, then, within each drawn seed, the evaluation's floors drawn with replacement with all their episodes";
+
+/// A mean and its 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// The mean over seeds of each seed's mean over its episodes.
+    pub mean: f64,
+    /// The interval's lower end.
+    pub lo: f64,
+    /// The interval's upper end.
+    pub hi: f64,
+}
+
+impl Interval {
+    /// `mean [lo, hi]` with three decimals.
+    pub fn text(&self) -> String {
+        format!("{:.3} [{:.3}, {:.3}]", self.mean, self.lo, self.hi)
+    }
+}
+
+/// The mean and bootstrap interval of episode values grouped as `seeds[s][f]`: the values of
+/// floor `f` in seed `s`'s evaluation. Seeds or floors without values are left out; `None`
+/// when no value is left.
+pub fn bootstrap(seeds: &[Vec<Vec<f64>>]) -> Option<Interval> {
+    let seeds: Vec<Vec<&Vec<f64>>> = seeds
+        .iter()
+        .map(|floors| floors.iter().filter(|v| !v.is_empty()).collect::<Vec<_>>())
+        .filter(|floors| !floors.is_empty())
+        .collect();
+    if seeds.is_empty() {
+        return None;
+    }
+    let seed_mean = |floors: &[&Vec<f64>]| {
+        let (sum, n) = floors.iter().fold((0.0, 0usize), |(s, n), v| {
+            (s + v.iter().sum::<f64>(), n + v.len())
+        });
+        sum / n as f64
+    };
+    let mean = seeds.iter().map(|f| seed_mean(f)).sum::<f64>() / seeds.len() as f64;
+    let mut rng = SplitMix(RESAMPLE_SEED);
+    let mut stats = Vec::with_capacity(RESAMPLES);
+    let mut drawn: Vec<&Vec<f64>> = Vec::new();
+    for _ in 0..RESAMPLES {
+        let mut total = 0.0;
+        for _ in 0..seeds.len() {
+            let floors = &seeds[rng.below(seeds.len())];
+            drawn.clear();
+            for _ in 0..floors.len() {
+                drawn.push(floors[rng.below(floors.len())]);
+            }
+            total += seed_mean(&drawn);
+        }
+        stats.push(total / seeds.len() as f64);
+    }
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (RESAMPLES - 1) as f64).round() as usize).min(RESAMPLES - 1)];
+    Some(Interval {
+        mean,
+        lo: at(0.025),
+        hi: at(0.975),
+    })
+}
+
+/// SplitMix64: a small, fixed pseudo-random sequence.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (`n` > 0).
+    fn below(&mut self, n: usize) -> usize {
+        ((u128::from(self.next()) * n as u128) >> 64) as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_value_everywhere_has_no_spread_and_nothing_gives_none() {
+        let same = vec![vec![vec![0.5; 10]; 12]; 2];
+        let i = bootstrap(&same).unwrap();
+        assert_eq!((i.mean, i.lo, i.hi), (0.5, 0.5, 0.5));
+        assert_eq!(bootstrap(&[]), None);
+        assert_eq!(bootstrap(&[vec![vec![]]]), None);
+    }
+
+    #[test]
+    fn the_interval_holds_the_mean_widens_with_spread_and_repeats_exactly() {
+        // Two seeds of 12 floors, 10 episodes each: success on floors 0..6 of seed 0 and
+        // 0..4 of seed 1.
+        let seed = |good: usize| -> Vec<Vec<f64>> {
+            (0..12)
+                .map(|f| vec![if f < good { 1.0 } else { 0.0 }; 10])
+                .collect()
+        };
+        let data = vec![seed(6), seed(4)];
+        let i = bootstrap(&data).unwrap();
+        assert!((i.mean - (0.5 + 4.0 / 12.0) / 2.0).abs() < 1e-12);
+        assert!(i.lo < i.mean && i.mean < i.hi, "{i:?}");
+        // Whole floors at once: far wider than 240 independent episodes would give (±0.06).
+        assert!(i.hi - i.lo > 0.2, "{i:?}");
+        assert!(i.lo >= 0.0 && i.hi <= 1.0);
+        let again = bootstrap(&data).unwrap();
+        assert_eq!(
+            (i.lo.to_bits(), i.hi.to_bits()),
+            (again.lo.to_bits(), again.hi.to_bits())
+        );
+        // The same values spread over every floor: a narrower interval.
+        let even: Vec<Vec<Vec<f64>>> = [6usize, 4]
+            .iter()
+            .map(|&good| {
+                (0..12)
+                    .map(|_| {
+                        (0..10)
+                            .map(|e| if e * 12 < good * 10 { 1.0 } else { 0.0 })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let spread = bootstrap(&even).unwrap();
+        assert!(spread.hi - spread.lo < i.hi - i.lo, "{spread:?} vs {i:?}");
+    }
+}
