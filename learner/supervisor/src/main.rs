@@ -177,6 +177,18 @@ fn study(args: &StudyArgs, format: LogFormat) -> ExitCode {
             || std::process::exit(i32::from(INTERRUPTED)),
         )?;
         let study = Study::new(plan, layout.clone(), options);
+        if args.tables_only {
+            let done = study.write_tables()?;
+            tracing::info!(
+                "tables of {done} finished runs in {}",
+                layout.table_md().display()
+            );
+            return Ok(sacnav_supervisor::StudyOutcome {
+                done,
+                failed: Vec::new(),
+                stopped: false,
+            });
+        }
         tracing::info!(
             "study {}: {} runs, each evaluated on {} episodes; results in {}",
             args.file.display(),

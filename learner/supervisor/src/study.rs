@@ -198,6 +198,22 @@ impl Study {
         Ok(outcome)
     }
 
+    /// Writes the tables and figures of the runs finished so far, and nothing else; the
+    /// runs done.
+    ///
+    /// # Errors
+    /// [`StudyError`] when the results cannot be written or belong to another study.
+    pub fn write_tables(&self) -> Result<usize, StudyError> {
+        self.check_results()?;
+        self.tables()?;
+        Ok(self
+            .plan
+            .runs
+            .iter()
+            .filter(|r| RunResult::read(&self.layout.result_json(&r.name)).is_some())
+            .count())
+    }
+
     /// Refuses results made with another config of one of the runs or of the baselines, and
     /// keeps each run's config (and the base's) with the results.
     fn check_results(&self) -> Result<(), StudyError> {

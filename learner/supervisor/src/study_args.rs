@@ -25,6 +25,8 @@ same --results: a finished run (its result.json) is never redone, a trained run 
 evaluation was cut short is only evaluated, a training cut short starts again. Results made
 by another study, or by another version of one of its runs' configs, are refused.
 
+--tables-only writes the tables and figures of the runs finished so far and exits.
+
 Ctrl-C (or SIGTERM) stops the runs under way and keeps every finished one (exit status
 130). Exit status: 0 when every run is done and the tables are written, 1 when a run or a
 step failed (the others still run), 2 for a bad command line or study file.";
@@ -53,6 +55,10 @@ pub struct StudyArgs {
     /// Threads of each evaluation (default: every core, shared by the runs at once).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub eval_threads: Option<u32>,
+    /// Only write the tables and figures of the runs finished so far, then exit: nothing is
+    /// trained or evaluated.
+    #[arg(long)]
+    pub tables_only: bool,
     /// Directory of the sacnav binaries (default: $SACNAV_BIN, else this program's own).
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,

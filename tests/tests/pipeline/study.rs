@@ -313,6 +313,22 @@ fn a_killed_study_goes_on_where_it_stopped_and_redoes_nothing_finished() {
         std::fs::read(results.join("table.json")).expect("table"),
         table_bytes
     );
+    // --tables-only writes them again from the results alone.
+    std::fs::remove_file(results.join("table.json")).expect("remove");
+    let out = study_command(&file, &runs, &results)
+        .arg("--tables-only")
+        .output()
+        .expect("study");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read(results.join("table.json")).expect("table"),
+        table_bytes
+    );
+    assert_eq!(events(&results), log_after, "--tables-only ran something");
 
     // Results of another config of a run are refused, naming the run.
     let changed = STUDY.replace(
