@@ -27,10 +27,10 @@ pub struct ArmRow {
     pub sr: Option<Interval>,
     /// SPL.
     pub spl: Option<Interval>,
-    /// Mean updates of the checkpoints evaluated.
-    pub updates: f64,
+    /// Mean updates of the checkpoints evaluated (`None` before any run finished).
+    pub updates: Option<f64>,
     /// Mean environment steps of the runs.
-    pub env_steps: f64,
+    pub env_steps: Option<f64>,
     /// Mean over the runs of the steps sampled per step stored (the replay ratio held).
     pub sampled_per_stored: Option<f64>,
     /// What the paper reports.
@@ -150,15 +150,14 @@ impl StudyTable {
                     .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
                     .collect();
                 let reports: Vec<&EvalReport> = reports.iter().collect();
-                let n = done.len().max(1) as f64;
                 arms.push(ArmRow {
                     arm: arm.clone(),
                     mode: mode.name().into(),
                     seeds: done.iter().map(|(r, _)| r.seed).collect(),
                     sr: interval(&reports, &all, sr_of),
                     spl: interval(&reports, &all, spl_of),
-                    updates: done.iter().map(|(_, d)| d.updates as f64).sum::<f64>() / n,
-                    env_steps: done.iter().map(|(_, d)| d.env_steps as f64).sum::<f64>() / n,
+                    updates: mean_of(done.iter().map(|(_, d)| d.updates as f64)),
+                    env_steps: mean_of(done.iter().map(|(_, d)| d.env_steps as f64)),
                     sampled_per_stored: mean_of(
                         done.iter().filter_map(|(_, d)| d.sampled_per_stored),
                     ),
@@ -207,6 +206,7 @@ impl StudyTable {
     pub fn markdown(&self) -> String {
         let text = |i: &Option<Interval>| i.as_ref().map_or_else(|| "–".into(), Interval::text);
         let paper = |p: Option<f64>| p.map_or_else(|| "–".into(), |v| format!("{v:.2}"));
+        let whole = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.0}"));
         let mut md = format!(
             "# Study results\n\n{} of {} runs finished. Each cell: mean {}.\n\n",
             self.runs_done, self.runs_planned, self.intervals
@@ -215,7 +215,7 @@ impl StudyTable {
         for r in &self.arms {
             let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
             md.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 r.arm,
                 r.mode,
                 seeds.join(", "),
@@ -223,8 +223,8 @@ impl StudyTable {
                 text(&r.sr),
                 paper(r.paper.map(|p| p.spl)),
                 paper(r.paper.and_then(|p| p.sr)),
-                r.updates,
-                r.env_steps,
+                whole(r.updates),
+                whole(r.env_steps),
                 r.sampled_per_stored
                     .map_or_else(|| "–".into(), |v| format!("{v:.2}"))
             ));
