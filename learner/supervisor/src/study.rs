@@ -215,11 +215,19 @@ impl Study {
     }
 
     /// Refuses results made with another config of one of the runs or of the baselines, and
-    /// keeps each run's config (and the base's) with the results.
+    /// keeps each run's config (and the base's) with the results. A kept config that reads
+    /// as the same config is the same (a field added since, at its default, changes nothing).
     fn check_results(&self) -> Result<(), StudyError> {
-        let keep = |path: PathBuf, text: String, what: String| -> Result<(), StudyError> {
+        let keep = |path: PathBuf, config: &Config, what: String| -> Result<(), StudyError> {
+            let text = config.to_toml();
             match std::fs::read_to_string(&path) {
                 Ok(kept) if kept == text => Ok(()),
+                Ok(kept)
+                    if Config::from_toml(&kept, &path.display().to_string())
+                        .is_ok_and(|k| &k == config) =>
+                {
+                    Ok(())
+                }
                 Ok(_) => Err(StudyError::Mismatch { what, path }),
                 Err(_) => {
                     if let Some(dir) = path.parent() {
@@ -235,13 +243,13 @@ impl Study {
         };
         keep(
             self.layout.baselines().join("config.toml"),
-            self.plan.base.to_toml(),
+            &self.plan.base,
             "the baselines".into(),
         )?;
         for run in &self.plan.runs {
             keep(
                 self.layout.result_config(&run.name),
-                run.config.to_toml(),
+                &run.config,
                 format!("run {}", run.name),
             )?;
         }

@@ -313,8 +313,12 @@ fn a_killed_study_goes_on_where_it_stopped_and_redoes_nothing_finished() {
         std::fs::read(results.join("table.json")).expect("table"),
         table_bytes
     );
-    // --tables-only writes them again from the results alone.
+    // --tables-only writes them again from the results alone; a kept config written
+    // otherwise but reading as the same config is the same.
     std::fs::remove_file(results.join("table.json")).expect("remove");
+    let kept = results.join("runs").join(RUNS[0]).join("config.toml");
+    let text = std::fs::read_to_string(&kept).expect("kept config");
+    std::fs::write(&kept, format!("# kept with its results\n\n{text}")).expect("rewrite");
     let out = study_command(&file, &runs, &results)
         .arg("--tables-only")
         .output()
