@@ -4,12 +4,16 @@ use std::ffi::OsString;
 
 /// The learner's budget: the run ends when it has made `updates` updates in all, or when the
 /// replay has stored `env_steps` environment steps in all, whichever comes first (`None`:
-/// no such limit). With neither set the learner trains until stopped.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// no such limit). With neither set the learner trains until stopped. A study file's
+/// `[budget]` reads as one (`updates = N` or `env_steps = N`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LearnerBudget {
     /// Updates in all (a resumed learner counts those of its checkpoint).
+    #[serde(default)]
     pub updates: Option<u64>,
     /// Environment steps stored by the replay in all.
+    #[serde(default)]
     pub env_steps: Option<u64>,
 }
 

@@ -103,7 +103,7 @@ pub use study::{RunEnd, STUDY_BASELINES, Study, StudyError, StudyOptions, StudyO
 pub use study_args::{STUDY_HELP, StudyArgs};
 pub use study_event::StudyEvent;
 pub use study_file::{
-    PaperArm, PaperScore, StudyArm, StudyBudget, StudyEval, StudyFile, StudyFileError, StudySplit,
+    PaperArm, PaperScore, StudyArm, StudyEval, StudyFile, StudyFileError, StudySplit,
 };
 pub use study_layout::StudyLayout;
 pub use study_plan::{PlannedRun, StudyPlan, StudyPlanError};

@@ -473,11 +473,7 @@ impl Study {
             .ok_or_else(|| RunEnd::Failed("the learner left no intact checkpoint".into()))?;
         let updates = CheckpointDir::new(&checkpoint).updates().unwrap_or(0);
         let env_steps = ProgressSample::take(&dir).map_or(0, |s| s.frames);
-        let budget = crate::LearnerBudget {
-            updates: self.plan.budget.updates,
-            env_steps: self.plan.budget.env_steps,
-        };
-        if !budget.spent(updates, env_steps) {
+        if !self.plan.budget.spent(updates, env_steps) {
             return Err(RunEnd::Failed(format!(
                 "it ended at {updates} updates and {env_steps} environment steps, short of {}",
                 self.budget_text()

@@ -26,6 +26,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use sacnav_shared::CollisionMode;
+
+use crate::LearnerBudget;
 use serde::Deserialize;
 
 /// Why a study file cannot be used.
@@ -57,19 +59,6 @@ pub enum StudyFileError {
         /// What is wrong.
         reason: String,
     },
-}
-
-/// What each run of a study may spend: learner updates or environment steps, not time, so
-/// that a study means the same on a fast and a slow machine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StudyBudget {
-    /// Learner updates per run.
-    #[serde(default)]
-    pub updates: Option<u64>,
-    /// Environment steps (frames stored) per run.
-    #[serde(default)]
-    pub env_steps: Option<u64>,
 }
 
 /// The episodes each run's policy is evaluated on.
@@ -177,8 +166,8 @@ pub struct StudyFile {
     pub config: toml::Table,
     /// The seeds every arm is trained with (`learner.seed` of each run).
     pub seeds: Vec<u64>,
-    /// What each run may spend.
-    pub budget: StudyBudget,
+    /// What each run may spend (one of updates and environment steps).
+    pub budget: LearnerBudget,
     /// How each run's policy is evaluated.
     #[serde(default)]
     pub eval: StudyEval,

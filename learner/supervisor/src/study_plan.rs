@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 
 use sacnav_shared::{Config, ConfigError};
 
-use crate::study_file::{PaperArm, PaperScore, StudyBudget, StudyEval, StudyFile};
+use crate::LearnerBudget;
+use crate::study_file::{PaperArm, PaperScore, StudyEval, StudyFile};
 
 /// Why a study's runs could not be planned.
 #[derive(Debug, thiserror::Error)]
@@ -59,7 +60,7 @@ pub struct StudyPlan {
     /// The runs, in the order they run.
     pub runs: Vec<PlannedRun>,
     /// What each run may spend.
-    pub budget: StudyBudget,
+    pub budget: LearnerBudget,
     /// How each run's policy is evaluated.
     pub eval: StudyEval,
     /// The base config with the study's `[config]`: the baselines are scored with it.
