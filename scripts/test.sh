@@ -29,5 +29,12 @@ if (( ${#untested[@]} )); then
   exit 1
 fi
 
+# The TensorBoard test reads the event files back with the tensorboard package's own reader.
+if ! python3 -c 'import tensorboard' 2>/dev/null; then
+  echo "test.sh: installing the Python package tensorboard (for the event-file test)" >&2
+  python3 -m pip install --quiet --disable-pip-version-check --root-user-action=ignore \
+    'tensorboard>=2.15,<3'
+fi
+
 cargo build --release --bins --locked
 cargo test --release --workspace --locked

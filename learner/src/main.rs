@@ -52,7 +52,8 @@ enum Command {
     /// Train on the replay of run directory `--dir` while collectors fill it: waits for the
     /// store and for `learner.min_stored_steps`, keeps sampled/inserted steps under
     /// `learner.max_sample_ratio`, writes metrics as JSON lines to `DIR/learner/metrics.jsonl`
-    /// and a progress line to the terminal, and checkpoints every
+    /// (and as TensorBoard scalars to `DIR/learner/events.out.tfevents.0.sacnav`) and a
+    /// progress line to the terminal, and checkpoints every
     /// `learner.checkpoint_every` updates into `DIR/learner/checkpoints` (written whole with
     /// the checksum of every file, then renamed; one that fails, e.g. on a full disk, is
     /// reported with the newest intact one and tried again later; SIGINT/SIGTERM checkpoint

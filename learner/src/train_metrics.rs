@@ -43,6 +43,19 @@ pub struct TrainMetrics {
 }
 
 impl TrainMetrics {
+    /// Every field but the update count (the step they belong to) as a TensorBoard scalar
+    /// tagged `learner/<field>`, sorted by tag.
+    pub fn scalars(&self) -> Vec<(String, f64)> {
+        let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(self) else {
+            return Vec::new();
+        };
+        fields
+            .into_iter()
+            .filter(|(name, _)| name != "updates")
+            .filter_map(|(name, v)| Some((format!("learner/{name}"), v.as_f64()?)))
+            .collect()
+    }
+
     /// The progress line printed to the terminal.
     pub fn progress_line(&self) -> String {
         format!(

@@ -8,9 +8,9 @@ use std::time::{Duration, Instant};
 
 use sacnav_policy::{NavEncoder, NavNetSpec, NavPolicyError, policy_to_bytes};
 use sacnav_shared::{
-    CheckpointError, Config, CountFile, CountFileError, CropBatch, NetPreset, RunDir, RunIpc,
-    RunIpcError, SampleRateLimit, WeightsPublishError, WeightsPublisher, latest_checkpoint,
-    newest_intact_checkpoint, remove_incomplete, write_checkpoint,
+    CheckpointError, Config, CountFile, CountFileError, CropBatch, EventFile, EventFileError,
+    NetPreset, RunDir, RunIpc, RunIpcError, SampleRateLimit, WeightsPublishError, WeightsPublisher,
+    latest_checkpoint, newest_intact_checkpoint, remove_incomplete, write_checkpoint,
 };
 use sacnav_store::{CropSampler, SampleError, StoreCounterView, StoreOpenError};
 
@@ -70,6 +70,9 @@ pub enum TrainError {
         /// Checkpoints found.
         damaged: usize,
     },
+    /// The TensorBoard event file could not be opened or written.
+    #[error(transparent)]
+    Events(#[from] EventFileError),
     /// A file of the learner could not be written.
     #[error("{path}")]
     Io {
@@ -208,6 +211,7 @@ impl TrainRun {
             .append(true)
             .open(&metrics_path)
             .map_err(io(&metrics_path))?;
+        let mut events = EventFile::open(&self.dir.learner_events())?;
 
         let (batch, crop_len) = (config.sampler.batch as usize, spec.crop_len(config));
         // Sampled steps count every step of a crop, burn-in included.
@@ -287,6 +291,10 @@ impl TrainRun {
                 };
                 let json = serde_json::to_string(&line).unwrap_or_default();
                 writeln!(metrics, "{json}").map_err(io(&metrics_path))?;
+                let scalars = line.scalars();
+                let tagged: Vec<(&str, f64)> =
+                    scalars.iter().map(|(t, v)| (t.as_str(), *v)).collect();
+                events.write_scalars(updates, &tagged)?;
                 tracing::info!("{}", line.progress_line());
                 window = (now, updates, inserted, waited);
             }

@@ -1,7 +1,8 @@
 //! Pieces every sacnav process agrees on: the fixed frame layout, the run configuration,
 //! frame validation, the paths of a run directory ([`RunDir`]), how iceoryx2 services of one
 //! run are named and both ends of each ([`FramePublisher`], [`WeightsPublisher`],
-//! [`FrameSubscriber`], [`WeightsSubscriber`]), and deterministic synthetic frames for tests and benchmarks.
+//! [`FrameSubscriber`], [`WeightsSubscriber`]), TensorBoard event files ([`EventFile`]), and
+//! deterministic synthetic frames for tests and benchmarks.
 //!
 //! A frame is one environment step: a [`FrameHeader`] (a `#[repr(C)]`, padding-free, `Pod`
 //! struct) followed by a body whose per-modality offsets come from a [`FrameLayout`] computed
@@ -37,8 +38,12 @@ mod config_file;
 mod count_file;
 mod count_file_error;
 mod count_view;
+mod crc32c;
 mod crop_batch;
 mod crop_starts;
+mod event_file;
+mod event_file_error;
+mod event_record;
 mod fan_in;
 mod fan_in_sink;
 mod frame_publisher;
@@ -81,8 +86,12 @@ pub use config_file::ConfigFile;
 pub use count_file::{COUNT_FILE_MAGIC, CountFile};
 pub use count_file_error::CountFileError;
 pub use count_view::CountView;
+pub use crc32c::{crc32c, masked_crc32c};
 pub use crop_batch::{CropBatch, CropInfo};
 pub use crop_starts::CropStarts;
+pub use event_file::EventFile;
+pub use event_file_error::EventFileError;
+pub use event_record::{EVENT_FILE_VERSION, EventRecord, intact_records};
 pub use fan_in::{BATCH_PER_STREAM, FanIn, FanInError};
 pub use fan_in_sink::{Admit, FanInSink, Flow};
 pub use frame_publisher::{FramePublisher, FrameSample, PublishError, PublishStats};

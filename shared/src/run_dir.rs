@@ -8,6 +8,7 @@
 //!   inserted-frames        the frames the replay has committed (a CountFile)
 //!   shards                 the shard directory, or a symlink to /dev/shm/sacnav-shards-<hash>
 //!   learner/metrics.jsonl  the learner's metrics
+//!   learner/events.out.tfevents.0.sacnav   the same metrics for TensorBoard
 //!   learner/starts.jsonl   one record per learner start: fresh, or resumed from a checkpoint
 //!   learner/sampled-steps  the steps the learner has sampled (a CountFile)
 //!   learner/checkpoints/   ckpt-<updates>/ (see CheckpointDir)
@@ -17,6 +18,7 @@
 //!   report/                what `scripts/train.sh` leaves (see RunDir::report):
 //!     progress.jsonl       the collectors' and the learner's progress, sampled while it trains
 //!     heldout.jsonl        the held-out evaluations of checkpoints while it trains
+//!     events.out.tfevents.0.sacnav   both, for TensorBoard (collectors/*, heldout/*)
 //!     best/ckpt-<updates>  a copy of the checkpoint that scored best on them
 //!     final.json, final.md the final evaluation of the learned policy and the baselines
 //!     curve.png, index.md  the learning curve and the page that shows everything
@@ -94,6 +96,12 @@ impl RunDir {
         self.learner().join("metrics.jsonl")
     }
 
+    /// The learner's metrics as a TensorBoard event file (`learner/<field>` at each update
+    /// count a metrics line is written).
+    pub fn learner_events(&self) -> PathBuf {
+        self.learner().join(crate::EventFile::NAME)
+    }
+
     /// The learner's starts, one JSON object a line: the update count it started from and the
     /// checkpoint it resumed, if any.
     pub fn learner_starts(&self) -> PathBuf {
@@ -169,6 +177,12 @@ impl RunDir {
     /// Held-out evaluations of checkpoints while training, one JSON object a line.
     pub fn heldout_file(&self) -> PathBuf {
         self.report().join("heldout.jsonl")
+    }
+
+    /// The report's TensorBoard event file: the collectors' progress (`collectors/*`) and the
+    /// held-out evaluations (`heldout/*`), both at the learner's update count.
+    pub fn report_events(&self) -> PathBuf {
+        self.report().join(crate::EventFile::NAME)
     }
 
     /// The checkpoint with the best held-out evaluation so far (one `ckpt-<updates>` copy).

@@ -63,6 +63,9 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
+/// How far apart neighbouring lines stand on a category axis, in categories.
+const DODGE: f64 = 0.03;
+
 fn draw_error(e: impl std::fmt::Display) -> CurvePngError {
     CurvePngError::Draw(e.to_string())
 }
@@ -119,9 +122,17 @@ impl BandChart {
                     .x_label_formatter(&label);
             }
             mesh.draw().map_err(draw_error)?;
+            let n = self.series.len();
             for (i, s) in self.series.iter().enumerate() {
                 let color = PALETTE[i % PALETTE.len()];
                 let categories = !self.x_categories.is_empty();
+                // On a category axis each line is shifted a little from its neighbours, so
+                // that their interval bars stand side by side instead of on one another.
+                let dx = if categories {
+                    DODGE * (i as f64 - (n as f64 - 1.0) / 2.0)
+                } else {
+                    0.0
+                };
                 if !categories && s.points.len() > 1 {
                     let band: Vec<(f64, f64)> = s
                         .points
@@ -136,14 +147,14 @@ impl BandChart {
                 for p in s.points.iter().filter(|_| categories) {
                     chart
                         .draw_series(std::iter::once(PathElement::new(
-                            vec![(p.x, p.lo), (p.x, p.hi)],
+                            vec![(p.x + dx, p.lo), (p.x + dx, p.hi)],
                             color.mix(0.5).stroke_width(2),
                         )))
                         .map_err(draw_error)?;
                 }
                 chart
                     .draw_series(LineSeries::new(
-                        s.points.iter().map(|p| (p.x, p.y)),
+                        s.points.iter().map(|p| (p.x + dx, p.y)),
                         color.stroke_width(3),
                     ))
                     .map_err(draw_error)?

@@ -74,6 +74,12 @@ pub enum HeldOutError {
 }
 
 impl HeldOutPoint {
+    /// This evaluation as TensorBoard scalars (`heldout/sr`, `heldout/spl`), logged at the
+    /// checkpoint's update count.
+    pub fn scalars(&self) -> [(&'static str, f64); 2] {
+        [("heldout/sr", self.sr), ("heldout/spl", self.spl)]
+    }
+
     /// Evaluates the newest complete checkpoint of `run` with the learned policy on
     /// `episodes_per_floor` episodes of every floor of `split`, on `threads` threads. The
     /// same checkpoint and set give the same report.

@@ -26,6 +26,7 @@ mod curve_png;
 mod episode_outcome;
 mod episode_pages;
 mod episode_png;
+mod episode_progress;
 mod episode_set;
 mod eval_policy;
 mod final_evaluation;
@@ -48,6 +49,7 @@ pub use curve_png::{
 pub use episode_outcome::EpisodeOutcome;
 pub use episode_pages::{EpisodePagesError, write_episode_pages};
 pub use episode_png::write_episode_png;
+pub use episode_progress::EpisodeProgress;
 pub use episode_set::{EpisodeSpec, episode_set};
 pub use eval_policy::{BeelineWhenSeen, EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy};
 pub use final_evaluation::{

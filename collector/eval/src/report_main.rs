@@ -11,7 +11,7 @@ use sacnav_eval::{
     HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, register_plot_font,
     threads_or_every_core, write_report,
 };
-use sacnav_shared::{Config, ProcessLog, RunDir};
+use sacnav_shared::{Config, EventFile, ProcessLog, RunDir};
 use sacnav_sim::home::Split;
 
 /// The report of a training run: progress samples and held-out evaluations while it trains,
@@ -27,16 +27,17 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Append one sample of the run's progress (the replay's frames and the collectors'
-    /// recent success and return, the learner's updates) to report/progress.jsonl.
+    /// recent success and return, the learner's updates) to report/progress.jsonl, and the
+    /// collectors' figures to the report's TensorBoard event file.
     Sample {
         /// Run directory.
         #[arg(long)]
         dir: PathBuf,
     },
     /// Evaluate the newest complete checkpoint on the held-out episode set and append the
-    /// result to report/heldout.jsonl (the launcher's status line shows the newest); a
-    /// checkpoint that scores better than every earlier one (SR, then SPL) is kept as
-    /// report/best/ckpt-<updates>.
+    /// result to report/heldout.jsonl and the report's TensorBoard event file (the launcher's
+    /// status line shows the newest); a checkpoint that scores better than every earlier one
+    /// (SR, then SPL) is kept as report/best/ckpt-<updates>.
     Heldout(EvalArgs),
     /// Evaluate the learned policy (the best held-out checkpoint, report/best/, else the
     /// newest; the newest too as learned-last when it is another) and the baselines (random,
@@ -103,6 +104,8 @@ fn command(cli: Cli) -> anyhow::Result<()> {
             let run = RunDir::new(dir);
             let sample = ProgressSample::take(&run)?;
             append_json_line(&run.progress_file(), &sample)?;
+            EventFile::open(&run.report_events())?
+                .write_scalars(sample.updates, &sample.scalars())?;
         }
         Command::Heldout(a) => {
             let (run, config, split, threads) = a.setup(Split::Validation)?;
@@ -111,6 +114,8 @@ fn command(cli: Cli) -> anyhow::Result<()> {
                 HeldOutPoint::evaluate(&run, &config, split, a.episodes_per_floor, threads)?;
             let best = point.keep_if_best(&run)?;
             append_json_line(&run.heldout_file(), &point)?;
+            EventFile::open(&run.report_events())?
+                .write_scalars(point.updates, &point.scalars())?;
             println!(
                 "held-out ({}): update {}, SR {:.3}, SPL {:.3} on {} episodes in {:.1} s{}",
                 split.name(),

@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sacnav_shared::{Config, Modality};
 
+use crate::episode_progress::EpisodeProgress;
 use crate::episode_set::EpisodeSpec;
 use crate::eval_policy::{
     EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline,
@@ -127,7 +128,7 @@ pub fn threads_or_every_core(threads: Option<usize>) -> usize {
 
 /// Runs every episode of `specs` with the scripted `policy` on `threads` threads (each with
 /// its own environment); results come back in episode order, identical whatever the thread
-/// count.
+/// count. On a terminal a progress bar ([`EpisodeProgress`]) shows the episodes done.
 pub fn run_eval(
     config: &Config,
     policy: EvalPolicyName,
@@ -177,6 +178,7 @@ fn run_policy(
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::with_capacity(specs.len()));
     let failure = Mutex::new(None);
+    let progress = EpisodeProgress::new(policy.name(), specs.len());
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
             scope.spawn(|| {
@@ -191,7 +193,10 @@ fn run_policy(
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(spec) = specs.get(i) else { break };
                     match run_episode(&mut env, spec, policy, config, weights) {
-                        Ok(r) => results.lock().unwrap_or_else(|p| p.into_inner()).push(r),
+                        Ok(r) => {
+                            results.lock().unwrap_or_else(|p| p.into_inner()).push(r);
+                            progress.episode_done();
+                        }
                         Err(e) => {
                             *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
                             break;

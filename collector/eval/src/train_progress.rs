@@ -77,6 +77,17 @@ pub fn now_unix_s() -> f64 {
 }
 
 impl ProgressSample {
+    /// This sample as TensorBoard scalars (`collectors/<field>`), logged at the learner's
+    /// update count, the step of every other scalar of a run.
+    pub fn scalars(&self) -> [(&'static str, f64); 4] {
+        [
+            ("collectors/recent_success_rate", self.recent_success_rate),
+            ("collectors/recent_mean_return", self.recent_mean_return),
+            ("collectors/episodes", self.episodes as f64),
+            ("collectors/frames", self.frames as f64),
+        ]
+    }
+
     /// Takes a sample of the run in `run` now. The replay's status file must exist; a
     /// learner that has not written metrics yet counts 0 updates.
     pub fn take(run: &RunDir) -> Result<Self, ProgressError> {

@@ -303,6 +303,43 @@ fn bad_arguments_are_refused_clearly() {
 
 /// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
 /// `sacnav-learner run` writes its checkpoints.
+/// On a terminal (a pseudo-terminal made by util-linux's `script`) the evaluation draws a
+/// progress bar of its episodes; with standard error in a pipe, as in a log, it writes none.
+#[test]
+fn evaluation_shows_progress_on_a_terminal_only() {
+    let eval = env!("CARGO_BIN_EXE_sacnav-eval");
+    let args = "--policy tgt --episodes-per-floor 2 --threads 1";
+    let out = std::process::Command::new("script")
+        .args(["--quiet", "--return", "--command"])
+        .arg(format!("{eval} {args}"))
+        .arg("/dev/null")
+        .env("COLUMNS", "100")
+        .output()
+        .expect("util-linux's script runs");
+    assert_success(&out);
+    let terminal = String::from_utf8_lossy(&out.stdout);
+    // The bar ends at the episode set's size (12 test floors, 2 episodes each), with a rate
+    // and the time left, and is cleared before the report's table.
+    assert!(terminal.contains("/24 episodes, "), "{terminal}");
+    assert!(
+        terminal.contains("/s, ") && terminal.contains(" left"),
+        "{terminal}"
+    );
+    assert!(
+        terminal.contains("| tgt | test | stuck | 24 |"),
+        "{terminal}"
+    );
+
+    let out = eval_command().args(args.split(' ')).output().unwrap();
+    assert_success(&out);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !log.contains("episodes, "),
+        "a progress bar in a pipe: {log}"
+    );
+    assert!(log.contains("24 episodes in"), "{log}");
+}
+
 fn write_untrained_checkpoint(config: &Config, root: &std::path::Path, updates: u64) {
     use sacnav_learner::{Sac, SacConfig, select_device};
     use sacnav_policy::NavNetSpec;

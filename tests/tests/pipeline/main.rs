@@ -17,4 +17,5 @@ mod sigkill;
 mod sim;
 mod soak;
 mod study;
+mod tensorboard;
 mod train;

@@ -8,6 +8,7 @@ use sacnav_shared::RunDir;
 use sacnav_tests::{Proc, bin};
 
 use crate::learner_run::LEARNER_CONFIG;
+use crate::tensorboard::{assert_scalars, expected_from_json_lines, tensorboard_scalars};
 
 /// `sacnav-replay clean` of a run directory when the test ends, passed or failed: its shards
 /// live on /dev/shm, outside the temporary directory.
@@ -105,6 +106,40 @@ fn train_sh_trains_evaluates_and_leaves_a_report() {
     if held_out >= 2 {
         assert!(out.contains("held-out SR"), "{out}");
     }
+
+    // TensorBoard shows every learner metric, the held-out curve and the collectors'
+    // progress, each point as the JSON lines have it.
+    let learner = tensorboard_scalars(&run.learner());
+    let expected = expected_from_json_lines(&run.metrics_file(), "learner", "updates", None);
+    for tag in [
+        "learner/critic_loss",
+        "learner/alpha",
+        "learner/entropy",
+        "learner/q_mean",
+    ] {
+        assert!(expected.get(tag).is_some_and(|p| !p.is_empty()), "{tag}");
+    }
+    assert_scalars(&learner, &expected);
+    assert_eq!(learner.len(), expected.len(), "{:?}", learner.keys());
+    let report = tensorboard_scalars(&run.report());
+    let heldout = expected_from_json_lines(
+        &run.heldout_file(),
+        "heldout",
+        "updates",
+        Some(&["sr", "spl"]),
+    );
+    assert_eq!(heldout["heldout/sr"].len(), held_out);
+    assert_scalars(&report, &heldout);
+    let fields = [
+        "recent_success_rate",
+        "recent_mean_return",
+        "episodes",
+        "frames",
+    ];
+    let progress =
+        expected_from_json_lines(&run.progress_file(), "collectors", "updates", Some(&fields));
+    assert!(progress["collectors/frames"].len() >= 3);
+    assert_scalars(&report, &progress);
 
     // A directory that holds a run is refused.
     let out = train(&run).output().expect("train.sh");
