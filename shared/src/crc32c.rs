@@ -54,11 +54,8 @@ mod tests {
     }
 
     #[test]
-    fn the_mask_rotates_and_offsets() {
-        let crc = crc32c(b"123456789");
-        assert_eq!(
-            masked_crc32c(b"123456789"),
-            ((crc >> 15) | (crc << 17)).wrapping_add(0xA282_EAD8)
-        );
+    fn the_mask_is_the_one_tensorboard_computes() {
+        // tensorboard.compat.tensorflow_stub.pywrap_tensorflow.masked_crc32c(b"123456789").
+        assert_eq!(masked_crc32c(b"123456789"), 0xC78A_B0E5);
     }
 }

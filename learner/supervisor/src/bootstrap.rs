@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 pub const RESAMPLES: usize = 2000;
 /// The seed of the resampling (a table is the same every time it is made from the same
 /// results).
-const RESAMPLE_SEED: u64 = 0x5EED_0F_57_0D1E5;
+const RESAMPLE_SEED: u64 = 0x0005_EED0_F570_D1E5;
 
 /// How every interval of a study is made, in words (for the tables).
 pub const INTERVAL_METHOD: &str = "95 % percentile bootstrap (2,000 resamples): seeds drawn with replacement, then, within each drawn seed, the evaluation's floors drawn with replacement with all their episodes";

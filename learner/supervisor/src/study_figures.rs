@@ -102,7 +102,7 @@ fn curve(plan: &StudyPlan, layout: &StudyLayout, arm: &str) -> Option<BandSeries
         .iter()
         .filter_map(|p| p.first().map(|f| f.0))
         .fold(0.0, f64::max);
-    if runs.is_empty() || !(end > start) {
+    if runs.is_empty() || end.partial_cmp(&start) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let points = (0..CURVE_POINTS)
