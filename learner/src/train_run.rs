@@ -291,10 +291,7 @@ impl TrainRun {
                 };
                 let json = serde_json::to_string(&line).unwrap_or_default();
                 writeln!(metrics, "{json}").map_err(io(&metrics_path))?;
-                let scalars = line.scalars();
-                let tagged: Vec<(&str, f64)> =
-                    scalars.iter().map(|(t, v)| (t.as_str(), *v)).collect();
-                events.write_scalars(updates, &tagged)?;
+                events.write_scalars(updates, &line.scalars())?;
                 tracing::info!("{}", line.progress_line());
                 window = (now, updates, inserted, waited);
             }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::event_file_error::EventFileError;
 use crate::event_record::{EventRecord, intact_records};
+use crate::unix_time::now_unix_s;
 
 /// An event file (`events.out.tfevents.*`) that `tensorboard --logdir` reads.
 ///
@@ -65,7 +66,7 @@ impl EventFile {
             file.set_len(intact as u64).map_err(err)?;
         }
         if intact == 0 {
-            file.write_all(&EventRecord::version(unix_now()).encode())
+            file.write_all(&EventRecord::version(now_unix_s()).encode())
                 .map_err(err)?;
         }
         file.unlock().map_err(err)?;
@@ -82,18 +83,18 @@ impl EventFile {
 
     /// Appends one event with `scalars` (tag, value) at `step`, stamped with the time now.
     /// Values are stored as `f32`, as TensorBoard's scalars are.
-    pub fn write_scalars(
+    pub fn write_scalars<S: AsRef<str>>(
         &mut self,
         step: u64,
-        scalars: &[(&str, f64)],
+        scalars: &[(S, f64)],
     ) -> Result<(), EventFileError> {
         let record = EventRecord {
-            wall_time: unix_now(),
+            wall_time: now_unix_s(),
             step: i64::try_from(step).unwrap_or(i64::MAX),
             file_version: None,
             scalars: scalars
                 .iter()
-                .map(|&(tag, v)| (tag.to_owned(), v as f32))
+                .map(|(tag, v)| (tag.as_ref().to_owned(), *v as f32))
                 .collect(),
         }
         .encode();
@@ -119,13 +120,6 @@ impl EventFile {
             .filter_map(EventRecord::decode_proto)
             .collect())
     }
-}
-
-/// Seconds since the Unix epoch.
-fn unix_now() -> f64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64())
 }
 
 #[cfg(test)]

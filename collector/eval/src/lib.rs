@@ -69,4 +69,4 @@ pub use runner::{
 };
 pub use split_arg::SplitArg;
 pub use time_to_sr::{SR_THRESHOLDS, SrReached, TimeToSr};
-pub use train_progress::{ProgressError, ProgressSample, now_unix_s, run_start_unix_s};
+pub use train_progress::{ProgressError, ProgressSample, run_start_unix_s};

@@ -4,7 +4,7 @@
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
-use sacnav_shared::RunDir;
+use sacnav_shared::{RunDir, now_unix_s};
 use serde::{Deserialize, Serialize};
 
 /// One sample of a run's progress: a line of `report/progress.jsonl`.
@@ -67,13 +67,6 @@ struct LearnerMetricsView {
 pub fn run_start_unix_s(times: impl IntoIterator<Item = f64>) -> f64 {
     let t0 = times.into_iter().fold(f64::INFINITY, f64::min);
     if t0.is_finite() { t0 } else { 0.0 }
-}
-
-/// Seconds since the Unix epoch.
-pub fn now_unix_s() -> f64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64())
 }
 
 impl ProgressSample {

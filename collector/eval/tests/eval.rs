@@ -301,8 +301,6 @@ fn bad_arguments_are_refused_clearly() {
     );
 }
 
-/// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
-/// `sacnav-learner run` writes its checkpoints.
 /// On a terminal (a pseudo-terminal made by util-linux's `script`) the evaluation draws a
 /// progress bar of its episodes; with standard error in a pipe, as in a log, it writes none.
 #[test]
@@ -340,6 +338,8 @@ fn evaluation_shows_progress_on_a_terminal_only() {
     assert!(log.contains("24 episodes in"), "{log}");
 }
 
+/// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
+/// `sacnav-learner run` writes its checkpoints.
 fn write_untrained_checkpoint(config: &Config, root: &std::path::Path, updates: u64) {
     use sacnav_learner::{Sac, SacConfig, select_device};
     use sacnav_policy::NavNetSpec;

@@ -8,11 +8,13 @@ use std::time::{Duration, Instant};
 
 use sacnav_eval::{
     EpisodeSpec, EvalPolicyName, EvalReport, ProgressSample, append_json_line, episode_set,
-    now_unix_s, run_eval, run_eval_learned,
+    run_eval, run_eval_learned,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint};
 use sacnav_replay::clean_run_dir;
-use sacnav_shared::{CheckpointDir, CollisionMode, Config, newest_intact_checkpoint, write_atomic};
+use sacnav_shared::{
+    CheckpointDir, CollisionMode, Config, newest_intact_checkpoint, now_unix_s, write_atomic,
+};
 use sacnav_sim::home::Split;
 use tracing::{error, info, warn};
 

@@ -33,8 +33,8 @@ pub fn tensorboard_scalars(dir: &Path) -> Scalars {
         .collect()
 }
 
-/// Asserts that `tags` of `scalars` hold exactly `expected` (step, value as `f32`, compared
-/// bit for bit) for each tag.
+/// Asserts that every tag of `expected` is in `scalars` with exactly its points (step, and
+/// value as `f32` compared bit for bit).
 pub fn assert_scalars(scalars: &Scalars, expected: &BTreeMap<String, Vec<(i64, f64)>>) {
     for (tag, points) in expected {
         let want: Vec<(i64, u32)> = points
