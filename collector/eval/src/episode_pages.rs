@@ -6,6 +6,7 @@ use sacnav_shared::{GOAL_CLASSES, HomeConfig};
 use sacnav_sim::home::{HomePngError, generate_home};
 
 use crate::episode_png::write_episode_png;
+use crate::episode_video::video_name;
 use crate::metrics::{EpisodeResult, spl};
 
 /// Why the pages could not be written.
@@ -27,7 +28,8 @@ pub enum EpisodePagesError {
 
 /// Writes a picture of each of the first `pictures` episodes of `results` into `dir`
 /// (`episode-NNN.png`) and `index.md`: `title`, the Markdown `table`, then every picture with
-/// its episode's outcome.
+/// its episode's outcome, and its video where `dir` holds one
+/// ([`write_episode_videos`](crate::write_episode_videos)).
 pub fn write_episode_pages(
     dir: &Path,
     title: &str,
@@ -63,6 +65,13 @@ pub fn write_episode_pages(
             r.collisions,
             r.spec.index,
         ));
+        let video = video_name(&r.spec);
+        if dir.join(&video).is_file() {
+            index.push_str(&format!(
+                "![episode {} step by step]({video})\n\n",
+                r.spec.index
+            ));
+        }
     }
     let path = dir.join("index.md");
     std::fs::write(&path, index).map_err(io(&path))

@@ -8,6 +8,7 @@ use sacnav_sim::home::Split;
 
 use crate::episode_pages::{EpisodePagesError, write_episode_pages};
 use crate::episode_set::episode_set;
+use crate::episode_video::{EpisodeVideoError, write_episode_videos};
 use crate::final_report::FinalReport;
 use crate::held_out::{HeldOutError, HeldOutPoint, load_policy, newest_checkpoint};
 use crate::json_lines::{JsonLinesError, read_json_lines};
@@ -49,6 +50,9 @@ pub enum FinalEvaluationError {
     /// The episode pictures could not be written.
     #[error(transparent)]
     Pages(#[from] EpisodePagesError),
+    /// The episode videos could not be written.
+    #[error(transparent)]
+    Videos(#[from] EpisodeVideoError),
     /// The run's progress or held-out evaluations could not be read.
     #[error(transparent)]
     Lines(#[from] JsonLinesError),
@@ -61,8 +65,9 @@ pub enum FinalEvaluationError {
 /// or the newest complete one where there were none; when the newest is another one, it is
 /// evaluated too, as `learned-last`. Writes `report/final.json` (a [`FinalReport`]: the
 /// reports, each as `sacnav-eval --json` writes it, and when the held-out success rate first
-/// reached each of [`SR_THRESHOLDS`](crate::SR_THRESHOLDS)), `report/final.md` and pictures
-/// of the learned policy's first `pictures` episodes in `report/episodes/`.
+/// reached each of [`SR_THRESHOLDS`](crate::SR_THRESHOLDS)), `report/final.md`, and pictures
+/// of the learned policy's first `pictures` episodes and videos of its first `videos`
+/// ([`write_episode_videos`]) in `report/episodes/`.
 pub fn final_evaluation(
     run: &RunDir,
     config: &Config,
@@ -70,6 +75,7 @@ pub fn final_evaluation(
     episodes_per_floor: usize,
     threads: usize,
     pictures: usize,
+    videos: usize,
 ) -> Result<FinalReport, FinalEvaluationError> {
     let newest = newest_checkpoint(run)?;
     let best = latest_checkpoint(&run.best_checkpoints()).map_err(HeldOutError::from)?;
@@ -91,6 +97,10 @@ pub fn final_evaluation(
         let results = run_eval_learned(config, &record, &specs, threads)?;
         let report = EvalReport::new(name, split.name(), mode, &results);
         if reports.is_empty() {
+            let shown = &specs[..videos.min(specs.len())];
+            let dir = run.report_episodes();
+            let weights = Some((record.as_slice(), &[][..]));
+            write_episode_videos(config, EvalPolicyName::Learned, weights, shown, &dir, threads)?;
             let title = format!(
                 "The learned policy of {} on the {} split ({mode} mode)",
                 ckpt.display(),
@@ -101,7 +111,7 @@ pub fn final_evaluation(
                 &title,
                 &report.markdown(),
                 &results,
-                pictures,
+                pictures.max(videos),
                 &config.home,
             )?;
         }

@@ -3,7 +3,8 @@
 //! [`run_eval_learned`]) with the paper's scripted baselines (random, Roomba, topological
 //! graph traversal), a geodesic oracle or a learner checkpoint's actor, scored by success
 //! rate, SPL and soft SPL by goal class and start distance ([`EvalReport`]), with pictures of
-//! what the robot did ([`write_episode_pages`]); and the report of a training run: progress
+//! what the robot did ([`write_episode_pages`]) and videos of it ([`write_episode_videos`]:
+//! camera, goal mask, LiDAR and map, step by step); and the report of a training run: progress
 //! samples and held-out evaluations while it trains ([`ProgressSample`], [`HeldOutPoint`]),
 //! the final table of the learned policy next to the baselines ([`final_evaluation`]), and the
 //! learning curve with the page that shows it all ([`write_report`]).
@@ -23,11 +24,15 @@
 
 mod band_chart;
 mod curve_png;
+mod episode_frame;
+mod episode_gif;
 mod episode_outcome;
 mod episode_pages;
 mod episode_png;
 mod episode_progress;
+mod episode_run;
 mod episode_set;
+mod episode_video;
 mod eval_policy;
 mod final_evaluation;
 mod final_report;
@@ -40,17 +45,24 @@ mod runner;
 mod split_arg;
 mod time_to_sr;
 mod train_progress;
+mod view_camera;
 
 pub use band_chart::{BAND_CHART_SIZE, BandChart, BandPoint, BandSeries};
 pub use curve_png::{
     COLLECTORS_COLOR, CURVE_SIZE, CurvePngError, HELD_OUT_SPL_COLOR, HELD_OUT_SR_COLOR,
     write_curve_png,
 };
+pub use episode_frame::EpisodeFrame;
+pub use episode_gif::{EpisodeGif, EpisodeGifError};
 pub use episode_outcome::EpisodeOutcome;
 pub use episode_pages::{EpisodePagesError, write_episode_pages};
 pub use episode_png::write_episode_png;
 pub use episode_progress::EpisodeProgress;
+pub use episode_run::EpisodeRun;
 pub use episode_set::{EpisodeSpec, episode_set};
+pub use episode_video::{
+    EpisodeVideoError, VIDEO_VIEW_SIDE, video_name, write_episode_video, write_episode_videos,
+};
 pub use eval_policy::{BeelineWhenSeen, EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy};
 pub use final_evaluation::{
     FINAL_POLICIES, FinalEvaluationError, final_evaluation, final_markdown,
@@ -70,3 +82,4 @@ pub use runner::{
 pub use split_arg::SplitArg;
 pub use time_to_sr::{SR_THRESHOLDS, SrReached, TimeToSr};
 pub use train_progress::{ProgressError, ProgressSample, run_start_unix_s};
+pub use view_camera::{VIEW_SIDE_MAX, ViewCamera, ViewCameraError, ViewImages};

@@ -8,7 +8,7 @@ use anyhow::{Context, bail};
 use clap::{Parser, ValueEnum};
 use sacnav_eval::{
     EvalPolicyName, EvalReport, SplitArg, episode_set, run_eval, run_eval_learned_blanking,
-    threads_or_every_core, write_episode_pages,
+    threads_or_every_core, write_episode_pages, write_episode_videos,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint, resolve_checkpoint};
 use sacnav_shared::{CollisionMode, Config, Modality, ProcessLog};
@@ -47,6 +47,11 @@ struct Args {
     /// Episodes drawn (the first ones of the set).
     #[arg(long, default_value_t = 12)]
     pictures: usize,
+    /// Videos of the first N episodes (animated GIFs in `--out`: the camera view beside the
+    /// goal mask, the LiDAR scan and the map with the path so far, step by step, with the
+    /// step, reward and outcome written on it); the index page shows them.
+    #[arg(long, value_name = "N", default_value_t = 0, visible_alias = "videos")]
+    video: usize,
     /// Worker threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
@@ -122,11 +127,15 @@ fn evaluate(a: Args) -> anyhow::Result<()> {
             a.episodes_per_floor
         );
     }
+    if a.video > 0 && a.out.is_none() {
+        bail!("--video {} needs --out DIR for its GIFs", a.video);
+    }
     let threads = threads_or_every_core(a.threads);
     let start = Instant::now();
     if !a.blank.is_empty() && a.policy != EvalPolicyName::Learned {
         bail!("--blank is an ablation of a learned policy: it needs --policy learned");
     }
+    let mut record = None;
     let results = match (a.policy, &a.checkpoint) {
         (EvalPolicyName::Learned, None) => bail!("--policy learned needs --checkpoint DIR"),
         (EvalPolicyName::Learned, Some(dir)) => {
@@ -140,14 +149,16 @@ fn evaluate(a: Args) -> anyhow::Result<()> {
                 );
             };
             let spec = NavNetSpec::from_config(&config);
-            let record = policy_bytes_from_checkpoint(&spec, &ckpt).with_context(|| {
+            let weights = policy_bytes_from_checkpoint(&spec, &ckpt).with_context(|| {
                 format!(
                     "loading {} (evaluate with the config the learner trained with)",
                     ckpt.display()
                 )
             })?;
             tracing::info!("the learned policy of {}", ckpt.display());
-            run_eval_learned_blanking(&config, &record, &a.blank, &specs, threads)?
+            let results = run_eval_learned_blanking(&config, &weights, &a.blank, &specs, threads)?;
+            record = Some(weights);
+            results
         }
         (policy, _) => run_eval(&config, policy, &specs, threads)?,
     };
@@ -169,8 +180,16 @@ fn evaluate(a: Args) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(dir) = &a.out {
+        if a.video > 0 {
+            let shown = &specs[..a.video.min(specs.len())];
+            let weights = record.as_deref().map(|w| (w, a.blank.as_slice()));
+            let videos = write_episode_videos(&config, a.policy, weights, shown, dir, threads)
+                .context("writing the episode videos")?;
+            tracing::info!("{} episode videos in {}", videos.len(), dir.display());
+        }
         let title = format!("{name} on the {split_name} split ({mode_name} mode)");
-        write_episode_pages(dir, &title, &table, &results, a.pictures, &config.home)?;
+        let pictures = a.pictures.max(a.video);
+        write_episode_pages(dir, &title, &table, &results, pictures, &config.home)?;
     }
     Ok(())
 }

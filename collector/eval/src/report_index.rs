@@ -52,12 +52,14 @@ pub struct ReportSummary {
     pub final_policies: usize,
     /// Episode pictures shown.
     pub pictures: usize,
+    /// Episode videos shown.
+    pub videos: usize,
 }
 
 /// Draws `report/curve.png` from the run's progress and held-out files and writes
 /// `report/index.md`, which shows the curve, the final table (from `report/final.json`, if
 /// the final evaluation has been made), when the held-out success rate first reached 0.3, 0.5
-/// and 0.6, every held-out evaluation and the learned policy's episode pictures.
+/// and 0.6, every held-out evaluation and the learned policy's episode videos and pictures.
 pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
     let io = |path: PathBuf| move |source| ReportError::Io { path, source };
     let progress: Vec<ProgressSample> = read_json_lines(&run.progress_file())?;
@@ -120,7 +122,15 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
         }
         page.push('\n');
     }
-    let pictures = episode_pictures(run)?;
+    let videos = episode_files(run, ".gif")?;
+    if !videos.is_empty() {
+        page.push_str("## The learned policy's final episodes, step by step\n\nWhat the robot sees (its camera and the goal mask it is given), its LiDAR scan and the map with the path so far, with the step, reward, return, distance left and collisions; the outcome on the last frame.\n\n");
+        for v in &videos {
+            page.push_str(&format!("![{v}](episodes/{v})\n"));
+        }
+        page.push('\n');
+    }
+    let pictures = episode_files(run, ".png")?;
     if !pictures.is_empty() {
         page.push_str("## The learned policy's final episodes\n\nEach with its outcome in [episodes/index.md](episodes/index.md): the path coloured from blue (start) to red, collisions as crosses, the goal's objects outlined in magenta.\n\n");
         for p in &pictures {
@@ -133,6 +143,7 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
         held_out_points: held_out.len(),
         final_policies: finals.len(),
         pictures: pictures.len(),
+        videos: videos.len(),
     })
 }
 
@@ -167,8 +178,8 @@ fn read_final(run: &RunDir) -> Result<Option<FinalReport>, ReportError> {
         })
 }
 
-/// The episode pictures in `report/episodes`, by name.
-fn episode_pictures(run: &RunDir) -> Result<Vec<String>, ReportError> {
+/// The episode files in `report/episodes` whose names end with `ext`, by name.
+fn episode_files(run: &RunDir, ext: &str) -> Result<Vec<String>, ReportError> {
     let dir = run.report_episodes();
     let entries = match std::fs::read_dir(&dir) {
         Ok(e) => e,
@@ -178,7 +189,7 @@ fn episode_pictures(run: &RunDir) -> Result<Vec<String>, ReportError> {
     let mut names: Vec<String> = entries
         .filter_map(|e| e.ok())
         .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| n.starts_with("episode-") && n.ends_with(".png"))
+        .filter(|n| n.starts_with("episode-") && n.ends_with(ext))
         .collect();
     names.sort();
     Ok(names)

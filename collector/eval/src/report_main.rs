@@ -42,13 +42,17 @@ enum Command {
     /// Evaluate the learned policy (the best held-out checkpoint, report/best/, else the
     /// newest; the newest too as learned-last when it is another) and the baselines (random,
     /// roomba, tgt, oracle) on the same episodes: report/final.json, report/final.md and
-    /// pictures of the learned policy's episodes in report/episodes/.
+    /// pictures and videos of the learned policy's episodes in report/episodes/.
     Final {
         #[command(flatten)]
         eval: EvalArgs,
         /// Episodes of the learned policy drawn.
         #[arg(long, default_value_t = 12)]
         pictures: usize,
+        /// Videos of the learned policy's first N episodes (animated GIFs, see `sacnav-eval
+        /// --video`).
+        #[arg(long, value_name = "N", default_value_t = 4)]
+        videos: usize,
     },
     /// Draw report/curve.png and write report/index.md from what is there.
     Build {
@@ -127,7 +131,11 @@ fn command(cli: Cli) -> anyhow::Result<()> {
                 if best { "; the best so far, kept" } else { "" }
             );
         }
-        Command::Final { eval, pictures } => {
+        Command::Final {
+            eval,
+            pictures,
+            videos,
+        } => {
             let (run, config, split, threads) = eval.setup(Split::Test)?;
             let start = Instant::now();
             let report = final_evaluation(
@@ -137,6 +145,7 @@ fn command(cli: Cli) -> anyhow::Result<()> {
                 eval.episodes_per_floor,
                 threads,
                 pictures,
+                videos,
             )
             .context("the final evaluation")?;
             println!("{}", report.markdown());
@@ -151,12 +160,14 @@ fn command(cli: Cli) -> anyhow::Result<()> {
             let run = RunDir::new(dir);
             let summary = write_report(&run)?;
             println!(
-                "{}: {} progress samples, {} held-out evaluations, {} policies in the final table, {} episode pictures",
+                "{}: {} progress samples, {} held-out evaluations, {} policies in the final table, {} episode pictures, {} video{}",
                 run.report_index().display(),
                 summary.progress_samples,
                 summary.held_out_points,
                 summary.final_policies,
-                summary.pictures
+                summary.pictures,
+                summary.videos,
+                if summary.videos == 1 { "" } else { "s" }
             );
         }
         Command::CheckFont => {

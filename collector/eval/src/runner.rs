@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use sacnav_shared::{Config, Modality};
 
 use crate::episode_progress::EpisodeProgress;
+use crate::episode_run::EpisodeRun;
 use crate::episode_set::EpisodeSpec;
 use crate::eval_policy::{
     EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline,
@@ -58,7 +59,7 @@ impl EvalPolicyName {
         }
     }
 
-    fn make(
+    pub(crate) fn make(
         self,
         seed: u64,
         config: &Config,
@@ -87,38 +88,16 @@ pub fn run_episode(
     config: &Config,
     weights: Option<(&[u8], &[Modality])>,
 ) -> Result<EpisodeResult, EvalError> {
-    let start = env.reset_home(spec.home, Some(spec.floor), spec.seed)?;
-    // SPL's o_i: the any-angle shortest path, or the field's geodesic where the start is off
-    // the grid (it never is for a drawn start).
-    let shortest_path = env
-        .shortest_path()
-        .map_or(start.start_distance, |p| p.length);
+    let mut run = EpisodeRun::start(env, spec)?;
     let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
     agent.begin(env);
-    let mut path = vec![[start.pose.x, start.pose.y]];
-    let mut collided = Vec::new();
-    let mut last = None;
     while env.running() {
         let action = agent.act(env);
-        let Some(info) = env.step(action) else { break };
-        path.push([info.pose.x, info.pose.y]);
-        collided.push(info.collision);
-        last = Some(info);
+        if run.step(env, action).is_none() {
+            break;
+        }
     }
-    let final_distance = last.map_or(start.start_distance, |i| i.distance);
-    Ok(EpisodeResult {
-        spec: *spec,
-        goal_class: start.goal_class,
-        start_distance: start.start_distance,
-        shortest_path,
-        final_distance,
-        path_length: env.path_length(),
-        success: last.is_some_and(|i| i.success),
-        steps: last.map_or(0, |i| i.step + 1),
-        collisions: collided.iter().filter(|&&c| c).count() as u32,
-        path,
-        collided,
-    })
+    Ok(run.result(env))
 }
 
 /// `threads` when given, else one per core.
@@ -175,31 +154,62 @@ fn run_policy(
     specs: &[EpisodeSpec],
     threads: usize,
 ) -> Result<Vec<EpisodeResult>, EvalError> {
+    run_parallel(
+        config,
+        weights.is_some(),
+        specs,
+        threads,
+        policy.name(),
+        || Ok(()),
+        |_, env, spec| run_episode(env, spec, policy, config, weights),
+    )
+}
+
+/// Runs `episode` on every episode of `specs` on `threads` threads, each with its own
+/// environment (its camera on when `camera`) and its own state from `init`; the results come
+/// back in episode order, and the first error stops the rest. On a terminal a progress bar
+/// named `label` shows the episodes done.
+pub(crate) fn run_parallel<S, R, E>(
+    config: &Config,
+    camera: bool,
+    specs: &[EpisodeSpec],
+    threads: usize,
+    label: &str,
+    init: impl Fn() -> Result<S, E> + Sync,
+    episode: impl Fn(&mut S, &mut Env, &EpisodeSpec) -> Result<R, E> + Sync,
+) -> Result<Vec<R>, E>
+where
+    R: Send,
+    E: Send + From<sacnav_sim::render::RenderError>,
+{
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::with_capacity(specs.len()));
     let failure = Mutex::new(None);
-    let progress = EpisodeProgress::new(policy.name(), specs.len());
+    let progress = EpisodeProgress::new(label, specs.len());
+    let fail = |e: E| *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
     std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
+        for _ in 0..threads.max(1).min(specs.len().max(1)) {
             scope.spawn(|| {
                 let mut env = Env::new(config, EpisodeMode::Eval);
-                if weights.is_some()
-                    && let Err(e) = env.enable_camera()
-                {
-                    *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e.into());
-                    return;
+                if camera && let Err(e) = env.enable_camera() {
+                    return fail(e.into());
                 }
+                let mut state = match init() {
+                    Ok(s) => s,
+                    Err(e) => return fail(e),
+                };
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(spec) = specs.get(i) else { break };
-                    match run_episode(&mut env, spec, policy, config, weights) {
+                    match episode(&mut state, &mut env, spec) {
                         Ok(r) => {
-                            results.lock().unwrap_or_else(|p| p.into_inner()).push(r);
+                            results.lock().unwrap_or_else(|p| p.into_inner()).push((i, r));
                             progress.episode_done();
                         }
                         Err(e) => {
-                            *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                            break;
+                            // Stops the other threads at their next episode.
+                            next.store(specs.len(), Ordering::Relaxed);
+                            return fail(e);
                         }
                     }
                 }
@@ -210,6 +220,6 @@ fn run_policy(
         return Err(e);
     }
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
-    results.sort_by_key(|r| r.spec.index);
-    Ok(results)
+    results.sort_by_key(|(i, _)| *i);
+    Ok(results.into_iter().map(|(_, r)| r).collect())
 }

@@ -102,6 +102,13 @@ fn train_sh_trains_evaluates_and_leaves_a_report() {
         index.contains("![learning curve](curve.png)") && index.contains("| learned | test |"),
         "{index}"
     );
+    // Videos of the learned policy's first four final episodes, shown on the page.
+    for k in 0..4 {
+        let gif = format!("episode-{k:03}.gif");
+        assert!(run.report_episodes().join(&gif).is_file(), "no {gif}");
+        assert!(index.contains(&format!("(episodes/{gif})")), "{index}");
+    }
+    assert!(!run.report_episodes().join("episode-004.gif").exists());
     // Held-out evaluations made while it trained show in the launcher's status line.
     if held_out >= 2 {
         assert!(out.contains("held-out SR"), "{out}");

@@ -3,7 +3,9 @@
 use std::io::BufWriter;
 use std::path::Path;
 
+use super::canvas::Canvas;
 use super::floor::{Floor, Home};
+use super::floor_map::FloorMap;
 use super::geometry::Rect;
 
 /// Pixels per metre.
@@ -32,106 +34,16 @@ pub enum HomePngError {
     },
 }
 
-pub(crate) struct Canvas {
-    width: usize,
-    height: usize,
-    rgb: Vec<u8>,
-}
-
-impl Canvas {
-    pub(crate) fn put(&mut self, x: isize, y: isize, c: [u8; 3]) {
-        if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
-            let i = (y as usize * self.width + x as usize) * 3;
-            self.rgb[i..i + 3].copy_from_slice(&c);
-        }
-    }
-
-    pub(crate) fn fill(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
-        for y in y0.min(y1)..=y0.max(y1) {
-            for x in x0.min(x1)..=x0.max(x1) {
-                self.put(x, y, c);
-            }
-        }
-    }
-
-    pub(crate) fn outline(&mut self, x0: isize, y0: isize, x1: isize, y1: isize, c: [u8; 3]) {
-        self.fill(x0, y0, x1, y0, c);
-        self.fill(x0, y1, x1, y1, c);
-        self.fill(x0, y0, x0, y1, c);
-        self.fill(x1, y0, x1, y1, c);
-    }
-
-    /// Draws `text` (upper-cased) with the built-in 3×5 font at `scale` pixels per dot,
-    /// centred on (cx, cy).
-    pub(crate) fn text(&mut self, cx: isize, cy: isize, text: &str, scale: isize, c: [u8; 3]) {
-        let n = text.chars().count() as isize;
-        let x0 = cx - (n * 4 * scale - scale) / 2;
-        let y0 = cy - 5 * scale / 2;
-        for (k, ch) in text.chars().enumerate() {
-            let rows = glyph(ch);
-            for (row, bits) in rows.iter().enumerate() {
-                for col in 0..3 {
-                    if bits & (0b100 >> col) != 0 {
-                        let x = x0 + (k as isize * 4 + col) * scale;
-                        let y = y0 + row as isize * scale;
-                        self.fill(x, y, x + scale - 1, y + scale - 1, c);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// A 3×5 glyph: five rows, three bits each (most significant bit on the left).
-fn glyph(c: char) -> [u8; 5] {
-    match c.to_ascii_uppercase() {
-        'A' => [2, 5, 7, 5, 5],
-        'B' => [6, 5, 6, 5, 6],
-        'C' => [3, 4, 4, 4, 3],
-        'D' => [6, 5, 5, 5, 6],
-        'E' => [7, 4, 6, 4, 7],
-        'F' => [7, 4, 6, 4, 4],
-        'G' => [3, 4, 5, 5, 3],
-        'H' => [5, 5, 7, 5, 5],
-        'I' => [7, 2, 2, 2, 7],
-        'J' => [1, 1, 1, 5, 2],
-        'K' => [5, 5, 6, 5, 5],
-        'L' => [4, 4, 4, 4, 7],
-        'M' => [5, 7, 7, 5, 5],
-        'N' => [6, 5, 5, 5, 5],
-        'O' => [2, 5, 5, 5, 2],
-        'P' => [6, 5, 6, 4, 4],
-        'Q' => [2, 5, 5, 6, 3],
-        'R' => [6, 5, 6, 5, 5],
-        'S' => [3, 4, 2, 1, 6],
-        'T' => [7, 2, 2, 2, 2],
-        'U' => [5, 5, 5, 5, 7],
-        'V' => [5, 5, 5, 5, 2],
-        'W' => [5, 5, 7, 7, 5],
-        'X' => [5, 5, 2, 5, 5],
-        'Y' => [5, 5, 2, 2, 2],
-        'Z' => [7, 1, 2, 4, 7],
-        '0' => [7, 5, 5, 5, 7],
-        '1' => [2, 6, 2, 2, 7],
-        '2' => [6, 1, 2, 4, 7],
-        '3' => [6, 1, 2, 1, 6],
-        '4' => [5, 5, 7, 1, 1],
-        '5' => [7, 4, 6, 1, 6],
-        '6' => [3, 4, 7, 5, 7],
-        '7' => [7, 1, 2, 2, 2],
-        '8' => [7, 5, 7, 5, 7],
-        '9' => [7, 5, 7, 1, 6],
-        '_' => [0, 0, 0, 0, 7],
-        '.' => [0, 0, 0, 0, 2],
-        '*' => [0, 5, 2, 5, 0],
-        _ => [0; 5],
-    }
-}
-
 fn floor_size(f: &Floor) -> (usize, usize) {
+    floor_size_at(f, SCALE, MARGIN)
+}
+
+/// The picture size of `f` drawn at `scale` pixels a metre with `margin` pixels around it
+/// (and a strip for its title on top).
+pub(crate) fn floor_size_at(f: &Floor, scale: f32, margin: usize) -> (usize, usize) {
     (
-        (f.footprint.width() * SCALE).ceil() as usize + 2 * MARGIN,
-        (f.footprint.height() * SCALE).ceil() as usize + 2 * MARGIN + 20,
+        (f.footprint.width() * scale).ceil() as usize + 2 * margin,
+        (f.footprint.height() * scale).ceil() as usize + 2 * margin + 20,
     )
 }
 
@@ -142,14 +54,10 @@ pub fn write_home_png(home: &Home, path: &Path) -> Result<(), HomePngError> {
     let sizes: Vec<(usize, usize)> = home.floors.iter().map(floor_size).collect();
     let width = sizes.iter().map(|s| s.0).sum::<usize>().max(1);
     let height = sizes.iter().map(|s| s.1).max().unwrap_or(1);
-    let mut canvas = Canvas {
-        width,
-        height,
-        rgb: vec![255; width * height * 3],
-    };
+    let mut canvas = Canvas::new(width, height, [255; 3]);
     let mut x_off = 0;
     for (floor, size) in home.floors.iter().zip(&sizes) {
-        draw_floor(&mut canvas, floor, x_off, size.1, home.seed);
+        draw_floor(&mut canvas, floor, x_off, size.1, home.seed, SCALE, MARGIN);
         x_off += size.0;
     }
     save_png(&canvas, path)
@@ -162,25 +70,14 @@ pub(crate) fn write_floor_png(
     path: &Path,
     overlay: impl FnOnce(&mut Canvas, &dyn Fn([f32; 2]) -> (isize, isize)),
 ) -> Result<(), HomePngError> {
-    let (width, height) = floor_size(floor);
-    let mut canvas = Canvas {
-        width,
-        height,
-        rgb: vec![255; width * height * 3],
-    };
-    draw_floor(&mut canvas, floor, 0, height, seed);
-    let to_px = |p: [f32; 2]| {
-        (
-            MARGIN as isize + (p[0] * SCALE).round() as isize,
-            (height - MARGIN) as isize - (p[1] * SCALE).round() as isize,
-        )
-    };
-    overlay(&mut canvas, &to_px);
-    save_png(&canvas, path)
+    let mut map = FloorMap::new(floor, seed, SCALE);
+    let to_px = map.to_px();
+    overlay(map.canvas_mut(), &to_px);
+    save_png(map.canvas(), path)
 }
 
 fn save_png(canvas: &Canvas, path: &Path) -> Result<(), HomePngError> {
-    let (width, height) = (canvas.width, canvas.height);
+    let (width, height) = (canvas.width(), canvas.height());
     let io = |source| HomePngError::Io {
         path: path.display().to_string(),
         source,
@@ -194,14 +91,27 @@ fn save_png(canvas: &Canvas, path: &Path) -> Result<(), HomePngError> {
         message: e.to_string(),
     };
     let mut writer = encoder.write_header().map_err(enc)?;
-    writer.write_image_data(&canvas.rgb).map_err(enc)?;
+    writer.write_image_data(canvas.rgb()).map_err(enc)?;
     writer.finish().map_err(enc)
 }
 
-fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: u64) {
+/// Draws `floor` at `scale` pixels a metre into `c`, `x_off` pixels from its left edge, in a
+/// strip `height` pixels high with `margin` pixels around the floor; below 30 pixels a metre
+/// the room names are drawn at half size (below 20 not at all), and neither the objects' names
+/// nor the title.
+pub(crate) fn draw_floor(
+    c: &mut Canvas,
+    floor: &Floor,
+    x_off: usize,
+    height: usize,
+    seed: u64,
+    scale: f32,
+    margin: usize,
+) {
     // World y points north; image rows grow downwards.
-    let px = |x: f32| (x_off + MARGIN) as isize + (x * SCALE).round() as isize;
-    let py = |y: f32| (height - MARGIN) as isize - (y * SCALE).round() as isize;
+    let px = |x: f32| (x_off + margin) as isize + (x * scale).round() as isize;
+    let py = |y: f32| (height - margin) as isize - (y * scale).round() as isize;
+    let big = if scale >= 30.0 { 2 } else { 1 };
     let rect = |c: &mut Canvas, r: &Rect, col: [u8; 3]| {
         c.fill(
             px(r.min[0]),
@@ -220,13 +130,13 @@ fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: 
     for door in floor.doors.iter().filter(|d| d.narrow) {
         rect(c, &door.opening(), [220, 0, 0]);
     }
-    for room in &floor.rooms {
+    for room in floor.rooms.iter().filter(|_| scale >= 20.0) {
         let [x, _] = room.rect.center();
         c.text(
             px(x),
-            py(room.rect.max[1]) + 12,
+            py(room.rect.max[1]) + 6 * big,
             room.kind.name(),
-            2,
+            big,
             [40, 40, 40],
         );
     }
@@ -241,6 +151,9 @@ fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: 
             [0, 0, 0],
         );
     }
+    if big < 2 {
+        return;
+    }
     for o in &floor.objects {
         if o.kind.goal_class().is_some() {
             let [x, y] = o.footprint().center();
@@ -254,7 +167,7 @@ fn draw_floor(c: &mut Canvas, floor: &Floor, x_off: usize, height: usize, seed: 
         }
     }
     c.text(
-        (x_off + MARGIN + 60) as isize,
+        (x_off + margin + 60) as isize,
         12,
         &format!("home {seed} floor {}", floor.index),
         2,

@@ -1,7 +1,10 @@
 //! Evaluation: SPL on hand-made cases, the oracle and the baselines on the test split,
-//! determinism, and clear errors for bad arguments.
+//! determinism, clear errors for bad arguments, and episode videos.
 
 #![allow(clippy::unwrap_used)]
+
+mod gif_files;
+mod videos;
 
 use sacnav_eval::{
     EpisodeSpec, EvalPolicy, EvalPolicyName, EvalReport, FinalReport, HeldOutPoint, OraclePolicy,
@@ -490,6 +493,8 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
         "1",
         "--pictures",
         "2",
+        "--videos",
+        "1",
     ]));
     let final_report: FinalReport =
         serde_json::from_slice(&std::fs::read(run.final_json()).unwrap()).unwrap();
@@ -517,6 +522,8 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
     assert!(points[0].best && !points[1].best && !points[2].best);
     assert!(finals.iter().all(|r| r.episodes == 12 && r.split == "test"));
     assert!(run.report_episodes().join("episode-001.png").is_file());
+    assert!(run.report_episodes().join("episode-000.gif").is_file());
+    assert!(!run.report_episodes().join("episode-001.gif").exists());
 
     // A crash in the middle of a line leaves a last line without its newline: left out.
     let mut progress = std::fs::read(run.progress_file()).unwrap();
@@ -524,7 +531,9 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
     std::fs::write(run.progress_file(), &progress).unwrap();
     let said = run_ok(&mut report_command("build", run.root()));
     assert!(
-        said.contains("3 progress samples, 3 held-out evaluations, 6 policies"),
+        said.contains(
+            "3 progress samples, 3 held-out evaluations, 6 policies in the final table, 2 episode pictures, 1 video"
+        ),
         "{said}"
     );
 
@@ -553,6 +562,7 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
         "| learned-last | test | stuck | 12 |",
         "| oracle | test | stuck | 12 |",
         "episodes/episode-000.png",
+        "![episode-000.gif](episodes/episode-000.gif)",
         "## Time to a held-out success rate",
         "| ≥ 0.5 | not reached |",
     ] {
