@@ -190,6 +190,17 @@ mod tests {
     use crate::crop_starts::CropStarts;
 
     #[test]
+    fn a_missing_file_names_it_and_says_why_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("absent.toml");
+        let e = Config::load(Some(&path)).unwrap_err();
+        let top = e.to_string();
+        assert_eq!(top, format!("cannot read config file {}", path.display()));
+        let why = std::error::Error::source(&e).map(|s| s.to_string());
+        assert!(why.is_some_and(|w| !w.is_empty() && !top.contains(&w)), "{top}");
+    }
+
+    #[test]
     fn defaults_are_valid() {
         let c = Config::load(None).unwrap();
         assert_eq!(c.layout.frame_bytes(), 35584);

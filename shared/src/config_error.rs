@@ -6,11 +6,12 @@ use crate::layout::LayoutError;
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("cannot read config file {path}: {source}")]
+    #[error("cannot read config file {path}")]
     Read {
         /// The file.
         path: String,
-        /// Why.
+        /// Why (the error's source, so that a chain prints it once).
+        #[source]
         source: std::io::Error,
     },
     /// The file is not valid TOML for this schema.

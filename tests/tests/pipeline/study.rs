@@ -88,6 +88,17 @@ fn wait_for(study: &mut Proc, within: Duration, what: &str, ready: impl Fn() -> 
     }
 }
 
+/// Runs the study command to its end and fails the test with its error output unless it
+/// succeeded.
+fn run_ok(cmd: &mut Command) {
+    let out = cmd.output().expect("study");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// The study's log: events by run.
 fn events(results: &Path) -> Vec<(String, String)> {
     std::fs::read_to_string(results.join("log.jsonl"))
@@ -296,14 +307,7 @@ fn a_killed_study_goes_on_where_it_stopped_and_redoes_nothing_finished() {
 
     // Once more: nothing is left to do, and the tables come out the same from the results.
     let table_bytes = std::fs::read(results.join("table.json")).expect("table");
-    let out = study_command(&file, &runs, &results)
-        .output()
-        .expect("study");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(&mut study_command(&file, &runs, &results));
     let log_after = events(&results);
     assert_eq!(
         log_after.iter().filter(|(_, e)| e == "train").count(),
@@ -319,15 +323,7 @@ fn a_killed_study_goes_on_where_it_stopped_and_redoes_nothing_finished() {
     let kept = results.join("runs").join(RUNS[0]).join("config.toml");
     let text = std::fs::read_to_string(&kept).expect("kept config");
     std::fs::write(&kept, format!("# kept with its results\n\n{text}")).expect("rewrite");
-    let out = study_command(&file, &runs, &results)
-        .arg("--tables-only")
-        .output()
-        .expect("study");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(study_command(&file, &runs, &results).arg("--tables-only"));
     assert_eq!(
         std::fs::read(results.join("table.json")).expect("table"),
         table_bytes
