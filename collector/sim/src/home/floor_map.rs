@@ -78,30 +78,3 @@ impl FloorMap {
         }
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::home::generate_home;
-    use sacnav_shared::HomeConfig;
-
-    #[test]
-    fn a_fitted_map_fits_and_puts_the_floor_inside() {
-        let home = generate_home(3, &HomeConfig::default());
-        let floor = &home.floors[0];
-        let map = FloorMap::fitted(floor, 3, 200, 160);
-        assert!(map.canvas().width() <= 200, "{}", map.canvas().width());
-        assert!(map.canvas().height() <= 160, "{}", map.canvas().height());
-        let px = map.to_px();
-        let (x0, y0) = px(floor.footprint.min);
-        let (x1, y1) = px(floor.footprint.max);
-        for (x, y) in [(x0, y0), (x1 - 1, y1)] {
-            assert!(x >= 0 && (x as usize) < map.canvas().width(), "{x}");
-            assert!(y >= 0 && (y as usize) < map.canvas().height(), "{y}");
-        }
-        // North is up: the far corner is above and to the right of the near one.
-        assert!(x1 > x0 && y1 < y0);
-        // The walls are drawn: some pixel is black.
-        assert!(map.canvas().rgb().chunks(3).any(|p| p == [0, 0, 0]));
-    }
-}

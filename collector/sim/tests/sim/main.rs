@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod canvas;
 mod env;
 mod home;
 mod render;
