@@ -9,7 +9,9 @@
 # - a Vulkan loader and a Vulkan driver for the camera renderer: a GPU's, or on a machine
 #   without one Mesa's software renderer lavapipe (libvulkan1, mesa-vulkan-drivers);
 # - a TrueType font for the training report's plots (fonts-dejavu-core; SACNAV_FONT=FILE names
-#   another).
+#   another);
+# - Chromium and its WebDriver server, for the viewer's test in a real browser (chromium,
+#   chromium-driver).
 #
 # Prints nothing and exits 0 when all is there. Otherwise, as root with apt-get it installs the
 # missing packages; without root (or with --check) it prints the command that would and exits
@@ -48,6 +50,8 @@ missing() {
       /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf \
       /usr/share/fonts/truetype/freefont/FreeSans.ttf || need+=(fonts-dejavu-core)
   fi
+  command -v chromium >/dev/null || command -v chromium-browser >/dev/null || need+=(chromium)
+  command -v chromedriver >/dev/null || need+=(chromium-driver)
   echo "${need[*]}"
 }
 

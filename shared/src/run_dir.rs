@@ -23,6 +23,9 @@
 //!     final.json, final.md the final evaluation of the learned policy and the baselines
 //!     curve.png, index.md  the learning curve and the page that shows everything
 //!     episodes/            pictures of the learned policy's final episodes
+//!     human/SPLIT-MODE/    what people drove in `sacnav-viewer` (e.g. human/test-stuck/):
+//!       RATER.jsonl        the episodes rater RATER finished, one a line
+//!       RATER.json         their report, in `sacnav-eval --json`'s schema (policy `human`)
 //! ```
 //!
 //! Every program takes its paths from here, so no file name is spelled twice.
@@ -219,6 +222,24 @@ impl RunDir {
     /// Pictures of the learned policy's final episodes (with their own `index.md`).
     pub fn report_episodes(&self) -> PathBuf {
         self.report().join("episodes")
+    }
+
+    /// What people drove in the viewer on `split` with `mode` collisions
+    /// (`report/human/<split>-<mode>/`): one results file and one report per rater.
+    pub fn human(&self, split: &str, mode: &str) -> PathBuf {
+        self.report().join("human").join(format!("{split}-{mode}"))
+    }
+
+    /// The episodes rater `rater` finished there, one JSON object a line, appended as each
+    /// ends.
+    pub fn human_results(&self, split: &str, mode: &str, rater: &str) -> PathBuf {
+        self.human(split, mode).join(format!("{rater}.jsonl"))
+    }
+
+    /// The report of those episodes (`sacnav-eval --json`'s schema, policy `human`),
+    /// rewritten as each ends.
+    pub fn human_report(&self, split: &str, mode: &str, rater: &str) -> PathBuf {
+        self.human(split, mode).join(format!("{rater}.json"))
     }
 
     /// The `/dev/shm` shard directory of the run whose directory has the canonical path

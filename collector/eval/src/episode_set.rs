@@ -1,7 +1,7 @@
 //! The fixed, seeded episode sets of the splits.
 
 use sacnav_shared::HomeConfig;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use sacnav_sim::home::{Split, generate_home, test_seeds};
 
@@ -10,7 +10,7 @@ use sacnav_sim::home::{Split, generate_home, test_seeds};
 const EVAL_FLOORS: usize = Split::TEST_FLOORS;
 
 /// One evaluation episode: where, and the seed of its goal and start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EpisodeSpec {
     /// Position in the set.
     pub index: usize,

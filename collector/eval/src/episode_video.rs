@@ -12,7 +12,6 @@ use crate::episode_frame::EpisodeFrame;
 use crate::episode_gif::{EpisodeGif, EpisodeGifError};
 use crate::episode_run::EpisodeRun;
 use crate::episode_set::EpisodeSpec;
-use crate::eval_policy::policy_seed;
 use crate::metrics::EpisodeResult;
 use crate::runner::{EvalError, EvalPolicyName, run_parallel};
 use crate::view_camera::{ViewCamera, ViewCameraError};
@@ -78,7 +77,7 @@ pub fn write_episode_video(
     path: &Path,
 ) -> Result<EpisodeResult, EpisodeVideoError> {
     let mut run = EpisodeRun::start(env, spec).map_err(EvalError::from)?;
-    let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
+    let mut agent = policy.agent(spec, config, weights)?;
     agent.begin(env);
     let Some((floor, _)) = env.floor_and_world() else {
         return Ok(run.result(env));

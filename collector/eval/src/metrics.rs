@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::episode_outcome::EpisodeOutcome;
 use crate::episode_set::EpisodeSpec;
 
-/// What one evaluation episode did.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What one evaluation episode did (its path is not kept in JSON).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
     /// The episode.
     pub spec: EpisodeSpec,
@@ -31,10 +31,10 @@ pub struct EpisodeResult {
     /// Steps whose motion was blocked.
     pub collisions: u32,
     /// Poses (x, y) at every step, start included.
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub path: Vec<[f32; 2]>,
     /// Whether each step collided.
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub collided: Vec<bool>,
 }
 
@@ -100,6 +100,10 @@ pub struct DistanceGroup {
 pub struct EvalReport {
     /// Policy name.
     pub policy: String,
+    /// Who drove, for a person's episodes (policy `human`, from `sacnav-viewer`); absent for
+    /// a program's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rater: Option<String>,
     /// Split name.
     pub split: String,
     /// Collision mode.
@@ -168,6 +172,7 @@ impl EvalReport {
             .collect();
         Self {
             policy: policy.to_string(),
+            rater: None,
             split: split.to_string(),
             mode: mode.to_string(),
             episodes: results.len(),

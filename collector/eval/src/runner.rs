@@ -59,6 +59,18 @@ impl EvalPolicyName {
         }
     }
 
+    /// The policy as it acts in episode `spec` of an evaluation: seeded from the episode as
+    /// [`run_eval`] seeds it, so it takes the same actions there; `weights` as for
+    /// [`run_episode`].
+    pub fn agent(
+        self,
+        spec: &EpisodeSpec,
+        config: &Config,
+        weights: Option<(&[u8], &[Modality])>,
+    ) -> Result<Box<dyn EvalPolicy>, EvalError> {
+        self.make(policy_seed(spec.seed), config, weights)
+    }
+
     pub(crate) fn make(
         self,
         seed: u64,
@@ -89,7 +101,7 @@ pub fn run_episode(
     weights: Option<(&[u8], &[Modality])>,
 ) -> Result<EpisodeResult, EvalError> {
     let mut run = EpisodeRun::start(env, spec)?;
-    let mut agent = policy.make(policy_seed(spec.seed), config, weights)?;
+    let mut agent = policy.agent(spec, config, weights)?;
     agent.begin(env);
     while env.running() {
         let action = agent.act(env);
