@@ -43,6 +43,7 @@ mod sac;
 mod train_metrics;
 mod train_run;
 mod transitions;
+mod untrained_checkpoint;
 mod update_bench;
 mod update_bench_args;
 
@@ -61,5 +62,6 @@ pub use sac::{Sac, SacConfig, SacStats};
 pub use train_metrics::{TrainMetrics, TrainSummary};
 pub use train_run::{TrainError, TrainRun};
 pub use transitions::{TransitionError, Transitions, next_step_features};
+pub use untrained_checkpoint::write_untrained_checkpoint;
 pub use update_bench::{UpdateBenchError, UpdateBenchReport, bench_updates};
 pub use update_bench_args::UpdateBenchArgs;

@@ -82,12 +82,7 @@ impl EpisodeFrame {
         let (vw, vh) = self.view;
         let side = vh.max(16);
         let top = (GAP + TITLE) as isize;
-        let xs = [
-            GAP,
-            GAP * 2 + vw,
-            GAP * 3 + vw * 2,
-            GAP * 4 + vw * 2 + side,
-        ];
+        let xs = [GAP, GAP * 2 + vw, GAP * 3 + vw * 2, GAP * 4 + vw * 2 + side];
         for (x, title) in xs.iter().zip(["camera", "goal mask", "lidar", "map"]) {
             c.text_at(*x as isize, GAP as isize, title, 1, INK);
         }

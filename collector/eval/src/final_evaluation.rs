@@ -100,7 +100,14 @@ pub fn final_evaluation(
             let shown = &specs[..videos.min(specs.len())];
             let dir = run.report_episodes();
             let weights = Some((record.as_slice(), &[][..]));
-            write_episode_videos(config, EvalPolicyName::Learned, weights, shown, &dir, threads)?;
+            write_episode_videos(
+                config,
+                EvalPolicyName::Learned,
+                weights,
+                shown,
+                &dir,
+                threads,
+            )?;
             let title = format!(
                 "The learned policy of {} on the {} split ({mode} mode)",
                 ckpt.display(),

@@ -215,7 +215,10 @@ where
                     let Some(spec) = specs.get(i) else { break };
                     match episode(&mut state, &mut env, spec) {
                         Ok(r) => {
-                            results.lock().unwrap_or_else(|p| p.into_inner()).push((i, r));
+                            results
+                                .lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .push((i, r));
                             progress.episode_done();
                         }
                         Err(e) => {

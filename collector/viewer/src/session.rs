@@ -8,12 +8,12 @@ use std::thread::JoinHandle;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use sacnav_eval::{
-    EpisodeFrame, EpisodeRun, EpisodeSpec, EvalPolicy, EvalPolicyName, VIDEO_VIEW_SIDE,
-    ViewCamera, soft_spl, spl,
+    EpisodeFrame, EpisodeRun, EpisodeSpec, EvalPolicy, EvalPolicyName, VIDEO_VIEW_SIDE, ViewCamera,
+    soft_spl, spl,
 };
 use sacnav_policy::{NavNetSpec, policy_bytes_from_checkpoint};
 use sacnav_shared::{Config, GOAL_CLASSES};
-use sacnav_sim::{EpisodeMode, Env};
+use sacnav_sim::{Env, EpisodeMode};
 use tokio::sync::oneshot;
 
 use crate::api_error::ApiError;
@@ -93,18 +93,19 @@ impl SessionSetup {
     }
 }
 
-/// Starts a session's thread; its first answer (the episode's start, or why it could not
-/// start) comes on the returned receiver. The thread ends when the sender is dropped or no
-/// command came for `setup.idle`.
-pub(crate) fn spawn_session(
-    setup: SessionSetup,
-) -> std::io::Result<(
-    Sender<Command>,
-    JoinHandle<()>,
-    oneshot::Receiver<Result<EpisodeState, ApiError>>,
-)> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let (first_tx, first_rx) = oneshot::channel();
+/// A session's thread as it starts: where its commands go, the thread, and its first
+/// answer (the episode's start, or why it could not start).
+pub(crate) struct SpawnedSession {
+    pub commands: Sender<Command>,
+    pub thread: JoinHandle<()>,
+    pub first: oneshot::Receiver<Result<EpisodeState, ApiError>>,
+}
+
+/// Starts a session's thread. It ends when its command sender is dropped or no command came
+/// for `setup.idle`.
+pub(crate) fn spawn_session(setup: SessionSetup) -> std::io::Result<SpawnedSession> {
+    let (commands, rx) = std::sync::mpsc::channel();
+    let (first_tx, first) = oneshot::channel();
     let thread = std::thread::Builder::new()
         .name(format!("session-{}", setup.id))
         .spawn(move || match Session::start(setup) {
@@ -116,7 +117,11 @@ pub(crate) fn spawn_session(
                 let _ = first_tx.send(Err(e));
             }
         })?;
-    Ok((tx, thread, first_rx))
+    Ok(SpawnedSession {
+        commands,
+        thread,
+        first,
+    })
 }
 
 struct Session {
@@ -319,7 +324,11 @@ impl Session {
                     "rater {}: episode {} {} in {} steps, SPL {:.3}; {} episodes, SPL {:.3}, in {}",
                     episode.rater,
                     episode.result.spec.index,
-                    if episode.result.success { "succeeded" } else { "failed" },
+                    if episode.result.success {
+                        "succeeded"
+                    } else {
+                        "failed"
+                    },
                     episode.result.steps,
                     spl(
                         episode.result.success,
@@ -376,9 +385,10 @@ impl Session {
             episode: self.setup.spec.index,
             home: self.setup.spec.home,
             floor: self.setup.spec.floor,
-            goal: GOAL_CLASSES
-                .get(start.goal_class as usize)
-                .map_or_else(|| format!("class {}", start.goal_class), |s| (*s).to_string()),
+            goal: GOAL_CLASSES.get(start.goal_class as usize).map_or_else(
+                || format!("class {}", start.goal_class),
+                |s| (*s).to_string(),
+            ),
             step,
             step_limit: self.setup.config.sim.eval_steps,
             reward: self.run.last().map_or(0.0, |i| i.reward),
@@ -389,9 +399,9 @@ impl Session {
             spl: result
                 .as_ref()
                 .map(|r| f64::from(spl(r.success, r.shortest_path, r.path_length))),
-            soft_spl: result.as_ref().map(|r| {
-                f64::from(soft_spl(r.start_distance, r.final_distance, r.path_length))
-            }),
+            soft_spl: result
+                .as_ref()
+                .map(|r| f64::from(soft_spl(r.start_distance, r.final_distance, r.path_length))),
             saved: self.saved.clone(),
             frame: format!("/api/sessions/{}/frame.png?step={step}", self.setup.id),
         }
@@ -423,7 +433,9 @@ impl Session {
                     (false, false) => "failure",
                 };
                 let Some(frames) = &self.frames else {
-                    return Err(ApiError::Internal("the episode has no floor to draw".into()));
+                    return Err(ApiError::Internal(
+                        "the episode has no floor to draw".into(),
+                    ));
                 };
                 let canvas = frames.draw(images, self.env.observation(), &self.run, outcome);
                 encode_png(canvas.width(), canvas.height(), canvas.rgb())

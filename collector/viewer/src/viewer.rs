@@ -18,7 +18,7 @@ use crate::episode_state::EpisodeState;
 use crate::human_log::{HumanEpisode, HumanLog};
 use crate::key::Key;
 use crate::key_rate::KeyRate;
-use crate::session::{Command, SessionPolicy, SessionSetup, spawn_session};
+use crate::session::{Command, SessionPolicy, SessionSetup, SpawnedSession, spawn_session};
 use crate::viewer_options::ViewerOptions;
 
 /// The baselines a person can watch, strongest first.
@@ -125,7 +125,11 @@ impl std::fmt::Debug for Viewer {
 impl Viewer {
     /// The viewer of `run` with `config` (the one its learner trained with, for its
     /// checkpoints); `config.sim.collision` is set to the options' mode.
-    pub fn new(run: RunDir, mut config: Config, options: ViewerOptions) -> Result<Self, ViewerError> {
+    pub fn new(
+        run: RunDir,
+        mut config: Config,
+        options: ViewerOptions,
+    ) -> Result<Self, ViewerError> {
         config.sim.collision = options.mode;
         let split = Split::from(options.split);
         let specs = episode_set(split, options.episodes_per_floor, &config.home);
@@ -148,7 +152,11 @@ impl Viewer {
         if rater_set.is_empty() {
             return Err(ViewerError::NoRaterEpisodes(options.per_home));
         }
-        let human = Arc::new(HumanLog::new(run.clone(), split.name(), options.mode.name()));
+        let human = Arc::new(HumanLog::new(
+            run.clone(),
+            split.name(),
+            options.mode.name(),
+        ));
         Ok(Self {
             run,
             config: Arc::new(config),
@@ -292,14 +300,19 @@ impl Viewer {
             return Err(ApiError::Conflict(format!(
                 "rater {rater} has finished episode {episode} already ({} in {} steps); a rater \
                  drives each episode once",
-                if done.result.success { "success" } else { "failure" },
+                if done.result.success {
+                    "success"
+                } else {
+                    "failure"
+                },
                 done.result.steps
             )));
         }
         let policy = SessionPolicy::Human {
             rater: rater.to_string(),
         };
-        self.open(policy, spec, Some((rater.to_string(), episode))).await
+        self.open(policy, spec, Some((rater.to_string(), episode)))
+            .await
     }
 
     async fn open(
@@ -313,7 +326,8 @@ impl Viewer {
             let mut sessions = self.lock();
             sessions.retain(|_, h| !h.thread.is_finished());
             if let Some(key) = &play
-                && let Some((other, _)) = sessions.iter().find(|(_, h)| h.play.as_ref() == Some(key))
+                && let Some((other, _)) =
+                    sessions.iter().find(|(_, h)| h.play.as_ref() == Some(key))
             {
                 return Err(ApiError::Conflict(format!(
                     "rater {} is driving episode {} in another tab (session {other}); finish or \
@@ -339,14 +353,21 @@ impl Viewer {
                 human: Arc::clone(&self.human),
                 idle: self.options.idle,
             };
-            let (commands, thread, first) = spawn_session(setup)
+            let SpawnedSession {
+                commands,
+                thread,
+                first,
+            } = spawn_session(setup)
                 .map_err(|e| ApiError::internal("starting a session thread", &e))?;
             sessions.insert(
                 id,
                 SessionHandle {
                     commands,
                     thread,
-                    rate: KeyRate::new(self.options.steps_per_second, self.options.steps_per_second),
+                    rate: KeyRate::new(
+                        self.options.steps_per_second,
+                        self.options.steps_per_second,
+                    ),
                     play,
                 },
             );
@@ -360,7 +381,9 @@ impl Viewer {
             }
             Err(_) => {
                 self.lock().remove(&id);
-                Err(ApiError::Internal(format!("session {id} stopped as it started")))
+                Err(ApiError::Internal(format!(
+                    "session {id} stopped as it started"
+                )))
             }
         }
     }
@@ -410,7 +433,8 @@ impl Viewer {
 
     /// One step of session `id`: its policy's (watch, `key` none) or `key`'s (play).
     pub async fn step(&self, id: u64, key: Option<Key>) -> Result<EpisodeState, ApiError> {
-        self.ask(id, true, |reply| Command::Step { key, reply }).await
+        self.ask(id, true, |reply| Command::Step { key, reply })
+            .await
     }
 
     /// Where session `id` stands.

@@ -67,27 +67,45 @@ fn unchanged_pixels_cost_nothing() {
     let one = gif_of(&[&first]);
     c.put(100, 100, [255, 255, 255]);
     let two = gif_of(&[&first, &c]);
-    assert!(two - one < 60, "a one-pixel change took {} bytes", two - one);
-    assert_eq!(decode(&{
-        let mut gif = EpisodeGif::new(Vec::new(), 200, 200).unwrap();
-        gif.push(&first, 10).unwrap();
-        gif.push(&c, 10).unwrap();
-        gif.finish().unwrap()
-    })[1].1[(100 * 200 + 100) * 4..][..3], [255, 255, 255]);
+    assert!(
+        two - one < 60,
+        "a one-pixel change took {} bytes",
+        two - one
+    );
+    assert_eq!(
+        decode(&{
+            let mut gif = EpisodeGif::new(Vec::new(), 200, 200).unwrap();
+            gif.push(&first, 10).unwrap();
+            gif.push(&c, 10).unwrap();
+            gif.finish().unwrap()
+        })[1]
+            .1[(100 * 200 + 100) * 4..][..3],
+        [255, 255, 255]
+    );
 }
 
 #[test]
 fn a_frame_of_another_size_is_refused() {
     let mut gif = EpisodeGif::new(Vec::new(), 8, 8).unwrap();
     let e = gif.push(&Canvas::new(9, 8, [0; 3]), 1).unwrap_err();
-    assert!(matches!(e, EpisodeGifError::Size { got: (9, 8), .. }), "{e}");
+    assert!(
+        matches!(e, EpisodeGifError::Size { got: (9, 8), .. }),
+        "{e}"
+    );
 }
 
 #[test]
 fn colours_come_back_near_what_was_drawn() {
     // Any colour comes back within half a step of the palette's 6-level cube.
     let mut c = Canvas::new(6, 1, [0; 3]);
-    let drawn = [[0, 0, 0], [255, 255, 255], [255, 0, 0], [51, 102, 153], [7, 7, 7], [200, 30, 90]];
+    let drawn = [
+        [0, 0, 0],
+        [255, 255, 255],
+        [255, 0, 0],
+        [51, 102, 153],
+        [7, 7, 7],
+        [200, 30, 90],
+    ];
     for (x, px) in drawn.iter().enumerate() {
         c.put(x as isize, 0, *px);
     }

@@ -341,20 +341,9 @@ fn evaluation_shows_progress_on_a_terminal_only() {
     assert!(log.contains("24 episodes in"), "{log}");
 }
 
-/// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
-/// `sacnav-learner run` writes its checkpoints.
+/// Writes checkpoint `updates` of an untrained learner of `config` into `root`.
 fn write_untrained_checkpoint(config: &Config, root: &std::path::Path, updates: u64) {
-    use sacnav_learner::{Sac, SacConfig, select_device};
-    use sacnav_policy::NavNetSpec;
-    let spec = NavNetSpec::from_config(config);
-    let device = select_device("flex").unwrap();
-    let sac_config = SacConfig {
-        hidden: spec.hidden.clone(),
-        ..SacConfig::default()
-    };
-    let encoder = spec.encoder.clone();
-    let sac = Sac::new(sac_config, 2, &device, 3, |d, _| encoder.init(d));
-    sacnav_shared::write_checkpoint(root, updates, 2, |d| sac.save(d)).unwrap();
+    sacnav_learner::write_untrained_checkpoint(config, root, updates).unwrap();
 }
 
 #[test]

@@ -26,8 +26,7 @@ fn a_video_shows_the_episode_the_evaluation_scored() {
     let scored = run_eval(&config, EvalPolicyName::Oracle, &specs, 2).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let videos =
-        write_episode_videos(&config, EvalPolicyName::Oracle, None, &specs, dir.path(), 2)
-            .unwrap();
+        write_episode_videos(&config, EvalPolicyName::Oracle, None, &specs, dir.path(), 2).unwrap();
     assert_eq!(videos.len(), 2);
     // The outcome's colour as the palette gives it back: SUCCESS is written in green.
     let success_green = [102, 255, 102];
@@ -55,7 +54,10 @@ fn a_video_shows_the_episode_the_evaluation_scored() {
         let (width, height) = (usize::from(info.width()), usize::from(info.height()));
         // The strip of numbers along the bottom.
         let numbers = |rgba: &[u8]| rgba[(height - 34) * width * 4..].to_vec();
-        assert!(has_rgb(&numbers(last), success_green), "no SUCCESS on the last frame");
+        assert!(
+            has_rgb(&numbers(last), success_green),
+            "no SUCCESS on the last frame"
+        );
         assert!(!has_rgb(&numbers(first), success_green));
         // The camera panel (top left, below the titles) is a rendered view, not a flat fill.
         assert!(width > 3 * VIDEO_VIEW_SIDE as usize, "{width}");
@@ -66,7 +68,11 @@ fn a_video_shows_the_episode_the_evaluation_scored() {
                 colours.insert([first[i], first[i + 1], first[i + 2]]);
             }
         }
-        assert!(colours.len() >= 4, "a camera view of {} colours", colours.len());
+        assert!(
+            colours.len() >= 4,
+            "a camera view of {} colours",
+            colours.len()
+        );
     }
     // Nothing half-written is left.
     let names: Vec<String> = std::fs::read_dir(dir.path())
@@ -80,7 +86,14 @@ fn a_video_shows_the_episode_the_evaluation_scored() {
 fn the_binary_writes_videos_and_links_them() {
     let dir = tempfile::tempdir().unwrap();
     let out = eval_command()
-        .args(["--policy", "oracle", "--episodes-per-floor", "1", "--video", "1"])
+        .args([
+            "--policy",
+            "oracle",
+            "--episodes-per-floor",
+            "1",
+            "--video",
+            "1",
+        ])
         .output()
         .unwrap();
     assert!(!out.status.success());

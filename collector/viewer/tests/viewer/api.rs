@@ -11,8 +11,17 @@ use crate::{ViewerProcess, drivable, test_set};
 
 /// Plays `episode` as rater `rater` with `keys`, one request a key, and returns the last
 /// state.
-fn drive(viewer: &ViewerProcess, rater: &str, episode: usize, keys: &[sacnav_viewer::Key]) -> serde_json::Value {
-    let start = viewer.call("POST", "/api/play", Some(json!({"rater": rater, "episode": episode})));
+fn drive(
+    viewer: &ViewerProcess,
+    rater: &str,
+    episode: usize,
+    keys: &[sacnav_viewer::Key],
+) -> serde_json::Value {
+    let start = viewer.call(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": rater, "episode": episode})),
+    );
     assert_eq!(start.status, 201, "{}", start.error());
     let state = start.json();
     assert_eq!(state["outcome"], "running");
@@ -40,14 +49,23 @@ fn a_person_drives_an_episode_to_its_goal_scored_as_the_policies_are_and_kept_th
     let config = Config::load(None).unwrap();
     let viewer = ViewerProcess::start(dir.path(), &["--steps-per-second", "1000"]);
     let episodes = drivable(&viewer, &config, 400);
-    assert!(episodes.len() >= 2, "the oracle's keys reach the goal in too few raters' episodes");
+    assert!(
+        episodes.len() >= 2,
+        "the oracle's keys reach the goal in too few raters' episodes"
+    );
     let (episode, keys, expected) = &episodes[0];
 
     let last = drive(&viewer, "tester", *episode, keys);
     assert_eq!(last["outcome"], "success", "{last}");
     let expected_spl = f64::from(spl(true, expected.shortest_path, expected.path_length));
-    assert_eq!(last["spl"].as_f64().unwrap().to_bits(), expected_spl.to_bits());
-    assert_eq!(last["distance"].as_f64().unwrap() as f32, expected.final_distance);
+    assert_eq!(
+        last["spl"].as_f64().unwrap().to_bits(),
+        expected_spl.to_bits()
+    );
+    assert_eq!(
+        last["distance"].as_f64().unwrap() as f32,
+        expected.final_distance
+    );
 
     // The report: `sacnav-eval --json`'s schema, policy `human`, the rater's name, scored as
     // an evaluation of the same episode scores it.
@@ -69,18 +87,39 @@ fn a_person_drives_an_episode_to_its_goal_scored_as_the_policies_are_and_kept_th
     assert_eq!(line["steps"], keys.len() as u64);
 
     // Once is all: the same rater cannot drive it again; the episode is over.
-    let again = viewer.call("POST", "/api/play", Some(json!({"rater": "tester", "episode": episode})));
+    let again = viewer.call(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "tester", "episode": episode})),
+    );
     assert_eq!(again.status, 409);
-    assert!(again.error().contains("finished episode"), "{}", again.error());
+    assert!(
+        again.error().contains("finished episode"),
+        "{}",
+        again.error()
+    );
     let session = last["session"].as_u64().unwrap();
-    let over = viewer.call("POST", &format!("/api/sessions/{session}/key"), Some(json!({"key": "w"})));
+    let over = viewer.call(
+        "POST",
+        &format!("/api/sessions/{session}/key"),
+        Some(json!({"key": "w"})),
+    );
     assert_eq!(over.status, 409);
-    assert!(over.error().contains("is over (success"), "{}", over.error());
+    assert!(
+        over.error().contains("is over (success"),
+        "{}",
+        over.error()
+    );
 
     // SIGKILL while a second episode is half driven, and a torn line at the file's end (a
     // crash in the middle of an append): the finished episode stays, the torn line is cut.
     let (second, second_keys, second_result) = &episodes[1];
-    let half = drive(&viewer, "tester", *second, &second_keys[..second_keys.len() / 2]);
+    let half = drive(
+        &viewer,
+        "tester",
+        *second,
+        &second_keys[..second_keys.len() / 2],
+    );
     assert_eq!(half["outcome"], "running");
     viewer.kill();
     let results = run.human_results("test", "stuck", "tester");
@@ -132,35 +171,115 @@ fn bad_requests_get_clear_answers() {
     assert_eq!(homes.len(), rater_episodes.len());
     assert_eq!(rater_episodes[0], 0);
 
-    let check = |method: &str, path: &str, body: Option<serde_json::Value>, status: u16, says: &str| {
-        let reply = viewer.call(method, path, body);
-        assert_eq!(reply.status, status, "{method} {path}: {}", reply.error());
-        assert!(
-            reply.error().contains(says),
-            "{method} {path}: {:?} does not say {says:?}",
-            reply.error()
-        );
-    };
-    check("POST", "/api/play", Some(json!({"rater": "r", "episode": 9999})), 404, "no episode 9999 in the test set");
-    check("POST", "/api/play", Some(json!({"rater": "r", "episode": 1})), 404, "not in the raters' set");
-    check("POST", "/api/play", Some(json!({"rater": "../x", "episode": 0})), 400, "rater name");
-    check("POST", "/api/play", Some(json!({"rater": "", "episode": 0})), 400, "rater name");
-    check("POST", "/api/watch", Some(json!({"policy": "genius", "episode": 0})), 400, "unknown policy \"genius\"");
-    check("POST", "/api/watch", Some(json!({"policy": "oracle", "episode": 120})), 404, "episodes 0 to 119");
-    check("POST", "/api/sessions/77/key", Some(json!({"key": "w"})), 404, "no session 77");
-    check("POST", "/api/sessions/x/step", None, 400, "not a session number");
+    let check =
+        |method: &str, path: &str, body: Option<serde_json::Value>, status: u16, says: &str| {
+            let reply = viewer.call(method, path, body);
+            assert_eq!(reply.status, status, "{method} {path}: {}", reply.error());
+            assert!(
+                reply.error().contains(says),
+                "{method} {path}: {:?} does not say {says:?}",
+                reply.error()
+            );
+        };
+    check(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "r", "episode": 9999})),
+        404,
+        "no episode 9999 in the test set",
+    );
+    check(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "r", "episode": 1})),
+        404,
+        "not in the raters' set",
+    );
+    check(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "../x", "episode": 0})),
+        400,
+        "rater name",
+    );
+    check(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "", "episode": 0})),
+        400,
+        "rater name",
+    );
+    check(
+        "POST",
+        "/api/watch",
+        Some(json!({"policy": "genius", "episode": 0})),
+        400,
+        "unknown policy \"genius\"",
+    );
+    check(
+        "POST",
+        "/api/watch",
+        Some(json!({"policy": "oracle", "episode": 120})),
+        404,
+        "episodes 0 to 119",
+    );
+    check(
+        "POST",
+        "/api/sessions/77/key",
+        Some(json!({"key": "w"})),
+        404,
+        "no session 77",
+    );
+    check(
+        "POST",
+        "/api/sessions/x/step",
+        None,
+        400,
+        "not a session number",
+    );
     check("GET", "/api/nothing", None, 404, "nothing at /api/nothing");
-    let raw = crate::http::request_raw(&viewer.address, "POST", "/api/play", Some(b"{\"rater\": ")).unwrap();
+    let raw = crate::http::request_raw(&viewer.address, "POST", "/api/play", Some(b"{\"rater\": "))
+        .unwrap();
     assert_eq!(raw.status, 400);
     assert!(!raw.error().is_empty());
 
-    let play = viewer.call("POST", "/api/play", Some(json!({"rater": "r", "episode": 0}))).json();
+    let play = viewer
+        .call(
+            "POST",
+            "/api/play",
+            Some(json!({"rater": "r", "episode": 0})),
+        )
+        .json();
     let id = play["session"].as_u64().unwrap();
-    check("POST", &format!("/api/sessions/{id}/key"), Some(json!({"key": "q"})), 400, "unknown key \"q\"");
-    check("POST", &format!("/api/sessions/{id}/step"), None, 400, "drives with a key");
-    let watch = viewer.call("POST", "/api/watch", Some(json!({"policy": "tgt", "episode": 3}))).json();
+    check(
+        "POST",
+        &format!("/api/sessions/{id}/key"),
+        Some(json!({"key": "q"})),
+        400,
+        "unknown key \"q\"",
+    );
+    check(
+        "POST",
+        &format!("/api/sessions/{id}/step"),
+        None,
+        400,
+        "drives with a key",
+    );
+    let watch = viewer
+        .call(
+            "POST",
+            "/api/watch",
+            Some(json!({"policy": "tgt", "episode": 3})),
+        )
+        .json();
     let wid = watch["session"].as_u64().unwrap();
-    check("POST", &format!("/api/sessions/{wid}/key"), Some(json!({"key": "w"})), 400, "drives itself");
+    check(
+        "POST",
+        &format!("/api/sessions/{wid}/key"),
+        Some(json!({"key": "w"})),
+        400,
+        "drives itself",
+    );
 
     // The page itself.
     let page = viewer.call("GET", "/", None);
@@ -178,17 +297,43 @@ fn two_tabs_cannot_drive_one_episode_and_a_closed_or_idle_tab_frees_it() {
     assert_eq!(first.status, 201);
     let id = first.json()["session"].as_u64().unwrap();
     let key = json!({"key": "w"});
-    assert_eq!(viewer.call("POST", &format!("/api/sessions/{id}/key"), Some(key.clone())).status, 200);
+    assert_eq!(
+        viewer
+            .call(
+                "POST",
+                &format!("/api/sessions/{id}/key"),
+                Some(key.clone())
+            )
+            .status,
+        200
+    );
     // A second tab on the same episode and rater is refused while the first is open...
     let second = viewer.call("POST", "/api/play", Some(body.clone()));
     assert_eq!(second.status, 409);
-    assert!(second.error().contains("in another tab"), "{}", second.error());
+    assert!(
+        second.error().contains("in another tab"),
+        "{}",
+        second.error()
+    );
     // ...another rater may drive it meanwhile.
-    let other = viewer.call("POST", "/api/play", Some(json!({"rater": "bob", "episode": 0})));
+    let other = viewer.call(
+        "POST",
+        "/api/play",
+        Some(json!({"rater": "bob", "episode": 0})),
+    );
     assert_eq!(other.status, 201);
     // The tab is closed: its session is gone, its episode free again, from its start.
-    assert_eq!(viewer.call("DELETE", &format!("/api/sessions/{id}"), None).status, 204);
-    let after = viewer.call("POST", &format!("/api/sessions/{id}/key"), Some(key.clone()));
+    assert_eq!(
+        viewer
+            .call("DELETE", &format!("/api/sessions/{id}"), None)
+            .status,
+        204
+    );
+    let after = viewer.call(
+        "POST",
+        &format!("/api/sessions/{id}/key"),
+        Some(key.clone()),
+    );
     assert_eq!(after.status, 410);
     assert!(after.error().contains("has ended"), "{}", after.error());
     let third = viewer.call("POST", "/api/play", Some(body.clone()));
@@ -210,7 +355,13 @@ fn two_tabs_cannot_drive_one_episode_and_a_closed_or_idle_tab_frees_it() {
 fn a_key_storm_is_refused_beyond_the_rate_and_loses_no_step() {
     let dir = tempfile::tempdir().unwrap();
     let viewer = ViewerProcess::start(dir.path(), &["--steps-per-second", "5"]);
-    let play = viewer.call("POST", "/api/play", Some(json!({"rater": "storm", "episode": 0}))).json();
+    let play = viewer
+        .call(
+            "POST",
+            "/api/play",
+            Some(json!({"rater": "storm", "episode": 0})),
+        )
+        .json();
     let id = play["session"].as_u64().unwrap();
     let started = Instant::now();
     let replies: Vec<crate::http::Reply> = std::thread::scope(|s| {
@@ -219,24 +370,47 @@ fn a_key_storm_is_refused_beyond_the_rate_and_loses_no_step() {
                 s.spawn(|| {
                     (0..15)
                         .map(|_| {
-                            viewer.call("POST", &format!("/api/sessions/{id}/key"), Some(json!({"key": "a"})))
+                            viewer.call(
+                                "POST",
+                                &format!("/api/sessions/{id}/key"),
+                                Some(json!({"key": "a"})),
+                            )
                         })
                         .collect::<Vec<_>>()
                 })
             })
             .collect();
-        workers.into_iter().flat_map(|w| w.join().unwrap()).collect()
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap())
+            .collect()
     });
     let seconds = started.elapsed().as_secs_f64();
     let applied = replies.iter().filter(|r| r.status == 200).count();
     let refused: Vec<_> = replies.iter().filter(|r| r.status == 429).collect();
-    assert_eq!(applied + refused.len(), 90, "every key is applied or refused");
-    assert!(!refused.is_empty(), "90 keys in {seconds:.2} s and none refused");
-    assert!(refused[0].error().contains("at most 5 a second"), "{}", refused[0].error());
+    assert_eq!(
+        applied + refused.len(),
+        90,
+        "every key is applied or refused"
+    );
+    assert!(
+        !refused.is_empty(),
+        "90 keys in {seconds:.2} s and none refused"
+    );
+    assert!(
+        refused[0].error().contains("at most 5 a second"),
+        "{}",
+        refused[0].error()
+    );
     // The bucket: 5 at once, then 5 a second.
-    assert!(applied as f64 <= 5.0 + 5.0 * seconds + 1.0, "{applied} keys applied in {seconds:.2} s");
+    assert!(
+        applied as f64 <= 5.0 + 5.0 * seconds + 1.0,
+        "{applied} keys applied in {seconds:.2} s"
+    );
     // Every applied key is a step, none lost or doubled.
-    let state = viewer.call("GET", &format!("/api/sessions/{id}"), None).json();
+    let state = viewer
+        .call("GET", &format!("/api/sessions/{id}"), None)
+        .json();
     assert_eq!(state["step"], applied as u64);
 }
 
@@ -247,13 +421,29 @@ fn watching_a_policy_shows_the_episode_its_evaluation_scores() {
     let run = RunDir::new(dir.path());
     std::fs::write(run.config_file(), text).unwrap();
     let config = Config::from_toml(text, "test").unwrap();
-    write_untrained_checkpoint(&config, &run.checkpoints(), 0);
+    sacnav_learner::write_untrained_checkpoint(&config, &run.checkpoints(), 0).unwrap();
     let viewer = ViewerProcess::start(dir.path(), &["--steps-per-second", "1000"]);
     let info = viewer.call("GET", "/api/run", None).json();
-    let ckpt = std::fs::read_dir(run.checkpoints()).unwrap().next().unwrap().unwrap().path();
-    let name = format!("checkpoint:learner/checkpoints/{}", ckpt.file_name().unwrap().to_str().unwrap());
-    let policies: Vec<&str> = info["policies"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
-    assert_eq!(policies, ["oracle", "tgt", "roomba", "random", name.as_str()]);
+    let ckpt = std::fs::read_dir(run.checkpoints())
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let name = format!(
+        "checkpoint:learner/checkpoints/{}",
+        ckpt.file_name().unwrap().to_str().unwrap()
+    );
+    let policies: Vec<&str> = info["policies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        policies,
+        ["oracle", "tgt", "roomba", "random", name.as_str()]
+    );
     assert_eq!(info["step_limit"], 15);
 
     let specs = test_set(&config);
@@ -265,7 +455,11 @@ fn watching_a_policy_shows_the_episode_its_evaluation_scores() {
             _ => run_eval_learned(&config, &weights, &[spec], 1).unwrap(),
         }
         .remove(0);
-        let start = viewer.call("POST", "/api/watch", Some(json!({"policy": policy, "episode": episode})));
+        let start = viewer.call(
+            "POST",
+            "/api/watch",
+            Some(json!({"policy": policy, "episode": episode})),
+        );
         assert_eq!(start.status, 201, "{}", start.error());
         let mut state = start.json();
         assert_eq!(state["mode"], "watch");
@@ -274,7 +468,10 @@ fn watching_a_policy_shows_the_episode_its_evaluation_scores() {
         assert_eq!(frame.status, 200);
         assert_eq!(frame.content_type, "image/png");
         let (w, h) = png_size(&frame.body);
-        assert!(w > 2 * h && h >= 160, "{w} x {h}: not the panels of a video frame");
+        assert!(
+            w > 2 * h && h >= 160,
+            "{w} x {h}: not the panels of a video frame"
+        );
         while state["outcome"] == "running" {
             let reply = viewer.call("POST", &format!("/api/sessions/{id}/step"), None);
             assert_eq!(reply.status, 200, "{}", reply.error());
@@ -282,17 +479,42 @@ fn watching_a_policy_shows_the_episode_its_evaluation_scores() {
         }
         assert_eq!(state["step"], u64::from(expected.steps), "{policy}");
         assert_eq!(state["outcome"] == "success", expected.success, "{policy}");
-        assert_eq!(state["distance"].as_f64().unwrap() as f32, expected.final_distance, "{policy}");
-        assert_eq!(state["collisions"], u64::from(expected.collisions), "{policy}");
-        let want = f64::from(spl(expected.success, expected.shortest_path, expected.path_length));
-        assert_eq!(state["spl"].as_f64().unwrap().to_bits(), want.to_bits(), "{policy}");
+        assert_eq!(
+            state["distance"].as_f64().unwrap() as f32,
+            expected.final_distance,
+            "{policy}"
+        );
+        assert_eq!(
+            state["collisions"],
+            u64::from(expected.collisions),
+            "{policy}"
+        );
+        let want = f64::from(spl(
+            expected.success,
+            expected.shortest_path,
+            expected.path_length,
+        ));
+        assert_eq!(
+            state["spl"].as_f64().unwrap().to_bits(),
+            want.to_bits(),
+            "{policy}"
+        );
         let after = viewer.call("GET", state["frame"].as_str().unwrap(), None);
         assert_eq!(png_size(&after.body), (w, h));
-        assert_ne!(after.body, frame.body, "the frame did not change over the episode");
+        assert_ne!(
+            after.body, frame.body,
+            "the frame did not change over the episode"
+        );
     }
 
     // A person's view is the camera alone, larger than the policy's frames.
-    let play = viewer.call("POST", "/api/play", Some(json!({"rater": "r", "episode": 0}))).json();
+    let play = viewer
+        .call(
+            "POST",
+            "/api/play",
+            Some(json!({"rater": "r", "episode": 0})),
+        )
+        .json();
     let view = viewer.call("GET", play["frame"].as_str().unwrap(), None);
     let (w, h) = png_size(&view.body);
     assert_eq!(w.max(h), sacnav_viewer::PLAY_VIEW_SIDE, "{w} x {h}");
@@ -304,19 +526,4 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     let reader = decoder.read_info().unwrap();
     let info = reader.info();
     (info.width, info.height)
-}
-
-/// Writes checkpoint `updates` of an untrained learner of `config` into `root`, as
-/// `sacnav-learner run` writes its checkpoints.
-fn write_untrained_checkpoint(config: &Config, root: &std::path::Path, updates: u64) {
-    use sacnav_learner::{Sac, SacConfig, select_device};
-    let spec = NavNetSpec::from_config(config);
-    let device = select_device("flex").unwrap();
-    let sac_config = SacConfig {
-        hidden: spec.hidden.clone(),
-        ..SacConfig::default()
-    };
-    let encoder = spec.encoder.clone();
-    let sac = Sac::new(sac_config, 2, &device, 3, |d, _| encoder.init(d));
-    sacnav_shared::write_checkpoint(root, updates, 2, |d| sac.save(d)).unwrap();
 }

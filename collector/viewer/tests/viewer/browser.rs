@@ -38,7 +38,10 @@ fn a_person_plays_an_episode_and_watches_one_in_headless_chromium() {
     let limit = config.sim.eval_steps;
     browser.wait_text("#play-stepno", 30, |t| t == format!("0 / {limit}"));
     let goal = browser.text("#play-goal");
-    assert!(sacnav_shared::GOAL_CLASSES.contains(&goal.as_str()), "{goal}");
+    assert!(
+        sacnav_shared::GOAL_CLASSES.contains(&goal.as_str()),
+        "{goal}"
+    );
     let shots = screenshot_dir();
     for (i, key) in keys.iter().enumerate() {
         browser.press(key.name());
@@ -48,7 +51,9 @@ fn a_person_plays_an_episode_and_watches_one_in_headless_chromium() {
     browser.wait_text("#play-outcome", 10, |t| t == "success");
     let shown_spl = browser.text("#play-spl");
     let report_path = RunDir::new(dir.path()).human_report("test", "stuck", "chromium");
-    browser.wait_text("#play-saved", 10, |t| t == report_path.display().to_string());
+    browser.wait_text("#play-saved", 10, |t| {
+        t == report_path.display().to_string()
+    });
     let report: EvalReport = serde_json::from_slice(&std::fs::read(&report_path).unwrap()).unwrap();
     assert_eq!(report.policy, "human");
     assert_eq!(report.rater.as_deref(), Some("chromium"));
@@ -58,7 +63,9 @@ fn a_person_plays_an_episode_and_watches_one_in_headless_chromium() {
     assert_eq!(report.spl.to_bits(), f64::from(spl).to_bits());
     assert_eq!(shown_spl, format!("{:.3}", report.spl));
     // The list of the rater's episodes marks it done.
-    browser.wait_text("#play-list", 10, |t| t.contains(&format!("episode {episode} ✓")));
+    browser.wait_text("#play-list", 10, |t| {
+        t.contains(&format!("episode {episode} ✓"))
+    });
     std::fs::write(shots.join("viewer-play.png"), browser.screenshot()).unwrap();
 
     // Watch: the oracle on the same episode, played to its end.
@@ -73,7 +80,9 @@ fn a_person_plays_an_episode_and_watches_one_in_headless_chromium() {
     browser.click("#watch-toggle");
     let outcome = browser.wait_text("#watch-outcome", 120, |t| t != "running" && t != "-");
     let spec = crate::test_set(&config)[episode];
-    let oracle = run_eval(&config, EvalPolicyName::Oracle, &[spec], 1).unwrap().remove(0);
+    let oracle = run_eval(&config, EvalPolicyName::Oracle, &[spec], 1)
+        .unwrap()
+        .remove(0);
     assert_eq!(outcome, if oracle.success { "success" } else { "failure" });
     assert_eq!(
         browser.text("#watch-stepno"),
@@ -84,7 +93,10 @@ fn a_person_plays_an_episode_and_watches_one_in_headless_chromium() {
         "const i = document.getElementById('frame'); return [i.complete, i.naturalWidth, i.naturalHeight];",
     );
     assert_eq!(size[0], true, "{size}");
-    assert!(size[1].as_u64().unwrap() > 2 * size[2].as_u64().unwrap(), "{size}");
+    assert!(
+        size[1].as_u64().unwrap() > 2 * size[2].as_u64().unwrap(),
+        "{size}"
+    );
     std::fs::write(shots.join("viewer-watch.png"), browser.screenshot()).unwrap();
     eprintln!("screenshots in {}", shots.display());
 }

@@ -26,7 +26,10 @@ impl Reply {
 
     /// The `error` sentence of a refusal.
     pub fn error(&self) -> String {
-        self.json()["error"].as_str().unwrap_or_default().to_string()
+        self.json()["error"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
     }
 }
 

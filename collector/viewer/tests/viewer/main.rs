@@ -15,7 +15,7 @@ use std::process::{Child, Command, Stdio};
 use sacnav_eval::{EpisodeRun, EpisodeSpec, EvalPolicy, OraclePolicy, episode_set};
 use sacnav_shared::Config;
 use sacnav_sim::home::Split;
-use sacnav_sim::{EpisodeMode, Env};
+use sacnav_sim::{Env, EpisodeMode};
 use sacnav_viewer::Key;
 
 /// A `sacnav-viewer` process on a free port, killed when dropped.

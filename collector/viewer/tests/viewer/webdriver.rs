@@ -40,7 +40,11 @@ impl Browser {
         });
         let chromium = find(&["chromium", "chromium-browser", "google-chrome"])
             .unwrap_or_else(|| panic!("chromium is not installed (scripts/setup.sh installs it)"));
-        let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let port = TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
         let driver = Command::new(driver_path)
             .arg(format!("--port={port}"))
             .stdout(Stdio::null())
@@ -50,7 +54,10 @@ impl Browser {
         let address = format!("127.0.0.1:{port}");
         let deadline = Instant::now() + Duration::from_secs(30);
         while http::request(&address, "GET", "/status", None).is_err() {
-            assert!(Instant::now() < deadline, "chromedriver did not answer in 30 s");
+            assert!(
+                Instant::now() < deadline,
+                "chromedriver did not answer in 30 s"
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
         let profile = tempfile::tempdir().unwrap();
@@ -130,7 +137,11 @@ impl Browser {
     /// Types `text` into the element `css`.
     pub fn type_into(&self, css: &str, text: &str) {
         let id = self.element(css);
-        self.command("POST", &format!("/element/{id}/value"), Some(json!({"text": text})));
+        self.command(
+            "POST",
+            &format!("/element/{id}/value"),
+            Some(json!({"text": text})),
+        );
     }
 
     /// The visible text of the element `css`.
@@ -144,7 +155,11 @@ impl Browser {
 
     /// Runs `script` in the page and returns what it returns.
     pub fn script(&self, script: &str) -> Value {
-        self.command("POST", "/execute/sync", Some(json!({"script": script, "args": []})))
+        self.command(
+            "POST",
+            "/execute/sync",
+            Some(json!({"script": script, "args": []})),
+        )
     }
 
     /// Presses and releases `key` on the focused element, as a keyboard does.
