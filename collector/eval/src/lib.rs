@@ -37,6 +37,7 @@ mod eval_policy;
 mod final_evaluation;
 mod final_report;
 mod held_out;
+mod human_rows;
 mod json_lines;
 mod metrics;
 mod plot_font;

@@ -9,6 +9,7 @@ use crate::curve_png::{CurvePngError, write_curve_png};
 use crate::final_evaluation::final_markdown;
 use crate::final_report::FinalReport;
 use crate::held_out::HeldOutPoint;
+use crate::human_rows::{human_markdown, human_reports};
 use crate::json_lines::{JsonLinesError, read_json_lines};
 use crate::time_to_sr::TimeToSr;
 use crate::train_progress::{ProgressSample, run_start_unix_s};
@@ -54,12 +55,16 @@ pub struct ReportSummary {
     pub pictures: usize,
     /// Episode videos shown.
     pub videos: usize,
+    /// People whose episodes are shown beside the final table.
+    pub raters: usize,
 }
 
 /// Draws `report/curve.png` from the run's progress and held-out files and writes
 /// `report/index.md`, which shows the curve, the final table (from `report/final.json`, if
 /// the final evaluation has been made), when the held-out success rate first reached 0.3, 0.5
-/// and 0.6, every held-out evaluation and the learned policy's episode videos and pictures.
+/// and 0.6, every held-out evaluation and the learned policy's episode videos and pictures;
+/// and the episodes people drove in `sacnav-viewer` on the final table's split and mode,
+/// beside the policies on the same episodes.
 pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
     let io = |path: PathBuf| move |source| ReportError::Io { path, source };
     let progress: Vec<ProgressSample> = read_json_lines(&run.progress_file())?;
@@ -95,6 +100,16 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
             final_markdown(&finals)
         )),
         None => page.push_str("## Final evaluation\n\nNot made yet.\n\n"),
+    }
+    let humans = match finals.first() {
+        Some(first) => human_reports(run, &first.split, &first.mode)?,
+        None => Vec::new(),
+    };
+    if !humans.is_empty() {
+        page.push_str(&format!(
+            "## People\n\nThe episodes people drove in `sacnav-viewer`'s play mode (W, A, D on the camera view; [human/](human/)), each rater beside every policy of the final table on the same episodes (matched by home, floor, goal and start).\n\n{}",
+            human_markdown(&humans, &finals)
+        ));
     }
     page.push_str(&format!(
         "## Time to a held-out success rate\n\nThe first held-out evaluation at or above each rate; minutes from the start of the run.\n\n{}\n",
@@ -144,6 +159,7 @@ pub fn write_report(run: &RunDir) -> Result<ReportSummary, ReportError> {
         final_policies: finals.len(),
         pictures: pictures.len(),
         videos: videos.len(),
+        raters: humans.len(),
     })
 }
 

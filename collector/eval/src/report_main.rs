@@ -160,14 +160,19 @@ fn command(cli: Cli) -> anyhow::Result<()> {
             let run = RunDir::new(dir);
             let summary = write_report(&run)?;
             println!(
-                "{}: {} progress samples, {} held-out evaluations, {} policies in the final table, {} episode pictures, {} video{}",
+                "{}: {} progress samples, {} held-out evaluations, {} policies in the final table, {} episode pictures, {} video{}{}",
                 run.report_index().display(),
                 summary.progress_samples,
                 summary.held_out_points,
                 summary.final_policies,
                 summary.pictures,
                 summary.videos,
-                if summary.videos == 1 { "" } else { "s" }
+                if summary.videos == 1 { "" } else { "s" },
+                match summary.raters {
+                    0 => String::new(),
+                    1 => ", 1 rater".to_string(),
+                    n => format!(", {n} raters"),
+                }
             );
         }
         Command::CheckFont => {

@@ -569,6 +569,37 @@ fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
     assert!(at("| 250 | 1000 |") < at("| 500 | 2000 |"));
     assert!(at("| 0-5 |") < at("| 5-10 |") && at("| 5-10 |") < at("| 10-15 |"));
 
+    // People's episodes (as `sacnav-viewer` keeps them) beside the policies on the same
+    // episodes: here a "rater" who drove the first 3 test episodes as the oracle does.
+    assert!(!index.contains("## People"));
+    let specs = episode_set(Split::Test, 1, &config.home);
+    let driven = run_eval(&config, EvalPolicyName::Oracle, &specs[..3], 1).unwrap();
+    let mut human = EvalReport::new("human", "test", "stuck", &driven);
+    human.rater = Some("t".into());
+    std::fs::create_dir_all(run.human("test", "stuck")).unwrap();
+    std::fs::write(
+        run.human_report("test", "stuck", "t"),
+        serde_json::to_string(&human).unwrap(),
+    )
+    .unwrap();
+    let said = run_ok(&mut report_command("build", run.root()));
+    assert!(said.ends_with("1 video, 1 rater\n"), "{said}");
+    let index = std::fs::read_to_string(run.report_index()).unwrap();
+    let numbers = format!("| 3 | {:.3} | {:.3} |", human.sr, human.spl);
+    let human_row = format!("| human: t {numbers}");
+    let oracle_row = format!("| oracle, same episodes {numbers}");
+    for needle in [
+        "## People",
+        &human_row,
+        &oracle_row,
+        "| learned, same episodes | 3 |",
+    ] {
+        assert!(
+            index.contains(needle),
+            "index.md misses {needle:?}:\n{index}"
+        );
+    }
+
     // A damaged line that is not the last is an error naming the file and the line.
     let lines = std::fs::read_to_string(run.heldout_file()).unwrap();
     let damaged: Vec<&str> = lines

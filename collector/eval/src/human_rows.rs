@@ -1,0 +1,86 @@
+//! People's episodes, driven in `sacnav-viewer`'s play mode, beside the policies on the same
+//! episodes.
+
+use std::path::PathBuf;
+
+use sacnav_shared::RunDir;
+
+use crate::episode_outcome::EpisodeOutcome;
+use crate::metrics::EvalReport;
+use crate::report_index::ReportError;
+
+/// The reports of the people who drove `run`'s episodes of `split` with `mode` collisions
+/// (`report/human/<split>-<mode>/<rater>.json`), by rater name; none when nobody has.
+pub(crate) fn human_reports(
+    run: &RunDir,
+    split: &str,
+    mode: &str,
+) -> Result<Vec<EvalReport>, ReportError> {
+    let dir = run.human(split, mode);
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(ReportError::Io { path: dir, source }),
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Final {
+                path: path.clone(),
+                reason: e.to_string(),
+            })?;
+            serde_json::from_str(&text).map_err(|e| ReportError::Final {
+                path,
+                reason: e.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// Whether `a` and `b` are one episode: the same home, floor, goal and start (to the bit).
+fn same_episode(a: &EpisodeOutcome, b: &EpisodeOutcome) -> bool {
+    a.home == b.home
+        && a.floor == b.floor
+        && a.goal_class == b.goal_class
+        && a.start_distance.to_bits() == b.start_distance.to_bits()
+}
+
+/// One table a rater: their report's row, then each policy of `finals` on the episodes they
+/// drove (those of its outcomes that are the same episodes).
+pub(crate) fn human_markdown(humans: &[EvalReport], finals: &[EvalReport]) -> String {
+    let mut page = String::new();
+    for human in humans {
+        let who = human.rater.as_deref().unwrap_or("unnamed");
+        page.push_str("| policy | episodes | SR | SPL |\n|---|---|---|---|\n");
+        page.push_str(&format!(
+            "| human: {who} | {} | {:.3} | {:.3} |\n",
+            human.episodes, human.sr, human.spl
+        ));
+        for policy in finals {
+            let same: Vec<&EpisodeOutcome> = policy
+                .outcomes
+                .iter()
+                .filter(|o| human.outcomes.iter().any(|h| same_episode(h, o)))
+                .collect();
+            if same.is_empty() {
+                continue;
+            }
+            let n = same.len() as f64;
+            let sr = same.iter().filter(|o| o.success).count() as f64 / n;
+            let spl = same.iter().map(|o| f64::from(o.spl)).sum::<f64>() / n;
+            page.push_str(&format!(
+                "| {}, same episodes | {} | {sr:.3} | {spl:.3} |\n",
+                policy.policy,
+                same.len()
+            ));
+        }
+        page.push('\n');
+    }
+    page
+}
