@@ -13,10 +13,21 @@ use crate::http;
 /// chromedriver, and one headless Chromium session in it; both end when dropped.
 #[derive(Debug)]
 pub struct Browser {
-    driver: Child,
+    _driver: Driver,
     address: String,
     session: String,
     _profile: tempfile::TempDir,
+}
+
+/// The chromedriver process, killed when dropped (also when the browser fails to start).
+#[derive(Debug)]
+struct Driver(Child);
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
 /// What the W3C protocol names an element reference by.
@@ -45,12 +56,14 @@ impl Browser {
             .local_addr()
             .unwrap()
             .port();
-        let driver = Command::new(driver_path)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let driver = Driver(
+            Command::new(driver_path)
+                .arg(format!("--port={port}"))
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        );
         let address = format!("127.0.0.1:{port}");
         let deadline = Instant::now() + Duration::from_secs(30);
         while http::request(&address, "GET", "/status", None).is_err() {
@@ -85,7 +98,7 @@ impl Browser {
             .unwrap_or_else(|| panic!("no WebDriver session: {value}"))
             .to_string();
         Self {
-            driver,
+            _driver: driver,
             address,
             session,
             _profile: profile,
@@ -197,7 +210,5 @@ impl Drop for Browser {
     fn drop(&mut self) {
         let path = format!("/session/{}", self.session);
         let _ = http::request(&self.address, "DELETE", &path, None);
-        let _ = self.driver.kill();
-        let _ = self.driver.wait();
     }
 }
