@@ -1,13 +1,11 @@
 //! People's episodes, driven in `sacnav-viewer`'s play mode, beside the policies on the same
 //! episodes.
 
-use std::path::PathBuf;
-
 use sacnav_shared::RunDir;
 
 use crate::episode_outcome::EpisodeOutcome;
 use crate::metrics::EvalReport;
-use crate::report_index::ReportError;
+use crate::report_index::{ReportError, file_names, read_json};
 
 /// The reports of the people who drove `run`'s episodes of `split` with `mode` collisions
 /// (`report/human/<split>-<mode>/<rater>.json`), by rater name; none when nobody has.
@@ -17,30 +15,15 @@ pub(crate) fn human_reports(
     mode: &str,
 ) -> Result<Vec<EvalReport>, ReportError> {
     let dir = run.human(split, mode);
-    let entries = match std::fs::read_dir(&dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(source) => return Err(ReportError::Io { path: dir, source }),
-    };
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    files
-        .into_iter()
-        .map(|path| {
-            let text = std::fs::read_to_string(&path).map_err(|e| ReportError::Final {
-                path: path.clone(),
-                reason: e.to_string(),
-            })?;
-            serde_json::from_str(&text).map_err(|e| ReportError::Final {
-                path,
-                reason: e.to_string(),
-            })
-        })
-        .collect()
+    let names = file_names(&dir, |n| n.ends_with(".json"))?;
+    let mut reports = Vec::with_capacity(names.len());
+    for name in names {
+        // A file gone since the listing is a rater removed meanwhile: left out.
+        if let Some(report) = read_json(&dir.join(name))? {
+            reports.push(report);
+        }
+    }
+    Ok(reports)
 }
 
 /// Whether `a` and `b` are one episode: the same home, floor, goal and start (to the bit).

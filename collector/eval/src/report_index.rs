@@ -1,7 +1,7 @@
 //! The page of a training run's report: the learning curve, the final table, the held-out
 //! evaluations and the learned policy's episodes.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use sacnav_shared::RunDir;
 
@@ -175,38 +175,54 @@ pub(crate) fn report_start_unix_s(progress: &[ProgressSample], held_out: &[HeldO
 }
 
 fn read_final(run: &RunDir) -> Result<Option<FinalReport>, ReportError> {
-    let path = run.final_json();
-    let text = match std::fs::read_to_string(&path) {
+    read_json(&run.final_json())
+}
+
+/// The JSON file `path` as a `T`; `None` when there is no such file.
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+) -> Result<Option<T>, ReportError> {
+    let failed = |reason: String| ReportError::Final {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => {
-            return Err(ReportError::Final {
-                path,
-                reason: e.to_string(),
-            });
-        }
+        Err(e) => return Err(failed(e.to_string())),
     };
     serde_json::from_str(&text)
         .map(Some)
-        .map_err(|e| ReportError::Final {
-            path,
-            reason: e.to_string(),
-        })
+        .map_err(|e| failed(e.to_string()))
 }
 
-/// The episode files in `report/episodes` whose names end with `ext`, by name.
-fn episode_files(run: &RunDir, ext: &str) -> Result<Vec<String>, ReportError> {
-    let dir = run.report_episodes();
-    let entries = match std::fs::read_dir(&dir) {
+/// The names of the files in `dir` that `keep` keeps, sorted; none when there is no `dir`.
+pub(crate) fn file_names(
+    dir: &Path,
+    keep: impl Fn(&str) -> bool,
+) -> Result<Vec<String>, ReportError> {
+    let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(source) => return Err(ReportError::Io { path: dir, source }),
+        Err(source) => {
+            return Err(ReportError::Io {
+                path: dir.to_path_buf(),
+                source,
+            });
+        }
     };
     let mut names: Vec<String> = entries
         .filter_map(|e| e.ok())
         .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| n.starts_with("episode-") && n.ends_with(ext))
+        .filter(|n| keep(n))
         .collect();
     names.sort();
     Ok(names)
+}
+
+/// The episode files in `report/episodes` whose names end with `ext`, by name.
+fn episode_files(run: &RunDir, ext: &str) -> Result<Vec<String>, ReportError> {
+    file_names(&run.report_episodes(), |n| {
+        n.starts_with("episode-") && n.ends_with(ext)
+    })
 }

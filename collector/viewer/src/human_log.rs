@@ -92,6 +92,14 @@ impl HumanLog {
         Ok(read_json_lines(&self.results_file(rater))?)
     }
 
+    /// The report of `rater`'s finished `episodes` (what [`HumanLog::append`] writes).
+    pub fn report(&self, rater: &str, episodes: &[HumanEpisode]) -> EvalReport {
+        let results: Vec<EpisodeResult> = episodes.iter().map(|e| e.result.clone()).collect();
+        let mut report = EvalReport::new(HUMAN_POLICY, &self.split, &self.mode, &results);
+        report.rater = Some(rater.to_string());
+        report
+    }
+
     /// Appends `episode` to its rater's results (synced to disk), then rewrites the rater's
     /// report from every episode they finished; returns the report and its path.
     pub fn append(&self, episode: &HumanEpisode) -> Result<(EvalReport, PathBuf), HumanLogError> {
@@ -120,13 +128,9 @@ impl HumanLog {
         cut_torn_tail(&mut file, &path).map_err(io(&path))?;
         file.write_all(line.as_bytes()).map_err(io(&path))?;
         file.sync_data().map_err(io(&path))?;
-        let results: Vec<EpisodeResult> = read_json_lines::<HumanEpisode>(&path)?
-            .into_iter()
-            .map(|e| e.result)
-            .collect();
+        let episodes: Vec<HumanEpisode> = read_json_lines(&path)?;
         drop(file);
-        let mut report = EvalReport::new(HUMAN_POLICY, &self.split, &self.mode, &results);
-        report.rater = Some(episode.rater.clone());
+        let report = self.report(&episode.rater, &episodes);
         let report_path = self.report_file(&episode.rater);
         write_whole(&report_path, &report)?;
         Ok((report, report_path))
@@ -140,12 +144,15 @@ fn cut_torn_tail(file: &mut File, path: &Path) -> std::io::Result<()> {
     if len == 0 {
         return Ok(());
     }
+    let mut last = [0u8];
+    file.seek(SeekFrom::Start(len - 1))?;
+    file.read_exact(&mut last)?;
+    if last[0] == b'\n' {
+        return Ok(());
+    }
     let mut text = Vec::with_capacity(len as usize);
     file.seek(SeekFrom::Start(0))?;
     file.read_to_end(&mut text)?;
-    if text.last() == Some(&b'\n') {
-        return Ok(());
-    }
     let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     tracing::warn!(
         "{}: its last line was cut short ({} bytes); dropped before the next append",

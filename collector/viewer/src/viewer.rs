@@ -243,10 +243,7 @@ impl Viewer {
             .human
             .finished(rater)
             .map_err(|e| ApiError::internal("reading the rater's episodes", &e))?;
-        let report = match std::fs::read(self.human.report_file(rater)) {
-            Ok(bytes) => serde_json::from_slice(&bytes).ok(),
-            Err(_) => None,
-        };
+        let report = (!finished.is_empty()).then(|| self.human.report(rater, &finished));
         Ok(RaterInfo {
             rater: rater.to_string(),
             finished,
@@ -268,14 +265,15 @@ impl Viewer {
     /// Starts watching `policy` (a name of [`RunInfo::policies`]) on `episode`.
     pub async fn watch(&self, policy: &str, episode: usize) -> Result<EpisodeState, ApiError> {
         let spec = self.spec(episode)?;
-        let policies = self.policies();
-        let Some((_, chosen)) = policies.into_iter().find(|(n, _)| n == policy) else {
-            let known: Vec<String> = self.policies().into_iter().map(|(n, _)| n).collect();
+        let mut policies = self.policies();
+        let Some(i) = policies.iter().position(|(n, _)| n == policy) else {
+            let known: Vec<&str> = policies.iter().map(|(n, _)| n.as_str()).collect();
             return Err(ApiError::BadRequest(format!(
                 "unknown policy {policy:?}; this run has: {}",
                 known.join(", ")
             )));
         };
+        let (_, chosen) = policies.swap_remove(i);
         self.open(chosen, spec, None).await
     }
 
