@@ -73,6 +73,63 @@ pub fn bootstrap(seeds: &[Vec<Vec<f64>>]) -> Option<Interval> {
     })
 }
 
+/// How the interval of a difference between two arms is made, in words (for the tables).
+pub const DIFFERENCE_METHOD: &str = "the same floors drawn for both arms (they are scored on the same episodes), each arm's seeds drawn with replacement apart";
+
+/// The mean and bootstrap interval of `a`'s mean minus `b`'s, each grouped as
+/// [`bootstrap`]'s `seeds[s][f]`, where floor `f` is the same floor in every seed of both:
+/// each resample draws one set of floors for both arms and each arm's seeds apart. Floors
+/// without a value in some seed of either are left out; `None` when no floor is left or
+/// the seeds do not all have the same floors.
+pub fn bootstrap_difference(a: &[Vec<Vec<f64>>], b: &[Vec<Vec<f64>>]) -> Option<Interval> {
+    let floors = a.first()?.len();
+    if b.is_empty() || a.iter().chain(b).any(|s| s.len() != floors) {
+        return None;
+    }
+    let kept: Vec<usize> = (0..floors)
+        .filter(|&f| a.iter().chain(b).all(|s| !s[f].is_empty()))
+        .collect();
+    if kept.is_empty() {
+        return None;
+    }
+    let seed_mean = |seed: &[Vec<f64>], drawn: &[usize]| {
+        let (sum, n) = drawn.iter().fold((0.0, 0usize), |(s, n), &f| {
+            (s + seed[f].iter().sum::<f64>(), n + seed[f].len())
+        });
+        sum / n as f64
+    };
+    let arm_mean = |arm: &[Vec<Vec<f64>>], drawn: &[usize]| {
+        arm.iter().map(|s| seed_mean(s, drawn)).sum::<f64>() / arm.len() as f64
+    };
+    let mean = arm_mean(a, &kept) - arm_mean(b, &kept);
+    let mut rng = SplitMix(RESAMPLE_SEED);
+    let mut stats = Vec::with_capacity(RESAMPLES);
+    let mut drawn = vec![0usize; kept.len()];
+    let mut seeds: Vec<&Vec<Vec<f64>>> = Vec::new();
+    for _ in 0..RESAMPLES {
+        for d in drawn.iter_mut() {
+            *d = kept[rng.below(kept.len())];
+        }
+        let mut diff = 0.0;
+        for (arm, sign) in [(a, 1.0), (b, -1.0)] {
+            seeds.clear();
+            for _ in 0..arm.len() {
+                seeds.push(&arm[rng.below(arm.len())]);
+            }
+            let m = seeds.iter().map(|s| seed_mean(s, &drawn)).sum::<f64>() / seeds.len() as f64;
+            diff += sign * m;
+        }
+        stats.push(diff);
+    }
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (RESAMPLES - 1) as f64).round() as usize).min(RESAMPLES - 1)];
+    Some(Interval {
+        mean,
+        lo: at(0.025),
+        hi: at(0.975),
+    })
+}
+
 /// SplitMix64: a small, fixed pseudo-random sequence.
 struct SplitMix(u64);
 
@@ -140,5 +197,47 @@ mod tests {
             .collect();
         let spread = bootstrap(&even).unwrap();
         assert!(spread.hi - spread.lo < i.hi - i.lo, "{spread:?} vs {i:?}");
+    }
+    #[test]
+    fn a_difference_draws_the_same_floors_for_both_arms() {
+        // Arm a succeeds on floors 0..8, arm b on floors 0..6, in both seeds of each: the
+        // difference is 2/12 on average and, with the floors drawn together, never below 0.
+        let arm = |good: usize| -> Vec<Vec<Vec<f64>>> {
+            (0..2)
+                .map(|_| {
+                    (0..12)
+                        .map(|f| vec![if f < good { 1.0 } else { 0.0 }; 10])
+                        .collect()
+                })
+                .collect()
+        };
+        let (a, b) = (arm(8), arm(6));
+        let d = bootstrap_difference(&a, &b).unwrap();
+        assert!((d.mean - 2.0 / 12.0).abs() < 1e-12, "{d:?}");
+        assert!(d.lo >= 0.0 && d.lo <= d.mean && d.mean <= d.hi, "{d:?}");
+        // Drawn apart, the two arms' intervals overlap: pairing is what tells them apart.
+        let (ia, ib) = (bootstrap(&a).unwrap(), bootstrap(&b).unwrap());
+        assert!(ia.lo < ib.hi, "{ia:?} {ib:?}");
+        // No difference of an arm with itself; the same figures every time.
+        let same = bootstrap_difference(&a, &a).unwrap();
+        assert_eq!((same.mean, same.lo, same.hi), (0.0, 0.0, 0.0));
+        let again = bootstrap_difference(&a, &b).unwrap();
+        assert_eq!(
+            (d.lo.to_bits(), d.hi.to_bits()),
+            (again.lo.to_bits(), again.hi.to_bits())
+        );
+        // Floors empty somewhere are left out; floors that differ between seeds give none.
+        let mut gaps = a.clone();
+        gaps[1][11].clear();
+        let left_out = bootstrap_difference(&gaps, &b).unwrap();
+        assert!((left_out.mean - 2.0 / 11.0).abs() < 1e-12, "{left_out:?}");
+        let mut short = b.clone();
+        short[0].pop();
+        assert_eq!(bootstrap_difference(&a, &short), None);
+        assert_eq!(bootstrap_difference(&a, &[]), None);
+        assert_eq!(
+            bootstrap_difference(&[vec![vec![]; 12]], &[vec![vec![]; 12]]),
+            None
+        );
     }
 }

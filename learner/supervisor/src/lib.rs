@@ -63,18 +63,24 @@ mod soak_report;
 mod status_line;
 mod study;
 mod study_args;
+mod study_det_table;
 mod study_event;
 mod study_figures;
 mod study_file;
 mod study_layout;
+mod study_people_table;
 mod study_plan;
 mod study_table;
+#[cfg(test)]
+mod study_test_report;
 mod supervised;
 mod train_args;
 mod trained_run;
 mod trainer;
 
-pub use bootstrap::{INTERVAL_METHOD, Interval, RESAMPLES, bootstrap};
+pub use bootstrap::{
+    DIFFERENCE_METHOD, INTERVAL_METHOD, Interval, RESAMPLES, bootstrap, bootstrap_difference,
+};
 pub use eval_schedule::{EvalSchedule, SAMPLE_EVERY};
 pub use exit::Exit;
 pub use interrupts::Interrupts;
@@ -101,11 +107,13 @@ pub use soak_report::{Kills, MemoryAtBothEnds, SoakReport, learner_resumed_and_g
 pub use status_line::RunStatus;
 pub use study::{RunEnd, STUDY_BASELINES, Study, StudyError, StudyOptions, StudyOutcome};
 pub use study_args::{STUDY_HELP, StudyArgs};
+pub use study_det_table::{DetArm, DetRow, DetTable, EVERY_CLASS};
 pub use study_event::StudyEvent;
 pub use study_file::{
     PaperArm, PaperScore, StudyArm, StudyEval, StudyFile, StudyFileError, StudySplit,
 };
 pub use study_layout::StudyLayout;
+pub use study_people_table::{HUMAN, PeopleRow, PeopleTable, Scored};
 pub use study_plan::{PlannedRun, StudyPlan, StudyPlanError};
 pub use study_table::{ArmRow, BaselineRow, GroupRow, StudyTable};
 pub use supervised::{Death, Spawn, SpawnError, Stdout, Supervised};

@@ -15,16 +15,14 @@ use sacnav_replay::clean_run_dir;
 use sacnav_shared::{
     CheckpointDir, CollisionMode, Config, newest_intact_checkpoint, now_unix_s, write_atomic,
 };
-use sacnav_sim::home::Split;
 use tracing::{error, info, warn};
 
 use crate::leftovers::kill_leftovers;
 use crate::run_result::{RunResult, ScoreSummary};
 use crate::study_event::StudyEvent;
-use crate::study_file::StudySplit;
 use crate::study_layout::StudyLayout;
 use crate::study_plan::{PlannedRun, StudyPlan};
-use crate::study_table::StudyTable;
+use crate::study_table::{StudyTable, rater_files};
 use crate::trained_run::TrainedRun;
 use crate::{LaunchArgs, LaunchPlan, Launcher, Outcome, ProcessRole, SAMPLE_EVERY};
 
@@ -121,7 +119,7 @@ pub struct Study {
 impl Study {
     /// The study of `plan`, its files in `layout`.
     pub fn new(plan: StudyPlan, layout: StudyLayout, options: StudyOptions) -> Self {
-        let split = split_of(plan.eval.split);
+        let split = plan.eval.split.split();
         let floors = episode_set(split, 1, &plan.base.home).len().max(1);
         let per_floor = (plan.eval.episodes as usize).div_ceil(floors).max(1);
         let specs = episode_set(split, per_floor, &plan.base.home);
@@ -526,8 +524,64 @@ impl Study {
         Ok(report)
     }
 
+    /// Keeps with the results what people drove in the viewer on any of the study's run
+    /// directories (`report/human/<split>-<mode>/<rater>.json`, the study's split and
+    /// collision modes), so that the tables are made from the results alone. A rater's
+    /// report with more episodes replaces a kept one with fewer.
+    fn keep_raters(&self) -> Result<(), StudyError> {
+        let split = self.plan.eval.split.name();
+        for &mode in &self.plan.eval.collisions {
+            let kept = self.layout.human(split, mode);
+            for run in &self.plan.runs {
+                let from = self.layout.run_dir(&run.name).human(split, mode.name());
+                for (path, report) in rater_files(&from) {
+                    let Some(name) = path.file_name() else {
+                        continue;
+                    };
+                    let to = kept.join(name);
+                    let have = read_report(&to).map_or(0, |r| r.outcomes.len());
+                    if have >= report.outcomes.len() {
+                        if have == report.outcomes.len()
+                            && std::fs::read(&to).ok() != std::fs::read(&path).ok()
+                        {
+                            warn!(
+                                "{} differs from the kept {} with as many episodes; the kept one stays",
+                                path.display(),
+                                to.display()
+                            );
+                        }
+                        continue;
+                    }
+                    let bytes = match std::fs::read(&path) {
+                        Ok(bytes) => bytes,
+                        Err(e) => {
+                            warn!("reading {}: {e}; not kept", path.display());
+                            continue;
+                        }
+                    };
+                    std::fs::create_dir_all(&kept).map_err(|source| StudyError::Write {
+                        path: kept.clone(),
+                        source,
+                    })?;
+                    write_atomic(&to, &bytes).map_err(|source| StudyError::Write {
+                        path: to.clone(),
+                        source,
+                    })?;
+                    info!(
+                        "kept {} episodes of rater {} from {}",
+                        report.outcomes.len(),
+                        report.rater.as_deref().unwrap_or_default(),
+                        path.display()
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Writes the tables and figures of every finished run.
     fn tables(&self) -> Result<(), StudyError> {
+        self.keep_raters()?;
         let table = StudyTable::build(&self.plan, &self.layout);
         self.write_json(&self.layout.table_json(), &table)?;
         let md = self.layout.table_md();
@@ -542,7 +596,7 @@ impl Study {
 
     /// The split's name in reports.
     fn split_name(&self) -> &'static str {
-        split_of(self.plan.eval.split).name()
+        self.plan.eval.split.name()
     }
 
     /// The budget in words.
@@ -606,12 +660,4 @@ fn with_collisions(config: &Config, mode: CollisionMode) -> Config {
     let mut config = config.clone();
     config.sim.collision = mode;
     config
-}
-
-/// The homes of `split`.
-fn split_of(split: StudySplit) -> Split {
-    match split {
-        StudySplit::Test => Split::Test,
-        StudySplit::Validation => Split::Validation,
-    }
 }

@@ -16,7 +16,13 @@ under --results, apart, so they can be kept in a repository:
   runs/<arm>-seed<seed>/  config.toml (the run's whole config), eval-<mode>.json (with every
                           episode's outcome), progress.jsonl (the learning curve), result.json
   baselines/<policy>-<mode>.json
-  table.md, table.json    per arm the mean over seeds with 95 % bootstrap intervals
+  human/<split>-<mode>/<rater>.json
+                          what people drove in sacnav-viewer on any of the study's run
+                          directories (`sacnav-viewer --dir DIR/<run> --split S --mode M`),
+                          kept from there each time the tables are written
+  table.md, table.json    per arm the mean over seeds with 95 % bootstrap intervals; arms
+                          alike but for the goal mask side by side by goal class; people
+                          beside every policy on the episodes they drove
   spl-by-distance.png, learning-curves.png
   log.jsonl               every training started, every run finished
 

@@ -71,6 +71,21 @@ pub enum StudySplit {
     Validation,
 }
 
+impl StudySplit {
+    /// The homes it names.
+    pub fn split(self) -> sacnav_sim::home::Split {
+        match self {
+            Self::Test => sacnav_sim::home::Split::Test,
+            Self::Validation => sacnav_sim::home::Split::Validation,
+        }
+    }
+
+    /// Its name in reports and folders (`test`, `validation`).
+    pub fn name(self) -> &'static str {
+        self.split().name()
+    }
+}
+
 /// The evaluations of each run: the same episodes for every arm and seed, once per collision
 /// mode.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]

@@ -93,6 +93,14 @@ impl StudyLayout {
         self.results.join("log.jsonl")
     }
 
+    /// The reports of what people drove in the viewer on `split` with `mode` collisions,
+    /// one a rater, kept from the runs' directories (`<rater>.json`).
+    pub fn human(&self, split: &str, mode: CollisionMode) -> PathBuf {
+        self.results
+            .join("human")
+            .join(format!("{split}-{}", mode.name()))
+    }
+
     /// The tables as Markdown.
     pub fn table_md(&self) -> PathBuf {
         self.results.join("table.md")

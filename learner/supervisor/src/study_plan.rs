@@ -148,6 +148,50 @@ impl StudyPlan {
     }
 }
 
+impl StudyPlan {
+    /// Each pair of arms alike but for the goal mask (Det), as `(with, without)`: arm
+    /// `without` reads no mask, and arm `with` reads the same sensors and the mask, with
+    /// every other config value the same (their first seeds' runs compared), in the study's
+    /// order.
+    pub fn det_pairs(&self) -> Vec<(String, String)> {
+        let first = |arm: &str| self.runs.iter().find(|r| r.arm == arm);
+        let mut pairs = Vec::new();
+        for (without, _) in &self.arms {
+            let Some(plain) = first(without) else {
+                continue;
+            };
+            if plain.config.learner.mask() {
+                continue;
+            }
+            for (with, _) in &self.arms {
+                let Some(det) = first(with) else {
+                    continue;
+                };
+                if !det.config.learner.mask() || det.seed != plain.seed {
+                    continue;
+                }
+                let mut masked = det.config.clone();
+                masked
+                    .learner
+                    .modalities
+                    .retain(|m| m != "mask" && m != "det");
+                let mut sensors = plain.config.clone();
+                sensors
+                    .learner
+                    .modalities
+                    .retain(|m| m != "mask" && m != "det");
+                let sorted = |c: &mut Config| c.learner.modalities.sort_unstable();
+                sorted(&mut masked);
+                sorted(&mut sensors);
+                if masked == sensors {
+                    pairs.push((with.clone(), without.clone()));
+                }
+            }
+        }
+        pairs
+    }
+}
+
 /// What of `run` differs from `base` that would change the evaluation episodes or how a
 /// scripted policy drives them (the homes, the episodes' length and starts, the robot's
 /// motion); `None` when nothing does. Rewards, collisions and sensors may differ.
@@ -323,6 +367,23 @@ collision = "slide"
     }
 
     #[test]
+    fn arms_alike_but_for_the_goal_mask_are_paired() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("base.toml"), "").unwrap();
+        // "slide" reads RGB alone but also slides: no pair.
+        assert_eq!(study(dir.path(), TINY).unwrap().det_pairs(), []);
+        let text = format!(
+            "{TINY}[[arm]]\nname = \"rgb\"\n[[arm]]\nname = \"rgb-det-again\"\nconfig.learner.modalities = [\"det\", \"rgb\"]\n"
+        );
+        let pairs = study(dir.path(), &text).unwrap().det_pairs();
+        let pair = |a: &str, b: &str| (a.to_string(), b.to_string());
+        assert_eq!(
+            pairs,
+            [pair("rgb-det", "rgb"), pair("rgb-det-again", "rgb")]
+        );
+    }
+
+    #[test]
     fn the_shipped_table_1_study_plans_its_fourteen_runs() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/studies/table1.toml");
         let file = StudyFile::load(&path).unwrap();
@@ -339,6 +400,10 @@ collision = "slide"
             .filter(|r| !r.config.learner.mask())
             .count();
         assert_eq!(no_det, 2);
+        assert_eq!(
+            plan.det_pairs(),
+            [("rgbd-lidar-det".to_string(), "rgbd-lidar".to_string())]
+        );
         // Every run keeps the paper's task: its replay size and α.
         let paper = Config::load(Some(&path.with_file_name("../paper.toml"))).unwrap();
         for run in &plan.runs {

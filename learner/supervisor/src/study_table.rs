@@ -7,11 +7,13 @@ use std::collections::BTreeMap;
 use sacnav_eval::{EpisodeOutcome, EvalReport};
 use serde::{Deserialize, Serialize};
 
-use crate::bootstrap::{INTERVAL_METHOD, Interval, bootstrap};
+use crate::bootstrap::{DIFFERENCE_METHOD, INTERVAL_METHOD, Interval, bootstrap};
 use crate::run_result::RunResult;
 use crate::study::{STUDY_BASELINES, read_report};
+use crate::study_det_table::{DetArm, DetTable};
 use crate::study_file::PaperScore;
 use crate::study_layout::StudyLayout;
+use crate::study_people_table::{HUMAN, PeopleTable, Scored};
 use crate::study_plan::StudyPlan;
 
 /// One arm with one collision mode.
@@ -84,6 +86,14 @@ pub struct StudyTable {
     pub by_class: Vec<GroupRow>,
     /// SPL by start distance, the study's first collision mode.
     pub by_distance: Vec<GroupRow>,
+    /// SPL by goal class of each arm with the goal mask beside the same arm without it
+    /// ([`StudyPlan::det_pairs`]), the study's first collision mode.
+    #[serde(default)]
+    pub det: Vec<DetTable>,
+    /// Table 1, left: what people drove in the viewer, per collision mode they drove, beside
+    /// every arm and baseline on the same episodes.
+    #[serde(default)]
+    pub people: Vec<PeopleTable>,
 }
 
 /// The outcomes of one evaluation grouped by floor, keeping those `keep` passes.
@@ -99,7 +109,7 @@ fn by_floor(
 }
 
 /// The interval of `value` over the episodes `keep` passes of `reports` (one a seed).
-fn interval(
+pub(crate) fn interval(
     reports: &[&EvalReport],
     keep: &dyn Fn(&EpisodeOutcome) -> bool,
     value: fn(&EpisodeOutcome) -> f64,
@@ -116,11 +126,11 @@ fn interval(
     bootstrap(&seeds)
 }
 
-fn spl_of(o: &EpisodeOutcome) -> f64 {
+pub(crate) fn spl_of(o: &EpisodeOutcome) -> f64 {
     f64::from(o.spl)
 }
 
-fn sr_of(o: &EpisodeOutcome) -> f64 {
+pub(crate) fn sr_of(o: &EpisodeOutcome) -> f64 {
     f64::from(u8::from(o.success))
 }
 
@@ -169,6 +179,38 @@ impl StudyTable {
                 }
             }
         }
+        let mut det = Vec::new();
+        if let Some(mode) = first_mode {
+            let reports_of = |arm: &str| -> Vec<EvalReport> {
+                results
+                    .iter()
+                    .filter(|(r, _)| r.arm == arm)
+                    .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
+                    .collect()
+            };
+            let paper_of = |arm: &str| plan.arms.iter().find(|(a, _)| a == arm).map(|(_, p)| p);
+            for (with, without) in plan.det_pairs() {
+                let (a, b) = (reports_of(&with), reports_of(&without));
+                let (a, b): (Vec<&EvalReport>, Vec<&EvalReport>) =
+                    (a.iter().collect(), b.iter().collect());
+                let (Some(pa), Some(pb)) = (paper_of(&with), paper_of(&without)) else {
+                    continue;
+                };
+                det.extend(DetTable::new(
+                    DetArm {
+                        name: &with,
+                        reports: &a,
+                        paper: pa,
+                    },
+                    DetArm {
+                        name: &without,
+                        reports: &b,
+                        paper: pb,
+                    },
+                    mode.name(),
+                ));
+            }
+        }
         let mut baselines = Vec::new();
         for policy in STUDY_BASELINES {
             for &mode in &plan.eval.collisions {
@@ -191,6 +233,52 @@ impl StudyTable {
                 }
             }
         }
+        let mut people = Vec::new();
+        for &mode in &plan.eval.collisions {
+            let raters = rater_reports(&layout.human(plan.eval.split.name(), mode));
+            if raters.is_empty() {
+                continue;
+            }
+            let arm_reports: Vec<(String, Option<PaperScore>, Vec<EvalReport>)> = plan
+                .arms
+                .iter()
+                .map(|(arm, paper)| {
+                    let reports = results
+                        .iter()
+                        .filter(|(r, _)| &r.arm == arm)
+                        .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
+                        .collect();
+                    (arm.clone(), paper.score(mode), reports)
+                })
+                .chain(STUDY_BASELINES.iter().map(|policy| {
+                    let name = policy.name();
+                    let paper = (mode == sacnav_shared::CollisionMode::Stuck)
+                        .then(|| plan.paper_baselines.get(name).copied())
+                        .flatten();
+                    let reports = read_report(&layout.baseline_json(name, mode))
+                        .into_iter()
+                        .collect();
+                    (name.to_string(), paper, reports)
+                }))
+                .collect();
+            let refs: Vec<(&str, Option<PaperScore>, Vec<&EvalReport>)> = arm_reports
+                .iter()
+                .map(|(n, p, r)| (n.as_str(), *p, r.iter().collect()))
+                .collect();
+            let others: Vec<Scored<'_>> = refs
+                .iter()
+                .map(|(policy, paper, reports)| Scored {
+                    policy,
+                    reports,
+                    paper: *paper,
+                })
+                .collect();
+            let raters: Vec<&EvalReport> = raters.iter().collect();
+            let paper = (mode == sacnav_shared::CollisionMode::Stuck)
+                .then(|| plan.paper_baselines.get(HUMAN).copied())
+                .flatten();
+            people.extend(PeopleTable::new(mode.name(), &raters, paper, &others));
+        }
         Self {
             intervals: INTERVAL_METHOD.into(),
             runs_planned: plan.runs.len(),
@@ -199,6 +287,8 @@ impl StudyTable {
             baselines,
             by_class,
             by_distance,
+            det,
+            people,
         }
     }
 
@@ -241,6 +331,47 @@ impl StudyTable {
                 paper(b.paper.and_then(|p| p.sr)),
             ));
         }
+        for t in &self.people {
+            md.push_str(&format!(
+                "\n## People, on the episodes they drove ({} collisions)\n\n{} episodes driven in `sacnav-viewer` by {} ({}); every policy is scored on those of them among the study's episodes ({} are not). The human row's interval draws raters as the arms draw seeds.\n\n| policy | SPL | SR | paper SPL | paper SR |\n|---|---|---|---|---|\n",
+                t.mode,
+                t.episodes,
+                match t.raters.len() {
+                    1 => "1 rater".to_string(),
+                    n => format!("{n} raters"),
+                },
+                t.raters.join(", "),
+                t.unmatched
+            ));
+            for r in &t.rows {
+                md.push_str(&format!(
+                    "| {} | {} | {} | {} | {} |\n",
+                    r.policy,
+                    text(&r.spl),
+                    text(&r.sr),
+                    paper(r.paper.map(|p| p.spl)),
+                    paper(r.paper.and_then(|p| p.sr)),
+                ));
+            }
+        }
+        for t in &self.det {
+            md.push_str(&format!(
+                "\n## SPL by goal class, with and without Det\n\n{} beside {}, the same config without the goal mask; {} collisions. Difference: with minus without, {}.\n\n| goal class | episodes | with Det | without Det | difference | paper with | paper without |\n|---|---|---|---|---|---|---|\n",
+                t.with_det, t.without_det, t.mode, DIFFERENCE_METHOD
+            ));
+            for r in &t.rows {
+                md.push_str(&format!(
+                    "| {} | {} | {} | {} | {} | {} | {} |\n",
+                    r.group,
+                    r.episodes,
+                    text(&r.with_det),
+                    text(&r.without_det),
+                    text(&r.difference),
+                    paper(r.paper_with_det),
+                    paper(r.paper_without_det)
+                ));
+            }
+        }
         for (title, rows) in [
             ("SPL by goal class", &self.by_class),
             ("SPL by start distance (m)", &self.by_distance),
@@ -261,6 +392,38 @@ impl StudyTable {
         }
         md
     }
+}
+
+/// The raters' reports in `dir` (`<rater>.json`, policy `human`), in name order; a file that
+/// is not one is named in a warning and left out.
+pub(crate) fn rater_reports(dir: &std::path::Path) -> Vec<EvalReport> {
+    rater_files(dir).into_iter().map(|(_, r)| r).collect()
+}
+
+/// [`rater_reports`] with the file each is read from.
+pub(crate) fn rater_files(dir: &std::path::Path) -> Vec<(std::path::PathBuf, EvalReport)> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut paths: Vec<std::path::PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .filter_map(|path| match read_report(&path) {
+            Some(r) if r.policy == HUMAN && r.rater.is_some() => Some((path, r)),
+            _ => {
+                tracing::warn!(
+                    "{} is not a rater's report (policy human with a rater); left out",
+                    path.display()
+                );
+                None
+            }
+        })
+        .collect()
 }
 
 /// The mean of `values`; `None` for none.
@@ -320,4 +483,188 @@ fn distance_rows(policy: &str, reports: &[&EvalReport]) -> Vec<GroupRow> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study_det_table::EVERY_CLASS;
+    use crate::study_file::StudyFile;
+    use crate::study_test_report::{outcome, report};
+    use sacnav_shared::CollisionMode;
+
+    const STUDY: &str = r#"
+seeds = [0, 1]
+[budget]
+updates = 10
+[eval]
+split = "test"
+episodes = 24
+collisions = ["stuck"]
+[[arm]]
+name = "rgbd-lidar-det"
+config.learner.modalities = ["rgb", "depth", "lidar", "mask"]
+paper.stuck = { spl = 0.52, sr = 0.66 }
+paper.by_class = { bed = 0.73 }
+[[arm]]
+name = "rgbd-lidar"
+config.learner.modalities = ["rgb", "depth", "lidar"]
+paper.stuck = { spl = 0.28 }
+paper.by_class = { bed = 0.40 }
+[paper_baselines]
+human = { spl = 0.80, sr = 0.86 }
+tgt = { spl = 0.32, sr = 0.50 }
+"#;
+
+    /// 3 floors × 4 episodes (bed, sofa, bed, sofa): SPL `spl(floor, episode)`.
+    fn outcomes(spl: impl Fn(u32, u32) -> f32) -> Vec<EpisodeOutcome> {
+        (0..3)
+            .flat_map(|f| (0..4).map(move |e| (f, e)))
+            .map(|(f, e)| {
+                let class = if e % 2 == 0 { "bed" } else { "sofa" };
+                outcome(11, f, class, 1.0 + e as f32, spl(f, e))
+            })
+            .collect()
+    }
+
+    fn write(path: &std::path::Path, value: &impl Serialize) {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, serde_json::to_vec(value).unwrap()).unwrap();
+    }
+
+    #[test]
+    fn the_tables_pair_det_arms_and_set_people_beside_the_policies() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("study.toml");
+        let file = StudyFile::from_toml(STUDY, &path).unwrap();
+        let plan = StudyPlan::new(&file, &path).unwrap();
+        let layout = StudyLayout::new(dir.path().join("runs"), dir.path().join("results"));
+        // With Det every bed is reached (SPL 0.9), without it none; sofas 0.5 in both.
+        for run in &plan.runs {
+            let det = run.arm == "rgbd-lidar-det";
+            let outcomes = outcomes(|_, e| match (e % 2, det) {
+                (0, true) => 0.9,
+                (0, false) => 0.0,
+                _ => 0.5,
+            });
+            write(
+                &layout.eval_json(&run.name, CollisionMode::Stuck),
+                &report("learned", None, outcomes),
+            );
+            write(
+                &layout.result_json(&run.name),
+                &RunResult {
+                    name: run.name.clone(),
+                    arm: run.arm.clone(),
+                    seed: run.seed,
+                    updates: 10,
+                    env_steps: 100,
+                    train_seconds: 1.0,
+                    sampled_per_stored: Some(4.0),
+                    checkpoint: "ckpt-000000000010".into(),
+                    evals: BTreeMap::new(),
+                    finished_unix_s: 0.0,
+                },
+            );
+        }
+        write(
+            &layout.baseline_json("tgt", CollisionMode::Stuck),
+            &report("tgt", None, outcomes(|f, _| if f == 0 { 0.6 } else { 0.0 })),
+        );
+        // A rater drove the first two episodes of floor 0, SPL 1.0 and 0.7.
+        let driven = vec![
+            outcome(11, 0, "bed", 1.0, 1.0),
+            outcome(11, 0, "sofa", 2.0, 0.7),
+        ];
+        let human = layout.human("test", CollisionMode::Stuck);
+        write(&human.join("ann.json"), &report(HUMAN, Some("ann"), driven));
+        // Not a rater's: named in a warning, left out.
+        write(&human.join("tgt.json"), &report("tgt", None, Vec::new()));
+
+        let table = StudyTable::build(&plan, &layout);
+        assert_eq!(table.runs_done, 4);
+        let [det] = &table.det[..] else {
+            panic!("{:?}", table.det)
+        };
+        assert_eq!(
+            (det.with_det.as_str(), det.without_det.as_str()),
+            ("rgbd-lidar-det", "rgbd-lidar")
+        );
+        let row = |group: &str| det.rows.iter().find(|r| r.group == group).unwrap();
+        let bed = row("bed");
+        assert!((bed.difference.unwrap().mean - 0.9).abs() < 1e-6, "{bed:?}");
+        assert_eq!(
+            (bed.paper_with_det, bed.paper_without_det),
+            (Some(0.73), Some(0.40))
+        );
+        assert_eq!(row("sofa").difference.unwrap().mean, 0.0);
+        let every = row(EVERY_CLASS);
+        assert_eq!(every.episodes, 12);
+        assert_eq!(
+            (every.paper_with_det, every.paper_without_det),
+            (Some(0.52), Some(0.28))
+        );
+        // The "with" column is the by-class table's figure.
+        let by_class = table
+            .by_class
+            .iter()
+            .find(|g| g.policy == "rgbd-lidar-det" && g.group == "bed")
+            .unwrap();
+        assert_eq!(by_class.spl, bed.with_det);
+
+        let [people] = &table.people[..] else {
+            panic!("{:?}", table.people)
+        };
+        assert_eq!(
+            (people.mode.as_str(), people.raters.clone()),
+            ("stuck", vec!["ann".to_string()])
+        );
+        assert_eq!((people.episodes, people.unmatched), (2, 0));
+        let policies: Vec<&str> = people.rows.iter().map(|r| r.policy.as_str()).collect();
+        assert_eq!(
+            policies,
+            [
+                HUMAN,
+                "rgbd-lidar-det",
+                "rgbd-lidar",
+                "random",
+                "roomba",
+                "tgt",
+                "oracle"
+            ]
+        );
+        let spl = |p: &str| people.rows.iter().find(|r| r.policy == p).unwrap().spl;
+        assert!((spl(HUMAN).unwrap().mean - 0.85).abs() < 1e-6);
+        assert!((spl("rgbd-lidar-det").unwrap().mean - 0.7).abs() < 1e-6);
+        assert!((spl("rgbd-lidar").unwrap().mean - 0.25).abs() < 1e-6);
+        assert!((spl("tgt").unwrap().mean - 0.6).abs() < 1e-6);
+        assert_eq!(spl("oracle"), None);
+        assert_eq!(people.rows[0].paper.map(|p| p.spl), Some(0.80));
+
+        let md = table.markdown();
+        assert!(
+            md.contains("## SPL by goal class, with and without Det"),
+            "{md}"
+        );
+        assert!(md.contains("| every class | 12 |"), "{md}");
+        assert!(
+            md.contains("## People, on the episodes they drove (stuck collisions)"),
+            "{md}"
+        );
+        assert!(
+            md.contains("2 episodes driven in `sacnav-viewer` by 1 rater (ann)"),
+            "{md}"
+        );
+        // One rater on one floor: no spread to draw.
+        assert!(
+            md.contains("| human | 0.850 [0.850, 0.850] | 1.000 [1.000, 1.000] | 0.80 | 0.86 |"),
+            "{md}"
+        );
+        // The JSON reads back (its floats within serde_json's parsing, not to the bit).
+        let json = serde_json::to_string(&table).unwrap();
+        let back: StudyTable = serde_json::from_str(&json).unwrap();
+        assert_eq!((back.det.len(), back.people.len()), (1, 1));
+        assert_eq!(back.det[0].rows.len(), 3);
+        assert_eq!(back.people[0].rows.len(), 7);
+    }
 }

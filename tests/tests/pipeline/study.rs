@@ -330,6 +330,57 @@ fn a_killed_study_goes_on_where_it_stopped_and_redoes_nothing_finished() {
     );
     assert_eq!(events(&results), log_after, "--tables-only ran something");
 
+    // A person drove 3 of the episodes in the viewer on a run's directory (here: the
+    // oracle's outcomes, as a rater who drives as it does): the tables keep the report with
+    // the results and set every policy beside it on those episodes.
+    let oracle: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(results.join("baselines/oracle-stuck.json")).expect("oracle"),
+    )
+    .expect("JSON");
+    let mut driven = oracle.clone();
+    driven["policy"] = "human".into();
+    driven["rater"] = "ann".into();
+    driven["episodes"] = 3.into();
+    let first3: Vec<serde_json::Value> = oracle["outcomes"]
+        .as_array()
+        .expect("outcomes")
+        .iter()
+        .take(3)
+        .cloned()
+        .collect();
+    driven["outcomes"] = first3.into();
+    let rater_dir = runs.join(RUNS[0]).join("report/human/validation-stuck");
+    std::fs::create_dir_all(&rater_dir).expect("rater dir");
+    let rater_bytes = serde_json::to_vec_pretty(&driven).expect("JSON");
+    std::fs::write(rater_dir.join("ann.json"), &rater_bytes).expect("rater report");
+    run_ok(study_command(&file, &runs, &results).arg("--tables-only"));
+    assert_eq!(
+        std::fs::read(results.join("human/validation-stuck/ann.json")).expect("kept"),
+        rater_bytes
+    );
+    let table: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(results.join("table.json")).expect("table"))
+            .expect("JSON");
+    let people = &table["people"][0];
+    assert_eq!(people["raters"], serde_json::json!(["ann"]), "{table}");
+    assert_eq!(
+        (people["episodes"].as_u64(), people["unmatched"].as_u64()),
+        (Some(3), Some(0))
+    );
+    let spl_of = |policy: &str| {
+        people["rows"]
+            .as_array()
+            .and_then(|rows| rows.iter().find(|r| r["policy"] == policy))
+            .and_then(|r| r["spl"]["mean"].as_f64())
+    };
+    assert_eq!(spl_of("human"), spl_of("oracle"), "{people}");
+    assert!(spl_of("rgb-det").is_some(), "{people}");
+    let md = std::fs::read_to_string(results.join("table.md")).expect("table.md");
+    assert!(
+        md.contains("3 episodes driven in `sacnav-viewer` by 1 rater (ann)"),
+        "{md}"
+    );
+
     // Results of another config of a run are refused, naming the run.
     let changed = STUDY.replace(
         "config.learner.modalities = [\"depth\", \"mask\"]",
