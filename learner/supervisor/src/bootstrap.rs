@@ -24,6 +24,18 @@ pub struct Interval {
 }
 
 impl Interval {
+    /// `mean` with the 2.5 % and 97.5 % percentiles of the resampled `stats`.
+    fn percentile(mean: f64, mut stats: Vec<f64>) -> Self {
+        stats.sort_by(f64::total_cmp);
+        let last = stats.len().saturating_sub(1);
+        let at = |q: f64| stats[((q * last as f64).round() as usize).min(last)];
+        Self {
+            mean,
+            lo: at(0.025),
+            hi: at(0.975),
+        }
+    }
+
     /// `mean [lo, hi]` with three decimals.
     pub fn text(&self) -> String {
         format!("{:.3} [{:.3}, {:.3}]", self.mean, self.lo, self.hi)
@@ -64,13 +76,7 @@ pub fn bootstrap(seeds: &[Vec<Vec<f64>>]) -> Option<Interval> {
         }
         stats.push(total / seeds.len() as f64);
     }
-    stats.sort_by(f64::total_cmp);
-    let at = |q: f64| stats[((q * (RESAMPLES - 1) as f64).round() as usize).min(RESAMPLES - 1)];
-    Some(Interval {
-        mean,
-        lo: at(0.025),
-        hi: at(0.975),
-    })
+    Some(Interval::percentile(mean, stats))
 }
 
 /// How the interval of a difference between two arms is made, in words (for the tables).
@@ -121,13 +127,7 @@ pub fn bootstrap_difference(a: &[Vec<Vec<f64>>], b: &[Vec<Vec<f64>>]) -> Option<
         }
         stats.push(diff);
     }
-    stats.sort_by(f64::total_cmp);
-    let at = |q: f64| stats[((q * (RESAMPLES - 1) as f64).round() as usize).min(RESAMPLES - 1)];
-    Some(Interval {
-        mean,
-        lo: at(0.025),
-        hi: at(0.975),
-    })
+    Some(Interval::percentile(mean, stats))
 }
 
 /// SplitMix64: a small, fixed pseudo-random sequence.

@@ -217,36 +217,23 @@ mod tests {
             (sofa.paper_with_det, every.paper_with_det),
             (None, Some(0.52))
         );
-        // Scored with sliding collisions the paper's stuck figures are not set beside them.
-        let slide = DetTable::new(
-            DetArm {
+        // Scored with sliding collisions the paper's stuck figures are not set beside them;
+        // no table while an arm has no evaluation.
+        let other = |without: &[&EvalReport], mode: &str| {
+            let with = DetArm {
                 name: "a",
                 reports: &w,
                 paper: &paper_with,
-            },
-            DetArm {
+            };
+            let without = DetArm {
                 name: "b",
-                reports: &wo,
+                reports: without,
                 paper: &PaperArm::default(),
-            },
-            "slide",
-        )
-        .unwrap();
+            };
+            DetTable::new(with, without, mode)
+        };
+        let slide = other(&wo, "slide").unwrap();
         assert!(slide.rows.iter().all(|r| r.paper_with_det.is_none()));
-        // No table while an arm has no evaluation.
-        let none = DetTable::new(
-            DetArm {
-                name: "a",
-                reports: &w,
-                paper: &paper_with,
-            },
-            DetArm {
-                name: "b",
-                reports: &[],
-                paper: &PaperArm::default(),
-            },
-            "stuck",
-        );
-        assert_eq!(none, None);
+        assert_eq!(other(&[], "stuck"), None);
     }
 }
