@@ -148,18 +148,50 @@ impl StudyTable {
             .filter_map(|r| Some((r, RunResult::read(&layout.result_json(&r.name))?)))
             .collect();
         let first_mode = plan.eval.collisions.first().copied();
+        let modes = &plan.eval.collisions;
+        // Every evaluation, read once: `arm_evals[arm][mode]` (one a finished seed) and
+        // `baseline_evals[policy][mode]`, in the plan's orders.
+        let arm_evals: Vec<Vec<Vec<EvalReport>>> = plan
+            .arms
+            .iter()
+            .map(|(arm, _)| {
+                modes
+                    .iter()
+                    .map(|&mode| {
+                        results
+                            .iter()
+                            .filter(|(r, _)| &r.arm == arm)
+                            .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let baseline_evals: Vec<Vec<Option<EvalReport>>> = STUDY_BASELINES
+            .iter()
+            .map(|policy| {
+                modes
+                    .iter()
+                    .map(|&mode| read_report(&layout.baseline_json(policy.name(), mode)))
+                    .collect()
+            })
+            .collect();
+        let paper_baseline = |name: &str, mode: sacnav_shared::CollisionMode| {
+            (mode == sacnav_shared::CollisionMode::Stuck)
+                .then(|| plan.paper_baselines.get(name).copied())
+                .flatten()
+        };
+        fn refs(reports: &[EvalReport]) -> Vec<&EvalReport> {
+            reports.iter().collect()
+        }
         let mut arms = Vec::new();
         let mut by_class = Vec::new();
         let mut by_distance = Vec::new();
-        for (arm, paper) in &plan.arms {
+        for (a, (arm, paper)) in plan.arms.iter().enumerate() {
             let done: Vec<&(&crate::PlannedRun, RunResult)> =
                 results.iter().filter(|(r, _)| &r.arm == arm).collect();
-            for &mode in &plan.eval.collisions {
-                let reports: Vec<EvalReport> = done
-                    .iter()
-                    .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
-                    .collect();
-                let reports: Vec<&EvalReport> = reports.iter().collect();
+            for (m, &mode) in modes.iter().enumerate() {
+                let reports = refs(&arm_evals[a][m]);
                 arms.push(ArmRow {
                     arm: arm.clone(),
                     mode: mode.name().into(),
@@ -181,21 +213,13 @@ impl StudyTable {
         }
         let mut det = Vec::new();
         if let Some(mode) = first_mode {
-            let reports_of = |arm: &str| -> Vec<EvalReport> {
-                results
-                    .iter()
-                    .filter(|(r, _)| r.arm == arm)
-                    .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
-                    .collect()
-            };
-            let paper_of = |arm: &str| plan.arms.iter().find(|(a, _)| a == arm).map(|(_, p)| p);
+            let arm_of = |arm: &str| plan.arms.iter().position(|(a, _)| a == arm);
             for (with, without) in plan.det_pairs() {
-                let (a, b) = (reports_of(&with), reports_of(&without));
-                let (a, b): (Vec<&EvalReport>, Vec<&EvalReport>) =
-                    (a.iter().collect(), b.iter().collect());
-                let (Some(pa), Some(pb)) = (paper_of(&with), paper_of(&without)) else {
+                let (Some(wa), Some(wb)) = (arm_of(&with), arm_of(&without)) else {
                     continue;
                 };
+                let (a, b) = (refs(&arm_evals[wa][0]), refs(&arm_evals[wb][0]));
+                let (pa, pb) = (&plan.arms[wa].1, &plan.arms[wb].1);
                 det.extend(DetTable::new(
                     DetArm {
                         name: &with,
@@ -212,20 +236,18 @@ impl StudyTable {
             }
         }
         let mut baselines = Vec::new();
-        for policy in STUDY_BASELINES {
-            for &mode in &plan.eval.collisions {
-                let Some(report) = read_report(&layout.baseline_json(policy.name(), mode)) else {
+        for (p, policy) in STUDY_BASELINES.iter().enumerate() {
+            for (m, &mode) in modes.iter().enumerate() {
+                let Some(report) = &baseline_evals[p][m] else {
                     continue;
                 };
-                let reports = [&report];
+                let reports = [report];
                 baselines.push(BaselineRow {
                     policy: policy.name().into(),
                     mode: mode.name().into(),
                     sr: interval(&reports, &all, sr_of),
                     spl: interval(&reports, &all, spl_of),
-                    paper: (mode == sacnav_shared::CollisionMode::Stuck)
-                        .then(|| plan.paper_baselines.get(policy.name()).copied())
-                        .flatten(),
+                    paper: paper_baseline(policy.name(), mode),
                 });
                 if Some(mode) == first_mode {
                     by_class.extend(class_rows(policy.name(), &reports, &BTreeMap::new()));
@@ -234,38 +256,27 @@ impl StudyTable {
             }
         }
         let mut people = Vec::new();
-        for &mode in &plan.eval.collisions {
+        for (m, &mode) in modes.iter().enumerate() {
             let raters = rater_reports(&layout.human(plan.eval.split.name(), mode));
             if raters.is_empty() {
                 continue;
             }
-            let arm_reports: Vec<(String, Option<PaperScore>, Vec<EvalReport>)> = plan
+            let scored: Vec<(&str, Option<PaperScore>, Vec<&EvalReport>)> = plan
                 .arms
                 .iter()
-                .map(|(arm, paper)| {
-                    let reports = results
+                .zip(&arm_evals)
+                .map(|((arm, paper), evals)| (arm.as_str(), paper.score(mode), refs(&evals[m])))
+                .chain(
+                    STUDY_BASELINES
                         .iter()
-                        .filter(|(r, _)| &r.arm == arm)
-                        .filter_map(|(r, _)| read_report(&layout.eval_json(&r.name, mode)))
-                        .collect();
-                    (arm.clone(), paper.score(mode), reports)
-                })
-                .chain(STUDY_BASELINES.iter().map(|policy| {
-                    let name = policy.name();
-                    let paper = (mode == sacnav_shared::CollisionMode::Stuck)
-                        .then(|| plan.paper_baselines.get(name).copied())
-                        .flatten();
-                    let reports = read_report(&layout.baseline_json(name, mode))
-                        .into_iter()
-                        .collect();
-                    (name.to_string(), paper, reports)
-                }))
+                        .zip(&baseline_evals)
+                        .map(|(policy, evals)| {
+                            let name = policy.name();
+                            (name, paper_baseline(name, mode), evals[m].iter().collect())
+                        }),
+                )
                 .collect();
-            let refs: Vec<(&str, Option<PaperScore>, Vec<&EvalReport>)> = arm_reports
-                .iter()
-                .map(|(n, p, r)| (n.as_str(), *p, r.iter().collect()))
-                .collect();
-            let others: Vec<Scored<'_>> = refs
+            let others: Vec<Scored<'_>> = scored
                 .iter()
                 .map(|(policy, paper, reports)| Scored {
                     policy,
@@ -273,11 +284,13 @@ impl StudyTable {
                     paper: *paper,
                 })
                 .collect();
-            let raters: Vec<&EvalReport> = raters.iter().collect();
-            let paper = (mode == sacnav_shared::CollisionMode::Stuck)
-                .then(|| plan.paper_baselines.get(HUMAN).copied())
-                .flatten();
-            people.extend(PeopleTable::new(mode.name(), &raters, paper, &others));
+            let raters = refs(&raters);
+            people.extend(PeopleTable::new(
+                mode.name(),
+                &raters,
+                paper_baseline(HUMAN, mode),
+                &others,
+            ));
         }
         Self {
             intervals: INTERVAL_METHOD.into(),
