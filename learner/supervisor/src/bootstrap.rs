@@ -1,5 +1,8 @@
-//! Intervals by the bootstrap, resampling seeds and, within each seed's evaluation, floors:
-//! episodes of one floor share its rooms and goals, so they are not independent.
+//! Intervals by the bootstrap, resampling seeds and floors: every seed of an arm is scored
+//! on the same episodes, and episodes of one floor share its rooms and goals, so they are not
+//! independent. One set of floors is drawn per resample and serves every seed drawn in it, so
+//! a hard floor counts once for the arm, not once for each seed (drawing floors apart per seed
+//! would average their luck out over the seeds and narrow the interval).
 
 use serde::{Deserialize, Serialize};
 
@@ -10,7 +13,7 @@ pub const RESAMPLES: usize = 2000;
 const RESAMPLE_SEED: u64 = 0x0005_EED0_F570_D1E5;
 
 /// How every interval of a study is made, in words (for the tables).
-pub const INTERVAL_METHOD: &str = "95 % percentile bootstrap (2,000 resamples): seeds drawn with replacement, then, within each drawn seed, the evaluation's floors drawn with replacement with all their episodes";
+pub const INTERVAL_METHOD: &str = "95 % percentile bootstrap (2,000 resamples): seeds drawn with replacement and one set of the evaluation's floors drawn with replacement, with all their episodes, for every seed drawn (the seeds are scored on the same episodes)";
 
 /// A mean and its 95 % interval.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -24,7 +27,7 @@ pub struct Interval {
 }
 
 impl Interval {
-    /// `mean` with the 2.5 % and 97.5 % percentiles of the resampled `stats`.
+    /// `mean` with the 2.5 % and 97.5 % percentiles of the resampled `stats` (not empty).
     fn percentile(mean: f64, mut stats: Vec<f64>) -> Self {
         stats.sort_by(f64::total_cmp);
         let last = stats.len().saturating_sub(1);
@@ -42,45 +45,65 @@ impl Interval {
     }
 }
 
-/// The mean and bootstrap interval of episode values grouped as `seeds[s][f]`: the values of
-/// floor `f` in seed `s`'s evaluation. Seeds or floors without values are left out; `None`
-/// when no value is left.
-pub fn bootstrap(seeds: &[Vec<Vec<f64>>]) -> Option<Interval> {
-    let seeds: Vec<Vec<&Vec<f64>>> = seeds
+/// The mean of one seed's values on the floors `drawn` (indices, repeats counted), `None`
+/// when none of them has a value in this seed.
+fn seed_mean(seed: &[Vec<f64>], drawn: &[usize]) -> Option<f64> {
+    let (sum, n) = drawn
         .iter()
-        .map(|floors| floors.iter().filter(|v| !v.is_empty()).collect::<Vec<_>>())
-        .filter(|floors| !floors.is_empty())
-        .collect();
-    if seeds.is_empty() {
-        return None;
-    }
-    let seed_mean = |floors: &[&Vec<f64>]| {
-        let (sum, n) = floors.iter().fold((0.0, 0usize), |(s, n), v| {
+        .filter_map(|&f| seed.get(f))
+        .fold((0.0, 0usize), |(s, n), v| {
             (s + v.iter().sum::<f64>(), n + v.len())
         });
-        sum / n as f64
-    };
-    let mean = seeds.iter().map(|f| seed_mean(f)).sum::<f64>() / seeds.len() as f64;
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The mean and bootstrap interval of episode values grouped as `seeds[s][f]`: the values of
+/// floor `f` in seed `s`'s evaluation, where `f` is the same floor in every seed (a seed
+/// without values there has an empty or no entry). Each resample draws the seeds with
+/// replacement and one set of floors, among those with a value in some seed, for all of them;
+/// a drawn seed with no value on the drawn floors (people who drove other floors) is left out
+/// of that resample, and a resample left with no seed is not counted. Seeds without values
+/// are left out; `None` when no value is left (or, short of that, no resample counted).
+pub fn bootstrap(seeds: &[Vec<Vec<f64>>]) -> Option<Interval> {
+    let seeds: Vec<&Vec<Vec<f64>>> = seeds
+        .iter()
+        .filter(|floors| floors.iter().any(|v| !v.is_empty()))
+        .collect();
+    let floors = seeds.iter().map(|s| s.len()).max()?;
+    let kept: Vec<usize> = (0..floors)
+        .filter(|&f| {
+            seeds
+                .iter()
+                .any(|s| s.get(f).is_some_and(|v| !v.is_empty()))
+        })
+        .collect();
+    let means: Vec<f64> = seeds.iter().filter_map(|s| seed_mean(s, &kept)).collect();
+    let mean = means.iter().sum::<f64>() / means.len() as f64;
     let mut rng = SplitMix(RESAMPLE_SEED);
     let mut stats = Vec::with_capacity(RESAMPLES);
-    let mut drawn: Vec<&Vec<f64>> = Vec::new();
+    let mut drawn_seeds: Vec<&Vec<Vec<f64>>> = Vec::with_capacity(seeds.len());
+    let mut drawn = vec![0usize; kept.len()];
     for _ in 0..RESAMPLES {
-        let mut total = 0.0;
+        drawn_seeds.clear();
         for _ in 0..seeds.len() {
-            let floors = &seeds[rng.below(seeds.len())];
-            drawn.clear();
-            for _ in 0..floors.len() {
-                drawn.push(floors[rng.below(floors.len())]);
-            }
-            total += seed_mean(&drawn);
+            drawn_seeds.push(seeds[rng.below(seeds.len())]);
         }
-        stats.push(total / seeds.len() as f64);
+        for d in drawn.iter_mut() {
+            *d = kept[rng.below(kept.len())];
+        }
+        let (total, n) = drawn_seeds
+            .iter()
+            .filter_map(|s| seed_mean(s, &drawn))
+            .fold((0.0, 0usize), |(t, n), m| (t + m, n + 1));
+        if n > 0 {
+            stats.push(total / n as f64);
+        }
     }
-    Some(Interval::percentile(mean, stats))
+    (!stats.is_empty()).then(|| Interval::percentile(mean, stats))
 }
 
 /// How the interval of a difference between two arms is made, in words (for the tables).
-pub const DIFFERENCE_METHOD: &str = "the same floors drawn for both arms (they are scored on the same episodes), each arm's seeds drawn with replacement apart";
+pub const DIFFERENCE_METHOD: &str = "the same floors drawn for both policies (they are scored on the same episodes), each policy's seeds drawn with replacement apart";
 
 /// The mean and bootstrap interval of `a`'s mean minus `b`'s, each grouped as
 /// [`bootstrap`]'s `seeds[s][f]`, where floor `f` is the same floor in every seed of both:
@@ -98,14 +121,11 @@ pub fn bootstrap_difference(a: &[Vec<Vec<f64>>], b: &[Vec<Vec<f64>>]) -> Option<
     if kept.is_empty() {
         return None;
     }
-    let seed_mean = |seed: &[Vec<f64>], drawn: &[usize]| {
-        let (sum, n) = drawn.iter().fold((0.0, 0usize), |(s, n), &f| {
-            (s + seed[f].iter().sum::<f64>(), n + seed[f].len())
-        });
-        sum / n as f64
-    };
+    // Every kept floor has values in every seed of both arms, so each seed has a mean on any
+    // draw of them.
+    let mean_on = |seed: &[Vec<f64>], drawn: &[usize]| seed_mean(seed, drawn).unwrap_or(0.0);
     let arm_mean = |arm: &[Vec<Vec<f64>>], drawn: &[usize]| {
-        arm.iter().map(|s| seed_mean(s, drawn)).sum::<f64>() / arm.len() as f64
+        arm.iter().map(|s| mean_on(s, drawn)).sum::<f64>() / arm.len() as f64
     };
     let mean = arm_mean(a, &kept) - arm_mean(b, &kept);
     let mut rng = SplitMix(RESAMPLE_SEED);
@@ -122,7 +142,7 @@ pub fn bootstrap_difference(a: &[Vec<Vec<f64>>], b: &[Vec<Vec<f64>>]) -> Option<
             for _ in 0..arm.len() {
                 seeds.push(&arm[rng.below(arm.len())]);
             }
-            let m = seeds.iter().map(|s| seed_mean(s, &drawn)).sum::<f64>() / seeds.len() as f64;
+            let m = seeds.iter().map(|s| mean_on(s, &drawn)).sum::<f64>() / seeds.len() as f64;
             diff += sign * m;
         }
         stats.push(diff);
@@ -198,6 +218,63 @@ mod tests {
         let spread = bootstrap(&even).unwrap();
         assert!(spread.hi - spread.lo < i.hi - i.lo, "{spread:?} vs {i:?}");
     }
+    #[test]
+    fn copies_of_a_seed_tell_nothing_more_about_the_floors() {
+        // One seed of 12 floors with success on 5 of them, and the same evaluation four times
+        // over: the floors' spread is the arm's, however many seeds saw the same floors.
+        let one: Vec<Vec<f64>> = (0..12)
+            .map(|f| vec![if f < 5 { 1.0 } else { 0.0 }; 10])
+            .collect();
+        let single = bootstrap(std::slice::from_ref(&one)).unwrap();
+        let copies = bootstrap(&vec![one.clone(); 4]).unwrap();
+        assert_eq!(single.mean.to_bits(), copies.mean.to_bits());
+        let (w1, w4) = (single.hi - single.lo, copies.hi - copies.lo);
+        assert!(w1 > 0.4, "{single:?}");
+        assert!((w4 - w1).abs() < 0.1 * w1, "{single:?} vs {copies:?}");
+        // Four seeds that each succeed on 5 floors, but other ones, do average their floors'
+        // luck out: a narrower interval around the same mean.
+        let apart: Vec<Vec<Vec<f64>>> = (0..4)
+            .map(|s| {
+                (0..12)
+                    .map(|f| vec![if (f + 3 * s) % 12 < 5 { 1.0 } else { 0.0 }; 10])
+                    .collect()
+            })
+            .collect();
+        let spread = bootstrap(&apart).unwrap();
+        assert!((spread.mean - single.mean).abs() < 1e-12);
+        assert!(spread.hi - spread.lo < 0.8 * w1, "{spread:?} vs {single:?}");
+    }
+
+    #[test]
+    fn seeds_on_other_floors_are_each_scored_on_their_own() {
+        // Two raters who drove other floors of the same study: floors 0..3 and 3..6, lined up
+        // with empty entries where a rater has none.
+        let rater = |from: usize, value: f64| -> Vec<Vec<f64>> {
+            (0..6)
+                .map(|f| {
+                    if (from..from + 3).contains(&f) {
+                        vec![value; 2]
+                    } else {
+                        vec![]
+                    }
+                })
+                .collect()
+        };
+        let i = bootstrap(&[rater(0, 1.0), rater(3, 0.0)]).unwrap();
+        assert!((i.mean - 0.5).abs() < 1e-12, "{i:?}");
+        assert!(
+            i.lo <= i.mean && i.mean <= i.hi && i.lo >= 0.0 && i.hi <= 1.0,
+            "{i:?}"
+        );
+        assert!(i.lo < 0.5 && i.hi > 0.5, "{i:?}");
+        // A seed shorter than the others has no values on the floors it lacks.
+        let short = bootstrap(&[rater(0, 1.0)[..3].to_vec(), rater(3, 0.0)]).unwrap();
+        assert_eq!(
+            (short.mean.to_bits(), short.lo.to_bits(), short.hi.to_bits()),
+            (i.mean.to_bits(), i.lo.to_bits(), i.hi.to_bits())
+        );
+    }
+
     #[test]
     fn a_difference_draws_the_same_floors_for_both_arms() {
         // Arm a succeeds on floors 0..8, arm b on floors 0..6, in both seeds of each: the

@@ -115,7 +115,7 @@ pub use study_file::{
 pub use study_layout::StudyLayout;
 pub use study_people_table::{HUMAN, PeopleRow, PeopleTable, Scored};
 pub use study_plan::{PlannedRun, StudyPlan, StudyPlanError};
-pub use study_table::{ArmRow, BaselineRow, GroupRow, StudyTable};
+pub use study_table::{ArmRow, BaselineRow, BestArmDifference, GroupRow, StudyTable};
 pub use supervised::{Death, Spawn, SpawnError, Stdout, Supervised};
 pub use train_args::{TRAIN_HELP, TrainArgs};
 pub use trained_run::TrainedRun;

@@ -1,13 +1,14 @@
 //! The paper's per-object table: SPL by goal class of an arm with the goal mask (Det) beside
 //! the same arm without it, with the difference and its interval.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 
 use sacnav_eval::{EpisodeOutcome, EvalReport};
 use serde::{Deserialize, Serialize};
 
 use crate::bootstrap::{Interval, bootstrap, bootstrap_difference};
 use crate::study_file::PaperArm;
+use crate::study_table::{on_floors, spl_of};
 
 /// The name of the row over every goal class.
 pub const EVERY_CLASS: &str = "every class";
@@ -55,20 +56,6 @@ pub struct DetTable {
     pub rows: Vec<DetRow>,
 }
 
-/// The values `value` of the outcomes `keep` passes, by floor, for every floor of `floors`
-/// (empty where a floor has none).
-fn on_floors(
-    report: &EvalReport,
-    floors: &BTreeSet<(u64, u32)>,
-    keep: &dyn Fn(&EpisodeOutcome) -> bool,
-) -> Vec<Vec<f64>> {
-    let mut by: BTreeMap<(u64, u32), Vec<f64>> = floors.iter().map(|&f| (f, Vec::new())).collect();
-    for o in report.outcomes.iter().filter(|&o| keep(o)) {
-        by.entry(o.floor_key()).or_default().push(f64::from(o.spl));
-    }
-    by.into_values().collect()
-}
-
 impl DetTable {
     /// The table of `with` against `without` (evaluated with collisions `mode`); `None`
     /// while either has no evaluation.
@@ -92,7 +79,7 @@ impl DetTable {
             let side = |arm: &DetArm<'_>| -> Vec<Vec<Vec<f64>>> {
                 arm.reports
                     .iter()
-                    .map(|r| on_floors(r, &floors, keep))
+                    .map(|r| on_floors(r, &floors, keep, spl_of))
                     .collect()
             };
             let (a, b) = (side(&with), side(&without));

@@ -2,12 +2,14 @@
 //! beside the paper's figures, the baselines on the same episodes, SPL by goal class and by
 //! start distance; as JSON and Markdown.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use sacnav_eval::{EpisodeOutcome, EvalReport};
 use serde::{Deserialize, Serialize};
 
-use crate::bootstrap::{DIFFERENCE_METHOD, INTERVAL_METHOD, Interval, bootstrap};
+use crate::bootstrap::{
+    DIFFERENCE_METHOD, INTERVAL_METHOD, Interval, bootstrap, bootstrap_difference,
+};
 use crate::run_result::RunResult;
 use crate::study::{STUDY_BASELINES, read_report};
 use crate::study_det_table::{DetArm, DetTable};
@@ -52,6 +54,20 @@ pub struct BaselineRow {
     pub spl: Option<Interval>,
     /// What the paper reports.
     pub paper: Option<PaperScore>,
+    /// The best arm with this collision mode (highest mean SPL) against this baseline, on
+    /// the same episodes; `None` before an arm has an evaluation.
+    #[serde(default)]
+    pub best_arm: Option<BestArmDifference>,
+}
+
+/// How far the best arm is above a baseline: Table 1, left, as a difference with its interval.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BestArmDifference {
+    /// The arm.
+    pub arm: String,
+    /// The arm's SPL minus the baseline's: one set of floors drawn for both (the same
+    /// episodes), the arm's seeds drawn with replacement.
+    pub spl: Option<Interval>,
 }
 
 /// SPL of one group of episodes (a goal class, a distance range) for one arm or baseline.
@@ -96,34 +112,57 @@ pub struct StudyTable {
     pub people: Vec<PeopleTable>,
 }
 
-/// The outcomes of one evaluation grouped by floor, keeping those `keep` passes.
-fn by_floor(
-    outcomes: &[EpisodeOutcome],
-    keep: impl Fn(&EpisodeOutcome) -> bool,
-) -> Vec<Vec<&EpisodeOutcome>> {
-    let mut floors: BTreeMap<(u64, u32), Vec<&EpisodeOutcome>> = BTreeMap::new();
-    for o in outcomes.iter().filter(|&o| keep(o)) {
-        floors.entry(o.floor_key()).or_default().push(o);
+/// The values `value` of the outcomes `keep` passes in `report`, by floor, one entry for each
+/// floor of `floors` in its order (empty where the floor has none), so that the entries of
+/// several reports line up floor by floor.
+pub(crate) fn on_floors(
+    report: &EvalReport,
+    floors: &BTreeSet<(u64, u32)>,
+    keep: &dyn Fn(&EpisodeOutcome) -> bool,
+    value: fn(&EpisodeOutcome) -> f64,
+) -> Vec<Vec<f64>> {
+    let mut by: BTreeMap<(u64, u32), Vec<f64>> = floors.iter().map(|&f| (f, Vec::new())).collect();
+    for o in report.outcomes.iter().filter(|&o| keep(o)) {
+        by.entry(o.floor_key()).or_default().push(value(o));
     }
-    floors.into_values().collect()
+    by.into_values().collect()
 }
 
-/// The interval of `value` over the episodes `keep` passes of `reports` (one a seed).
+/// The interval of `value` over the episodes `keep` passes of `reports` (one a seed), their
+/// floors lined up (every floor with such an episode in any of them).
 pub(crate) fn interval(
     reports: &[&EvalReport],
     keep: &dyn Fn(&EpisodeOutcome) -> bool,
     value: fn(&EpisodeOutcome) -> f64,
 ) -> Option<Interval> {
+    let floors: BTreeSet<(u64, u32)> = reports
+        .iter()
+        .flat_map(|r| r.outcomes.iter())
+        .filter(|&o| keep(o))
+        .map(EpisodeOutcome::floor_key)
+        .collect();
     let seeds: Vec<Vec<Vec<f64>>> = reports
         .iter()
-        .map(|r| {
-            by_floor(&r.outcomes, keep)
-                .into_iter()
-                .map(|floor| floor.into_iter().map(value).collect())
-                .collect()
-        })
+        .map(|r| on_floors(r, &floors, keep, value))
         .collect();
     bootstrap(&seeds)
+}
+
+/// SPL of `a`'s evaluations minus `b`'s, on the same episodes, their floors lined up (each
+/// resample draws one set of floors for both).
+fn spl_difference(a: &[&EvalReport], b: &[&EvalReport]) -> Option<Interval> {
+    let floors: BTreeSet<(u64, u32)> = a
+        .iter()
+        .chain(b)
+        .flat_map(|r| r.outcomes.iter().map(EpisodeOutcome::floor_key))
+        .collect();
+    let side = |reports: &[&EvalReport]| -> Vec<Vec<Vec<f64>>> {
+        reports
+            .iter()
+            .map(|r| on_floors(r, &floors, &all, spl_of))
+            .collect()
+    };
+    bootstrap_difference(&side(a), &side(b))
 }
 
 pub(crate) fn spl_of(o: &EpisodeOutcome) -> f64 {
@@ -235,6 +274,19 @@ impl StudyTable {
                 ));
             }
         }
+        // Each mode's best arm: the highest mean SPL (the first of equals).
+        let best: Vec<Option<usize>> = (0..modes.len())
+            .map(|m| {
+                let spl = |a: usize| arms[a * modes.len() + m].spl.map(|i: Interval| i.mean);
+                (0..plan.arms.len()).filter(|&a| spl(a).is_some()).fold(
+                    None,
+                    |b: Option<usize>, a| match b {
+                        Some(b) if spl(b) >= spl(a) => Some(b),
+                        _ => Some(a),
+                    },
+                )
+            })
+            .collect();
         let mut baselines = Vec::new();
         for (p, policy) in STUDY_BASELINES.iter().enumerate() {
             for (m, &mode) in modes.iter().enumerate() {
@@ -248,6 +300,10 @@ impl StudyTable {
                     sr: interval(&reports, &all, sr_of),
                     spl: interval(&reports, &all, spl_of),
                     paper: paper_baseline(policy.name(), mode),
+                    best_arm: best[m].map(|a| BestArmDifference {
+                        arm: plan.arms[a].0.clone(),
+                        spl: spl_difference(&refs(&arm_evals[a][m]), &reports),
+                    }),
                 });
                 if Some(mode) == first_mode {
                     by_class.extend(class_rows(policy.name(), &reports, &BTreeMap::new()));
@@ -332,16 +388,19 @@ impl StudyTable {
                     .map_or_else(|| "–".into(), |v| format!("{v:.2}"))
             ));
         }
-        md.push_str("\n## Baselines, on the same episodes (intervals over floors)\n\n| policy | collisions | SPL | SR | paper SPL | paper SR |\n|---|---|---|---|---|---|\n");
+        md.push_str(&format!("\n## Baselines, on the same episodes (intervals over floors)\n\nBest arm minus this: SPL of the collision mode's best arm (highest mean) minus the baseline's, {DIFFERENCE_METHOD}.\n\n| policy | collisions | SPL | SR | paper SPL | paper SR | best arm minus this (SPL) |\n|---|---|---|---|---|---|---|\n"));
         for b in &self.baselines {
             md.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
                 b.policy,
                 b.mode,
                 text(&b.spl),
                 text(&b.sr),
                 paper(b.paper.map(|p| p.spl)),
                 paper(b.paper.and_then(|p| p.sr)),
+                b.best_arm
+                    .as_ref()
+                    .map_or_else(|| "–".into(), |d| format!("{} ({})", text(&d.spl), d.arm)),
             ));
         }
         for t in &self.people {
@@ -596,6 +655,18 @@ tgt = { spl = 0.32, sr = 0.50 }
 
         let table = StudyTable::build(&plan, &layout);
         assert_eq!(table.runs_done, 4);
+        // Table 1, left: the best arm (0.7 on every floor) against TGT (0.6 on one floor of
+        // three, 0 on the others), on the same floors: 0.5, and never under 0.1 or over 0.7
+        // whichever floors are drawn.
+        let tgt = table.baselines.iter().find(|b| b.policy == "tgt").unwrap();
+        let best = tgt.best_arm.as_ref().unwrap();
+        assert_eq!(best.arm, "rgbd-lidar-det");
+        let d = best.spl.unwrap();
+        assert!((d.mean - 0.5).abs() < 1e-6, "{d:?}");
+        assert!(
+            d.lo >= 0.1 - 1e-6 && d.hi <= 0.7 + 1e-6 && d.lo < d.hi,
+            "{d:?}"
+        );
         let [det] = &table.det[..] else {
             panic!("{:?}", table.det)
         };
@@ -660,6 +731,10 @@ tgt = { spl = 0.32, sr = 0.50 }
             "{md}"
         );
         assert!(md.contains("| every class | 12 |"), "{md}");
+        assert!(
+            md.contains(&format!("| {} (rgbd-lidar-det) |", d.text())),
+            "{md}"
+        );
         assert!(
             md.contains("## People, on the episodes they drove (stuck collisions)"),
             "{md}"
