@@ -49,8 +49,9 @@ pub struct BandChart {
     pub series: Vec<BandSeries>,
 }
 
-/// Line colours, in order (the tab10 palette).
-const PALETTE: [RGBColor; 10] = [
+/// Line colours, in order: the tab10 palette, then navy and dark olive, so that a study's seven
+/// arms and four baselines each have their own.
+const PALETTE: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -61,7 +62,15 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(85, 107, 47),
 ];
+
+/// The colour of line `i` of a chart, RGB (the palette repeats after its 12 colours).
+pub fn band_color(i: usize) -> [u8; 3] {
+    let RGBColor(r, g, b) = PALETTE[i % PALETTE.len()];
+    [r, g, b]
+}
 
 /// How far apart neighbouring lines stand on a category axis, in categories.
 const DODGE: f64 = 0.03;
@@ -124,7 +133,8 @@ impl BandChart {
             mesh.draw().map_err(draw_error)?;
             let n = self.series.len();
             for (i, s) in self.series.iter().enumerate() {
-                let color = PALETTE[i % PALETTE.len()];
+                let [r, g, b] = band_color(i);
+                let color = RGBColor(r, g, b);
                 let categories = !self.x_categories.is_empty();
                 // On a category axis each line is shifted a little from its neighbours, so
                 // that their interval bars stand side by side instead of on one another.

@@ -48,7 +48,7 @@ mod time_to_sr;
 mod train_progress;
 mod view_camera;
 
-pub use band_chart::{BAND_CHART_SIZE, BandChart, BandPoint, BandSeries};
+pub use band_chart::{BAND_CHART_SIZE, BandChart, BandPoint, BandSeries, band_color};
 pub use curve_png::{
     COLLECTORS_COLOR, CURVE_SIZE, CurvePngError, HELD_OUT_SPL_COLOR, HELD_OUT_SR_COLOR,
     write_curve_png,

@@ -414,6 +414,53 @@ fn has_color(rgb: &[u8], color: [u8; 3]) -> bool {
 }
 
 #[test]
+fn a_chart_of_a_whole_study_gives_every_line_its_own_colour() {
+    use sacnav_eval::{BAND_CHART_SIZE, BandChart, BandPoint, BandSeries, band_color};
+    // Table 1's study: seven arms and four baselines on three distance ranges.
+    let lines = 11;
+    let colors: Vec<[u8; 3]> = (0..lines).map(band_color).collect();
+    for (i, c) in colors.iter().enumerate() {
+        assert!(!colors[..i].contains(c), "line {i} repeats {c:?}");
+    }
+    let chart = BandChart {
+        title: "SPL by start distance".into(),
+        x_label: "m".into(),
+        y_label: "SPL".into(),
+        x_categories: vec!["0-5".into(), "5-10".into(), "10-15".into()],
+        series: (0..lines)
+            .map(|i| BandSeries {
+                name: format!("line {i}"),
+                points: (0..3)
+                    .map(|x| {
+                        let y = 0.05 + 0.08 * i as f64 + 0.01 * x as f64;
+                        BandPoint {
+                            x: f64::from(x),
+                            y,
+                            lo: y - 0.02,
+                            hi: y + 0.02,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("chart.png");
+    chart.write_png(&path).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    assert_eq!((info.width, info.height), BAND_CHART_SIZE);
+    for (i, &color) in colors.iter().enumerate() {
+        assert!(
+            has_color(&rgb[..info.buffer_size()], color),
+            "line {i}'s {color:?} is not in the chart"
+        );
+    }
+}
+
+#[test]
 fn a_training_report_evaluates_checkpoints_and_draws_the_curve() {
     use sacnav_eval::{CURVE_SIZE, HeldOutPoint};
     use sacnav_shared::RunDir;
