@@ -21,10 +21,10 @@ under --results, apart, so they can be kept in a repository:
                           directories (`sacnav-viewer --dir DIR/<run> --split S --mode M`),
                           kept from there each time the tables are written
   table.md, table.json    per arm the mean over seeds with 95 % bootstrap intervals (seeds
-                          and one set of floors for all of them); each baseline with the
-                          best arm minus it; arms alike but for the goal mask side by side
-                          by goal class; people beside every policy on the episodes they
-                          drove
+                          and one set of floors for all of them); the best arm minus each
+                          other arm and each baseline, paired on the same floors; arms
+                          alike but for the goal mask side by side by goal class; people
+                          beside every policy on the episodes they drove
   spl-by-distance.png, learning-curves.png
   log.jsonl               every training started, every run finished
 

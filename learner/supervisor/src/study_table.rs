@@ -39,6 +39,10 @@ pub struct ArmRow {
     pub sampled_per_stored: Option<f64>,
     /// What the paper reports.
     pub paper: Option<PaperScore>,
+    /// The best arm with this collision mode (highest mean SPL) against this one, on the same
+    /// episodes; `None` for the best arm itself and before it has an evaluation.
+    #[serde(default)]
+    pub best_arm: Option<BestArmDifference>,
 }
 
 /// One baseline with one collision mode.
@@ -60,7 +64,8 @@ pub struct BaselineRow {
     pub best_arm: Option<BestArmDifference>,
 }
 
-/// How far the best arm is above a baseline: Table 1, left, as a difference with its interval.
+/// How far the best arm is above another arm or a baseline (Table 1, left, as a difference),
+/// with its interval.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestArmDifference {
     /// The arm.
@@ -243,6 +248,7 @@ impl StudyTable {
                         done.iter().filter_map(|(_, d)| d.sampled_per_stored),
                     ),
                     paper: paper.score(mode),
+                    best_arm: None,
                 });
                 if Some(mode) == first_mode {
                     by_class.extend(class_rows(arm, &reports, &paper.by_class));
@@ -287,6 +293,13 @@ impl StudyTable {
                 )
             })
             .collect();
+        for (i, row) in arms.iter_mut().enumerate() {
+            let (a, m) = (i / modes.len(), i % modes.len());
+            row.best_arm = best[m].filter(|&b| b != a).map(|b| BestArmDifference {
+                arm: plan.arms[b].0.clone(),
+                spl: spl_difference(&refs(&arm_evals[b][m]), &refs(&arm_evals[a][m])),
+            });
+        }
         let mut baselines = Vec::new();
         for (p, policy) in STUDY_BASELINES.iter().enumerate() {
             for (m, &mode) in modes.iter().enumerate() {
@@ -366,20 +379,25 @@ impl StudyTable {
         let text = |i: &Option<Interval>| i.as_ref().map_or_else(|| "–".into(), Interval::text);
         let paper = |p: Option<f64>| p.map_or_else(|| "–".into(), |v| format!("{v:.2}"));
         let whole = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.0}"));
+        let best_text = |d: &Option<BestArmDifference>, none: &str| {
+            d.as_ref()
+                .map_or_else(|| none.into(), |d| format!("{} ({})", text(&d.spl), d.arm))
+        };
         let mut md = format!(
             "# Study results\n\n{} of {} runs finished. Each cell: mean {}.\n\n",
             self.runs_done, self.runs_planned, self.intervals
         );
-        md.push_str("## Arms\n\n| arm | collisions | seeds | SPL | SR | paper SPL | paper SR | updates | env steps | sampled per stored |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        md.push_str(&format!("## Arms\n\nBest arm minus this: SPL of the collision mode's best arm (highest mean) minus this one's, {DIFFERENCE_METHOD}.\n\n| arm | collisions | seeds | SPL | SR | best arm minus this (SPL) | paper SPL | paper SR | updates | env steps | sampled per stored |\n|---|---|---|---|---|---|---|---|---|---|---|\n"));
         for r in &self.arms {
             let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
             md.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 r.arm,
                 r.mode,
                 seeds.join(", "),
                 text(&r.spl),
                 text(&r.sr),
+                best_text(&r.best_arm, "best"),
                 paper(r.paper.map(|p| p.spl)),
                 paper(r.paper.and_then(|p| p.sr)),
                 whole(r.updates),
@@ -398,9 +416,7 @@ impl StudyTable {
                 text(&b.sr),
                 paper(b.paper.map(|p| p.spl)),
                 paper(b.paper.and_then(|p| p.sr)),
-                b.best_arm
-                    .as_ref()
-                    .map_or_else(|| "–".into(), |d| format!("{} ({})", text(&d.spl), d.arm)),
+                best_text(&b.best_arm, "–"),
             ));
         }
         for t in &self.people {
@@ -658,6 +674,17 @@ tgt = { spl = 0.32, sr = 0.50 }
         // Table 1, left: the best arm (0.7 on every floor) against TGT (0.6 on one floor of
         // three, 0 on the others), on the same floors: 0.5, and never under 0.1 or over 0.7
         // whichever floors are drawn.
+        // The arm without Det (beds 0, sofas 0.5: 0.25 a floor) against the best: 0.45 on
+        // every draw of floors; the best arm's own row has no difference.
+        let arm = |name: &str| table.arms.iter().find(|r| r.arm == name).unwrap();
+        assert_eq!(arm("rgbd-lidar-det").best_arm, None);
+        let below = arm("rgbd-lidar").best_arm.as_ref().unwrap();
+        assert_eq!(below.arm, "rgbd-lidar-det");
+        let d = below.spl.unwrap();
+        assert!(
+            (d.mean - 0.45).abs() < 1e-6 && (d.hi - d.lo).abs() < 1e-6,
+            "{d:?}"
+        );
         let tgt = table.baselines.iter().find(|b| b.policy == "tgt").unwrap();
         let best = tgt.best_arm.as_ref().unwrap();
         assert_eq!(best.arm, "rgbd-lidar-det");
@@ -731,6 +758,7 @@ tgt = { spl = 0.32, sr = 0.50 }
             "{md}"
         );
         assert!(md.contains("| every class | 12 |"), "{md}");
+        assert!(md.contains("| 1.000 [1.000, 1.000] | best |"), "{md}");
         assert!(
             md.contains(&format!("| {} (rgbd-lidar-det) |", d.text())),
             "{md}"
