@@ -6,9 +6,9 @@ use std::collections::BTreeSet;
 use sacnav_eval::{EpisodeOutcome, EvalReport};
 use serde::{Deserialize, Serialize};
 
-use crate::bootstrap::{Interval, bootstrap, bootstrap_difference};
+use crate::bootstrap::Interval;
 use crate::study_file::PaperArm;
-use crate::study_table::{on_floors, spl_of};
+use crate::study_table::{interval, spl_difference, spl_of};
 
 /// The name of the row over every goal class.
 pub const EVERY_CLASS: &str = "every class";
@@ -62,12 +62,6 @@ impl DetTable {
     pub fn new(with: DetArm<'_>, without: DetArm<'_>, mode: &str) -> Option<Self> {
         let first = with.reports.first()?;
         without.reports.first()?;
-        let floors: BTreeSet<(u64, u32)> = with
-            .reports
-            .iter()
-            .chain(without.reports)
-            .flat_map(|r| r.outcomes.iter().map(EpisodeOutcome::floor_key))
-            .collect();
         let classes: BTreeSet<&str> = first
             .outcomes
             .iter()
@@ -76,19 +70,12 @@ impl DetTable {
         let row = |group: &str,
                    keep: &dyn Fn(&EpisodeOutcome) -> bool,
                    paper: &dyn Fn(&PaperArm) -> Option<f64>| {
-            let side = |arm: &DetArm<'_>| -> Vec<Vec<Vec<f64>>> {
-                arm.reports
-                    .iter()
-                    .map(|r| on_floors(r, &floors, keep, spl_of))
-                    .collect()
-            };
-            let (a, b) = (side(&with), side(&without));
             DetRow {
                 group: group.into(),
                 episodes: first.outcomes.iter().filter(|&o| keep(o)).count(),
-                with_det: bootstrap(&a),
-                without_det: bootstrap(&b),
-                difference: bootstrap_difference(&a, &b),
+                with_det: interval(with.reports, keep, spl_of),
+                without_det: interval(without.reports, keep, spl_of),
+                difference: spl_difference(with.reports, without.reports, keep),
                 paper_with_det: paper(with.paper),
                 paper_without_det: paper(without.paper),
             }

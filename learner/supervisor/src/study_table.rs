@@ -70,8 +70,8 @@ pub struct BaselineRow {
 pub struct BestArmDifference {
     /// The arm.
     pub arm: String,
-    /// The arm's SPL minus the baseline's: one set of floors drawn for both (the same
-    /// episodes), the arm's seeds drawn with replacement.
+    /// The arm's SPL minus the other's: one set of floors drawn for both (the same
+    /// episodes), each one's seeds drawn with replacement apart.
     pub spl: Option<Interval>,
 }
 
@@ -120,7 +120,7 @@ pub struct StudyTable {
 /// The values `value` of the outcomes `keep` passes in `report`, by floor, one entry for each
 /// floor of `floors` in its order (empty where the floor has none), so that the entries of
 /// several reports line up floor by floor.
-pub(crate) fn on_floors(
+fn on_floors(
     report: &EvalReport,
     floors: &BTreeSet<(u64, u32)>,
     keep: &dyn Fn(&EpisodeOutcome) -> bool,
@@ -153,9 +153,13 @@ pub(crate) fn interval(
     bootstrap(&seeds)
 }
 
-/// SPL of `a`'s evaluations minus `b`'s, on the same episodes, their floors lined up (each
-/// resample draws one set of floors for both).
-fn spl_difference(a: &[&EvalReport], b: &[&EvalReport]) -> Option<Interval> {
+/// SPL of `a`'s evaluations minus `b`'s over the episodes `keep` passes, on the same
+/// episodes, their floors lined up (each resample draws one set of floors for both).
+pub(crate) fn spl_difference(
+    a: &[&EvalReport],
+    b: &[&EvalReport],
+    keep: &dyn Fn(&EpisodeOutcome) -> bool,
+) -> Option<Interval> {
     let floors: BTreeSet<(u64, u32)> = a
         .iter()
         .chain(b)
@@ -164,7 +168,7 @@ fn spl_difference(a: &[&EvalReport], b: &[&EvalReport]) -> Option<Interval> {
     let side = |reports: &[&EvalReport]| -> Vec<Vec<Vec<f64>>> {
         reports
             .iter()
-            .map(|r| on_floors(r, &floors, &all, spl_of))
+            .map(|r| on_floors(r, &floors, keep, spl_of))
             .collect()
     };
     bootstrap_difference(&side(a), &side(b))
@@ -280,24 +284,26 @@ impl StudyTable {
                 ));
             }
         }
-        // Each mode's best arm: the highest mean SPL (the first of equals).
+        // Each mode's best arm: the highest mean SPL (the first of equals); `arms` holds arm
+        // `a` with mode `m` at `a * modes.len() + m`.
         let best: Vec<Option<usize>> = (0..modes.len())
             .map(|m| {
-                let spl = |a: usize| arms[a * modes.len() + m].spl.map(|i: Interval| i.mean);
-                (0..plan.arms.len()).filter(|&a| spl(a).is_some()).fold(
-                    None,
-                    |b: Option<usize>, a| match b {
-                        Some(b) if spl(b) >= spl(a) => Some(b),
-                        _ => Some(a),
-                    },
-                )
+                let mut best: Option<(usize, f64)> = None;
+                for a in 0..plan.arms.len() {
+                    if let Some(spl) = arms[a * modes.len() + m].spl.map(|i| i.mean)
+                        && best.is_none_or(|(_, top)| spl > top)
+                    {
+                        best = Some((a, spl));
+                    }
+                }
+                best.map(|(a, _)| a)
             })
             .collect();
         for (i, row) in arms.iter_mut().enumerate() {
             let (a, m) = (i / modes.len(), i % modes.len());
             row.best_arm = best[m].filter(|&b| b != a).map(|b| BestArmDifference {
                 arm: plan.arms[b].0.clone(),
-                spl: spl_difference(&refs(&arm_evals[b][m]), &refs(&arm_evals[a][m])),
+                spl: spl_difference(&refs(&arm_evals[b][m]), &refs(&arm_evals[a][m]), &all),
             });
         }
         let mut baselines = Vec::new();
@@ -315,7 +321,7 @@ impl StudyTable {
                     paper: paper_baseline(policy.name(), mode),
                     best_arm: best[m].map(|a| BestArmDifference {
                         arm: plan.arms[a].0.clone(),
-                        spl: spl_difference(&refs(&arm_evals[a][m]), &reports),
+                        spl: spl_difference(&refs(&arm_evals[a][m]), &reports, &all),
                     }),
                 });
                 if Some(mode) == first_mode {
