@@ -32,3 +32,27 @@ sacnav_build() {
   fi
   export SACNAV_BIN
 }
+
+# sacnav_python: the Python package (python/) built by maturin and installed into a virtual
+# environment of its own, target/python-venv (or under $CARGO_TARGET_DIR), with NumPy,
+# Gymnasium and pytest; sets SACNAV_PYTHON to its interpreter. A minute or two the first time,
+# seconds when nothing changed.
+sacnav_python() {
+  local root target venv
+  root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+  target=$(cd "$root" && realpath -m "${CARGO_TARGET_DIR:-target}")
+  venv="$target/python-venv"
+  if [[ ! -x $venv/bin/python ]]; then
+    echo "sacnav: making the virtual environment $venv" >&2
+    python3 -m venv "$venv" || return 1
+  fi
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+    'maturin>=1.16,<2' 'numpy>=1.21' 'gymnasium>=1.0,<2' 'pytest>=7' || return 1
+  rm -rf "$target/wheels"
+  (cd "$root/python" && "$venv/bin/maturin" build --release --locked --quiet \
+    --out "$target/wheels") || return 1
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall \
+    --no-deps "$target"/wheels/sacnav-*.whl || return 1
+  SACNAV_PYTHON="$venv/bin/python"
+  export SACNAV_PYTHON
+}

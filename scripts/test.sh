@@ -36,5 +36,13 @@ if ! python3 -c 'import tensorboard' 2>/dev/null; then
     'tensorboard>=2.15,<3'
 fi
 
+# The workspace's default members: every crate but the Python package's, which maturin builds
+# below as the extension module it is.
 cargo build --release --bins --locked
-cargo test --release --workspace --locked
+cargo test --release --locked
+
+# The Python package (python/): built by maturin into a virtual environment of its own
+# (scripts/env.sh: sacnav_python), then its pytest suite runs against the binaries built above.
+sacnav_python
+SACNAV_BIN_DIR=$(realpath -m "${CARGO_TARGET_DIR:-target}/release") \
+  "$SACNAV_PYTHON" -m pytest -q "$root/python/tests"

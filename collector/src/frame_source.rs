@@ -1,6 +1,7 @@
 //! Where a collector's frames come from.
 
 use sacnav_shared::{FrameHeader, SyntheticSource};
+use sacnav_sim::episode_seed;
 
 use sacnav_policy::{FramePolicyError, NavPolicyError};
 use sacnav_sim::render::RenderError;
@@ -166,12 +167,6 @@ impl SimSource {
     pub fn episode_id(&self) -> u64 {
         self.episode_id
     }
-}
-
-/// The reset seed of episode `episode_id` of collector `collector_id`.
-pub fn episode_seed(collector_id: u32, episode_id: u64) -> u64 {
-    let mut rng = sacnav_shared::SplitMix64::new(episode_id ^ (u64::from(collector_id) << 48));
-    rng.next_u64()
 }
 
 impl FrameSource for SimSource {

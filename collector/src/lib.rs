@@ -29,7 +29,8 @@ mod sample_pace;
 mod sim_batch;
 
 pub use collect::{CollectError, CollectOptions, CollectSummary, SourceKind, collect};
-pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+pub use frame_source::{FrameSource, PolicyKind, SimSource, SourceError};
 pub use learned_lanes::LearnedLanes;
+pub use sacnav_sim::episode_seed;
 pub use sample_pace::{SamplePace, SamplePaceError};
 pub use sim_batch::SimBatch;

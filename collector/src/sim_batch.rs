@@ -5,9 +5,10 @@ use std::sync::{Arc, Mutex};
 
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
-use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError, episode_seed};
+use crate::frame_source::{FrameSource, PolicyKind, SimSource, SourceError};
 use crate::learned_lanes::LearnedLanes;
 use sacnav_sim::Env;
+use sacnav_sim::episode_seed;
 use sacnav_sim::render::{RenderError, Renderer, View};
 
 /// `E` simulated environments ("lanes") of one collector process. Lane `k` publishes as

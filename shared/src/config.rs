@@ -197,7 +197,10 @@ mod tests {
         let top = e.to_string();
         assert_eq!(top, format!("cannot read config file {}", path.display()));
         let why = std::error::Error::source(&e).map(|s| s.to_string());
-        assert!(why.is_some_and(|w| !w.is_empty() && !top.contains(&w)), "{top}");
+        assert!(
+            why.is_some_and(|w| !w.is_empty() && !top.contains(&w)),
+            "{top}"
+        );
     }
 
     #[test]

@@ -117,6 +117,15 @@ impl FramePublisher {
         self.stats
     }
 
+    /// Publishers of this collector's service besides this one: live ones, or dead ones that
+    /// dead-node cleanup has not removed yet (a second live one means the id is in use).
+    pub fn other_publishers(&self) -> usize {
+        self.service
+            .dynamic_config()
+            .number_of_publishers()
+            .saturating_sub(1)
+    }
+
     /// Whether a replay subscribes to this collector.
     pub fn has_replay(&self) -> bool {
         self.service.dynamic_config().number_of_subscribers() > 0

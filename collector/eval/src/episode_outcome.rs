@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::{EpisodeResult, spl};
+use crate::metrics::EpisodeResult;
+use sacnav_sim::spl;
 
 /// The outcome of one episode of an evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -7,7 +7,8 @@ use sacnav_sim::home::{HomePngError, generate_home};
 
 use crate::episode_png::write_episode_png;
 use crate::episode_video::video_name;
-use crate::metrics::{EpisodeResult, spl};
+use crate::metrics::EpisodeResult;
+use sacnav_sim::spl;
 
 /// Why the pages could not be written.
 #[derive(Debug, thiserror::Error)]

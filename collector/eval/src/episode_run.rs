@@ -2,8 +2,8 @@
 
 use sacnav_sim::{Env, EpisodeStart, ResetError, StepInfo};
 
-use crate::episode_set::EpisodeSpec;
 use crate::metrics::EpisodeResult;
+use sacnav_sim::EpisodeSpec;
 
 /// An episode of an episode set as it runs: what [`run_episode`](crate::run_episode) loops
 /// over, and what a video draws between steps. The environment is lent to each call, so a

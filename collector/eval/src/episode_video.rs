@@ -11,10 +11,10 @@ use sacnav_sim::render::RenderError;
 use crate::episode_frame::EpisodeFrame;
 use crate::episode_gif::{EpisodeGif, EpisodeGifError};
 use crate::episode_run::EpisodeRun;
-use crate::episode_set::EpisodeSpec;
 use crate::metrics::EpisodeResult;
 use crate::runner::{EvalError, EvalPolicyName, run_parallel};
 use crate::view_camera::{ViewCamera, ViewCameraError};
+use sacnav_sim::EpisodeSpec;
 
 /// Longer side of the camera views in a video, pixels (the policy's own frames are 64).
 pub const VIDEO_VIEW_SIDE: u32 = 160;

@@ -7,7 +7,6 @@ use sacnav_shared::{CheckpointDir, Config, RunDir, latest_checkpoint};
 use sacnav_sim::home::Split;
 
 use crate::episode_pages::{EpisodePagesError, write_episode_pages};
-use crate::episode_set::episode_set;
 use crate::episode_video::{EpisodeVideoError, write_episode_videos};
 use crate::final_report::FinalReport;
 use crate::held_out::{HeldOutError, HeldOutPoint, load_policy, newest_checkpoint};
@@ -17,6 +16,7 @@ use crate::report_index::report_start_unix_s;
 use crate::runner::{EvalError, EvalPolicyName, run_eval, run_eval_learned};
 use crate::time_to_sr::TimeToSr;
 use crate::train_progress::ProgressSample;
+use sacnav_sim::episode_set;
 
 /// The baselines of the final table, in its order (after the learned policy).
 pub const FINAL_POLICIES: [EvalPolicyName; 4] = [

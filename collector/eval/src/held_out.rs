@@ -9,11 +9,11 @@ use sacnav_shared::{
 use sacnav_sim::home::Split;
 use serde::{Deserialize, Serialize};
 
-use crate::episode_set::episode_set;
 use crate::json_lines::{JsonLinesError, read_json_lines};
 use crate::metrics::EvalReport;
 use crate::runner::{EvalError, run_eval_learned};
 use crate::train_progress::{ProgressError, ProgressSample};
+use sacnav_sim::episode_set;
 
 /// The learned policy of one checkpoint on the held-out episode set: a line of
 /// `report/heldout.jsonl`.

@@ -31,7 +31,6 @@ mod episode_pages;
 mod episode_png;
 mod episode_progress;
 mod episode_run;
-mod episode_set;
 mod episode_video;
 mod eval_policy;
 mod final_evaluation;
@@ -60,7 +59,6 @@ pub use episode_pages::{EpisodePagesError, write_episode_pages};
 pub use episode_png::write_episode_png;
 pub use episode_progress::EpisodeProgress;
 pub use episode_run::EpisodeRun;
-pub use episode_set::{EpisodeSpec, episode_set};
 pub use episode_video::{
     EpisodeVideoError, VIDEO_VIEW_SIDE, video_name, write_episode_video, write_episode_videos,
 };
@@ -71,15 +69,14 @@ pub use final_evaluation::{
 pub use final_report::FinalReport;
 pub use held_out::{HeldOutError, HeldOutPoint};
 pub use json_lines::{JsonLinesError, append_json_line, read_json_lines};
-pub use metrics::{
-    DistanceGroup, EpisodeResult, EvalReport, Group, SPL_SHORTEST_PATH, soft_spl, spl,
-};
+pub use metrics::{DistanceGroup, EpisodeResult, EvalReport, Group, SPL_SHORTEST_PATH, soft_spl};
 pub use plot_font::{PlotFontError, register_plot_font};
 pub use report_index::{ReportError, ReportSummary, write_report};
 pub use runner::{
     EvalError, EvalPolicyName, run_episode, run_eval, run_eval_learned, run_eval_learned_blanking,
     threads_or_every_core,
 };
+pub use sacnav_sim::{EpisodeSpec, episode_set, spl};
 pub use split_arg::SplitArg;
 pub use time_to_sr::{SR_THRESHOLDS, SrReached, TimeToSr};
 pub use train_progress::{ProgressError, ProgressSample, run_start_unix_s};

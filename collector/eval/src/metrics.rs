@@ -6,7 +6,7 @@ use sacnav_shared::GOAL_CLASSES;
 use serde::{Deserialize, Serialize};
 
 use crate::episode_outcome::EpisodeOutcome;
-use crate::episode_set::EpisodeSpec;
+use sacnav_sim::{EpisodeSpec, spl};
 
 /// What one evaluation episode did (its path is not kept in JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,15 +36,6 @@ pub struct EpisodeResult {
     /// Whether each step collided.
     #[serde(skip, default)]
     pub collided: Vec<bool>,
-}
-
-/// SPL of one episode: S · o / max(l, o).
-pub fn spl(success: bool, shortest: f32, path: f32) -> f32 {
-    if !success {
-        return 0.0;
-    }
-    let denom = path.max(shortest);
-    if denom <= 0.0 { 1.0 } else { shortest / denom }
 }
 
 /// Soft SPL of one episode: (1 − d_T / o) · o / max(l, o), clamped at 0.

@@ -7,12 +7,12 @@ use sacnav_shared::{Config, Modality};
 
 use crate::episode_progress::EpisodeProgress;
 use crate::episode_run::EpisodeRun;
-use crate::episode_set::EpisodeSpec;
 use crate::eval_policy::{
     EvalPolicy, LearnedPolicy, OraclePolicy, TgtPolicy, policy_seed, random_baseline,
     roomba_baseline,
 };
 use crate::metrics::EpisodeResult;
+use sacnav_sim::EpisodeSpec;
 use sacnav_sim::{Env, EpisodeMode, ResetError};
 
 /// The policies `eval` knows.

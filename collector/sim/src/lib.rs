@@ -20,18 +20,24 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod env;
+mod episode_seed;
+mod episode_set;
 pub mod home;
 mod observation;
 mod policy;
 pub mod render;
 mod reward;
+mod spl;
 pub mod tools;
 mod world;
 
 pub use env::Env;
+pub use episode_seed::episode_seed;
+pub use episode_set::{EpisodeSpec, episode_set};
 pub use observation::{EpisodeMode, EpisodeStart, Observation, ResetError, StepInfo};
 pub use policy::{Policy, RandomPolicy, RoombaPolicy};
 pub use reward::RewardParts;
+pub use spl::spl;
 pub use world::{
     BASE_HEIGHT, CAMERA_FOV, CAMERA_HEIGHT, LIDAR_FOV, LIDAR_HEIGHT, MoveOutcome, Pose2, World,
     wrap_angle,

@@ -146,6 +146,56 @@ impl CropSampler {
         Ok(())
     }
 
+    /// Copies committed unroll `seq` (up to `batch.crop_len()` of its steps, the rest padded)
+    /// into crop 0 of `batch`, guarded by the record's seqlock as [`CropSampler::sample`] is.
+    /// `None` when no live unroll has that sequence number (not committed yet, or evicted).
+    /// With [`crate::committed_unrolls`], this reads a collector's stream back in order.
+    pub fn read_unroll(
+        &self,
+        seq: u64,
+        batch: &mut CropBatch,
+    ) -> Result<Option<CropInfo>, SampleError> {
+        if batch.layout_hash() != self.map.layout().hash() {
+            return Err(SampleError::Layout {
+                batch: batch.layout_hash(),
+                store: self.map.layout().hash(),
+            });
+        }
+        let capacity = self.map.geometry().record_capacity;
+        let max_unroll = self.map.geometry().max_unroll;
+        let idx = seq % capacity;
+        for _ in 0..MAX_ATTEMPTS {
+            let generation = self.map.record_gen_load(idx, Ordering::Acquire);
+            if !is_live(generation) {
+                return Ok(None);
+            }
+            // SAFETY: idx < capacity; a race with the writer is caught by the re-check below.
+            let record: UnrollRecord = unsafe { std::ptr::read_volatile(self.map.record_ptr(idx)) };
+            if record.seq != seq {
+                return Ok(None);
+            }
+            let len = record.len.min(max_unroll);
+            let valid = len.min(batch.crop_len() as u32);
+            if !self.copy_crop(batch, 0, &record.slots[..valid as usize]) {
+                continue;
+            }
+            fence(Ordering::Acquire);
+            if self.map.record_gen_load(idx, Ordering::Relaxed) != generation {
+                continue;
+            }
+            return Ok(Some(CropInfo {
+                seq,
+                collector_id: record.collector_id,
+                episode_id: record.episode_id,
+                first_step: record.first_step,
+                len: valid,
+                unroll_flags: record.flags,
+                ends_unroll: valid == len,
+            }));
+        }
+        Err(SampleError::Starved(MAX_ATTEMPTS))
+    }
+
     fn sample_one(&mut self, batch: &mut CropBatch, b: usize) -> Result<(), SampleError> {
         let t_len = batch.crop_len() as u32;
         let max_unroll = self.map.geometry().max_unroll;

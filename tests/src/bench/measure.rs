@@ -9,6 +9,7 @@ use super::ingest::{clean, fill_store, ingest_run};
 use super::learner::learner_bench;
 use super::machine::{last_level_cache_bytes, memcpy_gbps};
 use super::peer::peer_bench;
+use super::python_figures::python_bench;
 use super::render::{CollectorRuns, render_throughput};
 use super::report::{
     BenchReport, CachedSampleFigures, DiskIngestFigures, IngestFigures, PublishFigures, Ratios,
@@ -28,6 +29,9 @@ pub struct BenchOptions {
     /// A Python interpreter with PyTorch: times the peer of the learner's update
     /// (`learner_peer`) in the same run.
     pub peer: Option<PathBuf>,
+    /// A Python interpreter with the sacnav package: measures `python_env`,
+    /// `python_publish` and `python_sample` in the same run.
+    pub python: Option<PathBuf>,
 }
 
 /// Measures everything with run directories under `base`.
@@ -158,6 +162,11 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     } = collectors;
     let sim = sim_throughput(&config, &home);
     eprintln!("simulator: {sim:?}");
+    let python = match &opts.python {
+        Some(interpreter) => Some(python_bench(interpreter, base)?),
+        None => None,
+    };
+    eprintln!("python: {python:?}");
     let socket = socket_baseline(base, &layout, opts.frames)?;
     eprintln!("socket + postcard baseline: {socket:?}");
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
@@ -199,6 +208,8 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
             .filter(|p| p.device != "flex")
             .map(|p| p.sampled_steps_per_s > 1134.0),
         learner_within_1_5x_pytorch: learner_peer.as_ref().map(|p| p.burn_vs_peer <= 1.5),
+        python_env_at_least_0_9_rust: python.as_ref().map(|p| p.env.vs_rust >= 0.9),
+        python_sample_at_least_0_9_rust: python.as_ref().map(|p| p.sample.vs_rust >= 0.9),
     };
     Ok(BenchReport {
         frame_bytes,
@@ -225,6 +236,9 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         collector,
         collector_learned,
         collector_learned_paper,
+        python_env: python.as_ref().map(|p| p.env.clone()),
+        python_publish: python.as_ref().map(|p| p.publish.clone()),
+        python_sample: python.map(|p| p.sample),
         ratios,
         targets_met: targets,
     })

@@ -8,9 +8,11 @@ mod learner;
 mod machine;
 mod measure;
 mod peer;
+mod python_figures;
 mod render;
 mod report;
 mod sample;
+mod sim_collector;
 mod sim_figures;
 mod socket;
 mod table;
@@ -21,6 +23,10 @@ pub use measure::{BenchOptions, measure_all};
 pub use peer::{
     PeerFigures, PeerRun, learner_against_peer, peer_bench, peer_python, peer_requirements,
     peer_script,
+};
+pub use python_figures::{
+    PYTHON_RUNS, PythonEnvFigures, PythonFigures, PythonPublishFigures, PythonSampleFigures,
+    python_bench, python_bench_script,
 };
 pub use render::render_worker;
 pub use report::*;

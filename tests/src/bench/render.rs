@@ -10,14 +10,14 @@ use sacnav_shared::Config;
 use sacnav_sim::render::{Renderer, View};
 use sacnav_sim::{Env, EpisodeMode, Pose2};
 
-use super::ingest::CollectorOutput;
 use super::report::{
     CollectorFigures, CollectorLearnedFigures, RenderFigures, RenderWorkerFigures,
 };
+use super::sim_collector::{can_pin, on_cores, sim_collector_run};
 use crate::{Proc, bin, wait_for_status};
 
 /// Environments a collector steps together in the batched collector measurement (`--envs`).
-const COLLECTOR_BATCH: u32 = 16;
+pub(super) const COLLECTOR_BATCH: u32 = 16;
 
 /// The collector figures of one bench run: the random policy, and the learned one with the
 /// `small` and the `paper` network.
@@ -60,43 +60,13 @@ pub fn render_throughput(base: &Path) -> anyhow::Result<(RenderFigures, Collecto
     // Steps of every environment per second, over 6,000 frames, start-up included, with the
     // collector pinned to core 0 (its lavapipe thread too) and the replay kept off it, where
     // `taskset` exists and there is more than one core.
-    let pinned = std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
-        && Process::new("taskset")
-            .arg("-V")
-            .output()
-            .is_ok_and(|o| o.status.success());
-    // A workspace binary, on `cores` (a taskset list) when pinning.
-    let on_cores = |cores: &str, name: &str| -> Process {
-        if pinned {
-            let mut c = Process::new("taskset");
-            c.args(["-c", cores]).arg(bin(name));
-            c
-        } else {
-            Process::new(bin(name))
-        }
-    };
-    let mut replay_cmd = on_cores("1-1023", "sacnav-replay");
+    let pinned = can_pin();
+    let mut replay_cmd = on_cores(pinned, "1-1023", &bin("sacnav-replay"));
     let mut replay = Proc::spawn("replay", replay_cmd.args(["run", "--dir"]).arg(&dir))?;
     wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
-    let collector_fps =
-        |envs: u32, policy: &str, config: Option<&Path>| -> anyhow::Result<CollectorOutput> {
-            let mut c = on_cores("0", "sacnav-collector");
-            c.args([
-                "--source", "sim", "--policy", policy, "--id", "100", "--envs",
-            ])
-            .arg(envs.to_string())
-            .arg("--frames")
-            .arg((6000 / envs).to_string())
-            .arg("--dir")
-            .arg(&dir)
-            .env("LP_NUM_THREADS", "1");
-            if let Some(config) = config {
-                c.arg("--config").arg(config);
-            }
-            let out =
-                Proc::spawn("sim collector", &mut c)?.wait_success(Duration::from_secs(300))?;
-            Ok(serde_json::from_str(out.trim())?)
-        };
+    let collector_fps = |envs: u32, policy: &str, config: Option<&Path>| {
+        sim_collector_run(&dir, envs, policy, config, pinned)
+    };
     let single = collector_fps(1, "random", None)?.frames_per_s;
     let batched = collector_fps(COLLECTOR_BATCH, "random", None)?.frames_per_s;
     // The learned policy: an untrained network of each preset, served as the learner would

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::peer::PeerFigures;
+use super::python_figures::{PythonEnvFigures, PythonPublishFigures, PythonSampleFigures};
 
 /// One collector's publish rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -295,6 +296,13 @@ pub struct Targets {
     /// network and batch.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub learner_within_1_5x_pytorch: Option<bool>,
+    /// With `--python`: NavVectorEnv's steps from Python at least 0.9 × the Rust collector's
+    /// with the same environments and policy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_env_at_least_0_9_rust: Option<bool>,
+    /// With `--python`: crops through sacnav.Replay at least 0.9 × the Rust sampler's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_sample_at_least_0_9_rust: Option<bool>,
 }
 
 /// Everything one benchmark run measured.
@@ -340,6 +348,15 @@ pub struct BenchReport {
     /// The same with the `paper` preset's network (reported, not judged: on a GPU machine
     /// it says how many collector cores one learner needs).
     pub collector_learned_paper: CollectorLearnedFigures,
+    /// With `--python`: NavVectorEnv's steps from Python beside the Rust collector's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_env: Option<PythonEnvFigures>,
+    /// With `--python`: a Python collector's published frames beside the Rust collector's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_publish: Option<PythonPublishFigures>,
+    /// With `--python`: crops through sacnav.Replay beside the Rust sampler's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub python_sample: Option<PythonSampleFigures>,
     /// Ratios.
     pub ratios: Ratios,
     /// Targets.

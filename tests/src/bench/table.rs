@@ -1,5 +1,6 @@
 //! The benchmark's table on the terminal.
 
+use super::python_figures::{PythonEnvFigures, PythonPublishFigures, PythonSampleFigures};
 use super::report::BenchReport;
 
 impl BenchReport {
@@ -122,6 +123,11 @@ impl BenchReport {
                 p.burn_vs_peer,
             );
         }
+        if let (Some(env), Some(publish), Some(sample)) =
+            (&self.python_env, &self.python_publish, &self.python_sample)
+        {
+            print_python(env, publish, sample);
+        }
         let json = |v: Result<String, serde_json::Error>| v.unwrap_or_default();
         println!("ratios: {}", json(serde_json::to_string(&self.ratios)));
         println!(
@@ -129,4 +135,38 @@ impl BenchReport {
             json(serde_json::to_string(&self.targets_met))
         );
     }
+}
+
+/// The Python package's lines of the table.
+pub fn print_python(
+    env: &PythonEnvFigures,
+    publish: &PythonPublishFigures,
+    sample: &PythonSampleFigures,
+) {
+    println!(
+        "python env, {} envs{}: NavVectorEnv {:.0} steps/s, the Rust collector {:.0}: {:.2} x (medians of {} runs)",
+        env.envs,
+        if env.pinned_to_one_core {
+            " on one core"
+        } else {
+            ""
+        },
+        env.python_steps_per_s,
+        env.rust_steps_per_s,
+        env.vs_rust,
+        env.python_runs.len(),
+    );
+    println!(
+        "python publish, {} envs: a Python collector {:.0} frames/s into the replay, the Rust collector {:.0}: {:.2} x",
+        publish.envs, publish.python_frames_per_s, publish.rust_frames_per_s, publish.vs_rust,
+    );
+    println!(
+        "python sample, B={} T={} from {} frames: sacnav.Replay {:.0} crops/s, the Rust sampler {:.0}: {:.2} x",
+        sample.batch,
+        sample.crop_len,
+        sample.store_frames,
+        sample.python_crops_per_s,
+        sample.rust_crops_per_s,
+        sample.vs_rust,
+    );
 }

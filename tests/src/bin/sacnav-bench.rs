@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
-    BenchOptions, clean, fill_store, learner_against_peer, measure_all, peer_python, render_worker,
-    sample_worker, socket_sink,
+    BenchOptions, clean, fill_store, learner_against_peer, measure_all, peer_python, python_bench,
+    render_worker, sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
@@ -16,7 +16,8 @@ use sacnav_tests::bench::{
 /// Prints a table; with --json also writes the figures (keys: frame_bytes, layout,
 /// memcpy_gbps, memcpy_samples_gbps, publish, ingest, ingest_disk, bridge, sample,
 /// socket_baseline, home_generation, sim, learner, learner_paper, learner_peer, render,
-/// collector, collector_learned, collector_learned_paper, ratios, targets_met).
+/// collector, collector_learned, collector_learned_paper, python_env, python_publish,
+/// python_sample, ratios, targets_met).
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
@@ -41,6 +42,13 @@ struct Args {
     /// in target/peer-env.
     #[arg(long, value_name = "PYTHON", num_args = 0..=1)]
     peer: Option<Option<PathBuf>>,
+    /// Also measure the Python package (keys `python_env`, `python_publish`,
+    /// `python_sample`: NavVectorEnv steps, a Python collector's frames and crops through
+    /// sacnav.Replay, each beside its Rust counterpart in this run) with this interpreter,
+    /// which must have the package installed (scripts/bench.sh builds one in
+    /// target/python-venv and passes it).
+    #[arg(long, value_name = "PYTHON")]
+    python: Option<PathBuf>,
 }
 
 /// Where `--peer` without an interpreter keeps its virtual environment: `$SACNAV_PEER_ENV`,
@@ -94,6 +102,13 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         updates: usize,
     },
+    /// The Python package's figures alone (what --python adds to a full run): prints them as
+    /// JSON.
+    Python {
+        /// An interpreter with the package installed.
+        #[arg(long, value_name = "PYTHON")]
+        python: PathBuf,
+    },
     /// (internal) Receive serialized frames on a Unix socket and print JSON figures.
     SocketSink {
         #[arg(long)]
@@ -129,6 +144,16 @@ fn main() -> anyhow::Result<()> {
                 serde_json::to_string(&render_worker(seconds, tiles)?)?
             )
         }
+        Some(Command::Python { python }) => {
+            let tmp = tempfile::tempdir()?;
+            let figures = python_bench(&python, tmp.path());
+            for name in ["python-pipeline", "python-sample"] {
+                clean(&tmp.path().join(name));
+            }
+            let figures = figures?;
+            figures.print_table();
+            println!("{}", serde_json::to_string(&figures)?);
+        }
         Some(Command::LearnerPeer { python, updates }) => {
             let tmp = tempfile::tempdir()?;
             let figures = learner_against_peer(tmp.path(), &python, updates);
@@ -148,6 +173,7 @@ fn main() -> anyhow::Result<()> {
                 frames: args.frames,
                 sample_seconds: args.sample_seconds,
                 peer,
+                python: args.python.clone(),
             };
             let result = measure_all(&opts, &base);
             // Shards live on /dev/shm: remove them whether or not the measurements succeeded.

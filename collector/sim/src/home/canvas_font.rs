@@ -54,4 +54,3 @@ pub(crate) fn glyph(c: char) -> [u8; 5] {
         _ => [0; 5],
     }
 }
-

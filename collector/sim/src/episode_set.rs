@@ -3,7 +3,7 @@
 use sacnav_shared::HomeConfig;
 use serde::{Deserialize, Serialize};
 
-use sacnav_sim::home::{Split, generate_home, test_seeds};
+use crate::home::{Split, generate_home, test_seeds};
 
 /// Homes of a split's evaluation set: until they hold this many floors (as the paper's
 /// 12 test floors).
