@@ -47,12 +47,11 @@ impl FramePublisher {
                 self.layout
             )));
         }
-        let ours: Vec<u32> = (0..self.publishers.len() as u32)
-            .map(|k| self.first_id + k)
-            .collect();
-        if ids != ours {
+        let ours = (0..self.publishers.len() as u32).map(|k| self.first_id + k);
+        if !ids.iter().copied().eq(ours) {
             return Err(PyValueError::new_err(format!(
-                "the env's collector ids are {ids:?}, the publisher's {ours:?}: make both with the same collector_id and num_envs"
+                "the env's collector ids are {ids:?}, the publisher's {:?}: make both with the same collector_id and num_envs",
+                self.collector_ids()
             )));
         }
         Ok(())
@@ -72,10 +71,10 @@ impl FramePublisher {
         let started = Instant::now();
         let mut polled = Instant::now();
         let timeout = self.timeout;
-        let run_dir = self.run_dir.display().to_string();
         let publisher = &mut self.publishers[k];
         loop {
             if started.elapsed() > timeout {
+                let run_dir = self.run_dir.display();
                 return Err(ReplayTimeoutError::new_err(format!(
                     "no replay of {run_dir} took collector {collector_id}'s frame within {timeout:?}; is `sacnav launch` or `sacnav-replay run --dir {run_dir}` running?"
                 )));
