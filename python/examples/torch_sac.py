@@ -7,7 +7,8 @@ with sacnav.evaluate (the episodes and success rule of sacnav-eval).
 
 It needs the package (scripts/test.sh installs it into target/python-venv) and PyTorch, and
 the Rust binaries (cargo build --release). What it wrote is in --dir: results.jsonl (one line
-per held-out evaluation), actor-best.pt, actor-final.pt, final.json.
+per held-out evaluation), actor-best.pt, actor-final.pt, final.json, and launch.log (the
+replay's supervisor, `sacnav launch --external-collectors --collectors 0`).
 """
 
 from __future__ import annotations
@@ -198,13 +199,19 @@ def main() -> None:
     run_dir = Path(a.dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     config = str(Path(a.config).resolve())
-    replay = subprocess.Popen([str(Path(a.bin_dir) / "sacnav-replay"), "run", "--dir", str(run_dir),
-                               "--config", config])
+    # The Rust replay, supervised by `sacnav launch` (restarted if it dies; on exit it commits
+    # what it holds and the run's shared memory is removed); the collectors are this script's.
+    (run_dir / "replay-status.json").unlink(missing_ok=True)  # an earlier run's
+    launch_log = open(run_dir / "launch.log", "ab")
+    launch = subprocess.Popen(
+        [str(Path(a.bin_dir) / "sacnav"), "launch", "--external-collectors", "--collectors", "0",
+         "--dir", str(run_dir), "--config", config],
+        stdout=launch_log, stderr=subprocess.STDOUT)
     procs = []
     try:
         while not (run_dir / "replay-status.json").exists():
-            if replay.poll() is not None:
-                raise SystemExit(f"sacnav-replay exited with {replay.returncode}")
+            if launch.poll() is not None:
+                raise SystemExit(f"sacnav launch exited with {launch.returncode}; see {run_dir / 'launch.log'}")
             time.sleep(0.1)
         ctx = mp.get_context("spawn")
         for c in range(a.collectors):
@@ -216,10 +223,9 @@ def main() -> None:
     finally:
         for pr in procs:
             pr.terminate()
-        replay.send_signal(signal.SIGINT)
-        replay.wait(timeout=60)
-        subprocess.run([str(Path(a.bin_dir) / "sacnav-replay"), "clean", "--dir", str(run_dir)],
-                       check=False)
+        launch.send_signal(signal.SIGTERM)
+        launch.wait(timeout=90)
+        launch_log.close()
 
 
 def train(a, run_dir: Path, config: str) -> None:

@@ -60,6 +60,10 @@ and the exit status is 1, as it is when the run stored no frame. The run directo
 shards (or a `shards` symlink to /dev/shm), logs/, learner/ (metrics and checkpoints), the
 pid of every process while it runs (pids/), and the replay's status files.
 
+Collectors of your own: `--external-collectors --collectors 0` starts only the replay (and
+the learner with --learner) for collectors run outside the launch, such as Python processes
+publishing with `sacnav.FramePublisher` (python/examples/torch_sac.py runs it so).
+
 Across machines: `--listen` also runs `sacnav-bridge import` next to the replay, so that
 collector machines can feed it; `--remote-collectors` runs, on a collector machine, only the
 collectors and `sacnav-bridge export`, which carries their frames to the import at that
@@ -76,7 +80,7 @@ stored no frame, 2 for a bad command line.";
 /// The options of `sacnav launch` (see [`LAUNCH_HELP`]).
 #[derive(Debug, Clone, Args)]
 pub struct LaunchArgs {
-    /// Collector processes (at least 1; 0 allowed with --listen).
+    /// Collector processes (at least 1; 0 allowed with --listen or --external-collectors).
     #[arg(long, default_value_t = 3)]
     pub collectors: u32,
     /// Run time in seconds, 0 = until interrupted.
@@ -117,6 +121,11 @@ pub struct LaunchArgs {
     /// for collectors on other machines; --collectors may be 0.
     #[arg(long, value_name = "EP", conflicts_with = "remote_collectors")]
     pub listen: Option<String>,
+    /// Collectors started outside this launch feed its replay (Python collectors with
+    /// `sacnav.FramePublisher`, a `sacnav-collector` run by hand): --collectors may be 0, and
+    /// the run then starts only the replay (and the learner, with --learner).
+    #[arg(long, conflicts_with = "remote_collectors")]
+    pub external_collectors: bool,
     /// A collector machine: run the collectors and the bridge's export to the import at this
     /// endpoint (tcp/HOST:PORT); with --policy learned they act with the weights of the
     /// learner on the replay's machine.
@@ -159,6 +168,7 @@ impl LaunchArgs {
             env_steps: None,
             policy: None,
             listen: None,
+            external_collectors: false,
             remote_collectors: None,
             first_id: 0,
             run_name: "sacnav".into(),

@@ -34,9 +34,11 @@ pub enum Side {
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchPlanError {
     /// Too few collectors.
-    #[error("--collectors must be at least {min}, got {got}")]
+    #[error(
+        "--collectors must be at least {min}, got {got} (0 needs --listen or --external-collectors)"
+    )]
     Collectors {
-        /// The least allowed (0 with --listen).
+        /// The least allowed (0 with --listen or --external-collectors).
         min: u32,
         /// What was given.
         got: u32,
@@ -141,7 +143,11 @@ impl LaunchPlan {
                 listen: listen.clone(),
             },
         };
-        let min = if args.listen.is_some() { 0 } else { 1 };
+        let min = if args.listen.is_some() || args.external_collectors {
+            0
+        } else {
+            1
+        };
         if args.collectors < min {
             return Err(LaunchPlanError::Collectors {
                 min,
@@ -347,6 +353,14 @@ mod tests {
             )
             .is_ok()
         );
+        let p = plan(bins.path(), &["--collectors", "0", "--external-collectors"]).expect("plan");
+        assert_eq!((p.collectors, p.side.clone()), (0, Side::Replay { listen: None }));
+        let p = plan(
+            bins.path(),
+            &["--collectors", "0", "--external-collectors", "--learner", "--source", "sim"],
+        )
+        .expect("plan");
+        assert!(p.learner && !p.bridged());
         let p = plan(
             bins.path(),
             &[

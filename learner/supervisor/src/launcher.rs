@@ -159,6 +159,13 @@ impl Launcher {
         for i in 0..plan.collectors {
             self.start(ProcessRole::Collector(i))?;
         }
+        if plan.collectors == 0 {
+            info!(
+                "no collector of its own: the replay in {dir} takes frames from collectors \
+                 started outside the launch"
+            );
+            return Ok(true);
+        }
         info!(
             "{} collectors started (source {}, {} environment(s) each)",
             plan.collectors,

@@ -1,7 +1,10 @@
 //! The Python package's figures (`sacnav-bench --python`): `NavVectorEnv` steps, a Python
 //! collector's published frames and crops through `sacnav.Replay`, each beside its Rust
-//! counterpart measured in the same run, the two alternated and each figure the median of
-//! [`PYTHON_RUNS`] runs (`tests/peer/python_bench.py` is the Python side).
+//! counterpart measured in the same run: the two sides run in pairs, one right after the other
+//! and which goes first alternating, so that a ratio compares runs a few seconds apart; each
+//! figure is the median of [`PYTHON_RUNS`] runs ([`SAMPLE_PAIRS`] for sampling) and each ratio
+//! the median of the pairs' ratios,
+//! with their minimum and maximum (`tests/peer/python_bench.py` is the Python side).
 
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
@@ -17,13 +20,16 @@ use super::sim_collector::{COLLECTOR_FRAMES, can_pin, on_cores, sim_collector_ru
 use crate::{Proc, bin, wait_for_status};
 
 /// Runs of each side of each figure.
-pub const PYTHON_RUNS: usize = 3;
+pub const PYTHON_RUNS: usize = 5;
 /// Frames in the store the samplers read.
 const SAMPLE_STORE_FRAMES: u64 = 30_000;
 /// Crops per batch and steps per crop of the samplers (the learner's defaults).
 const SAMPLE_SHAPE: (usize, usize) = (32, 20);
-/// Seconds of each sampling run.
-const SAMPLE_SECONDS: f64 = 3.0;
+/// Seconds of each sampling run: short, so that the two runs of a pair see the same machine
+/// (on a shared one, either sampler's rate drifts by 1.5 x within a minute).
+const SAMPLE_SECONDS: f64 = 1.0;
+/// Pairs of sampling runs.
+const SAMPLE_PAIRS: usize = 9;
 
 /// The Python side's program, next to this crate's sources.
 pub fn python_bench_script() -> PathBuf {
@@ -41,8 +47,12 @@ pub struct PythonEnvFigures {
     pub python_steps_per_s: f64,
     /// The Rust collector's (median).
     pub rust_steps_per_s: f64,
-    /// Python's over Rust's.
+    /// Python's over Rust's: the median of the pairs' ratios.
     pub vs_rust: f64,
+    /// The smallest pair's ratio.
+    pub vs_rust_min: f64,
+    /// The largest pair's ratio.
+    pub vs_rust_max: f64,
     /// Every Python run's figure.
     pub python_runs: Vec<f64>,
     /// Every Rust run's figure.
@@ -61,8 +71,12 @@ pub struct PythonPublishFigures {
     pub python_frames_per_s: f64,
     /// From the Rust collector (median).
     pub rust_frames_per_s: f64,
-    /// Python's over Rust's.
+    /// Python's over Rust's: the median of the pairs' ratios.
     pub vs_rust: f64,
+    /// The smallest pair's ratio.
+    pub vs_rust_min: f64,
+    /// The largest pair's ratio.
+    pub vs_rust_max: f64,
     /// Every Python run's figure.
     pub python_runs: Vec<f64>,
     /// Every Rust run's figure.
@@ -83,8 +97,12 @@ pub struct PythonSampleFigures {
     pub python_crops_per_s: f64,
     /// From the Rust sampler (median).
     pub rust_crops_per_s: f64,
-    /// Python's over Rust's.
+    /// Python's over Rust's: the median of the pairs' ratios.
     pub vs_rust: f64,
+    /// The smallest pair's ratio.
+    pub vs_rust_min: f64,
+    /// The largest pair's ratio.
+    pub vs_rust_max: f64,
     /// Every Python run's figure.
     pub python_runs: Vec<f64>,
     /// Every Rust run's figure.
@@ -128,6 +146,14 @@ fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The ratios `python[i] / rust[i]` of paired runs: (median, min, max).
+fn pair_ratios(python: &[f64], rust: &[f64]) -> (f64, f64, f64) {
+    let r: Vec<f64> = python.iter().zip(rust).map(|(p, r)| p / r).collect();
+    let min = r.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (median(&r), min, max)
 }
 
 /// Checks that `python` imports the package, naming how to install it when not.
@@ -178,8 +204,11 @@ pub fn python_bench(python: &Path, base: &Path) -> anyhow::Result<PythonFigures>
         wait_for_status(&dir, Duration::from_secs(60), |_| true).context("replay did not start")?;
         let (mut py_env, mut py_pub, mut rust) = (Vec::new(), Vec::new(), Vec::new());
         let frames = COLLECTOR_FRAMES.to_string();
-        for _ in 0..PYTHON_RUNS {
-            rust.push(sim_collector_run(&dir, envs, "random", None, pinned)?.frames_per_s);
+        for run in 0..PYTHON_RUNS {
+            let rust_first = run % 2 == 0;
+            if rust_first {
+                rust.push(sim_collector_run(&dir, envs, "random", None, pinned)?.frames_per_s);
+            }
             let args = [
                 "--envs".into(),
                 envs.to_string(),
@@ -195,14 +224,21 @@ pub fn python_bench(python: &Path, base: &Path) -> anyhow::Result<PythonFigures>
                 "200".into(),
             ]);
             py_pub.push(python_run::<PyPublishRun>(python, pinned, "publish", &args)?.frames_per_s);
+            if !rust_first {
+                rust.push(sim_collector_run(&dir, envs, "random", None, pinned)?.frames_per_s);
+            }
         }
         let rust_median = median(&rust);
+        let env_ratio = pair_ratios(&py_env, &rust);
+        let pub_ratio = pair_ratios(&py_pub, &rust);
         Ok((
             PythonEnvFigures {
                 envs,
                 python_steps_per_s: median(&py_env),
                 rust_steps_per_s: rust_median,
-                vs_rust: median(&py_env) / rust_median,
+                vs_rust: env_ratio.0,
+                vs_rust_min: env_ratio.1,
+                vs_rust_max: env_ratio.2,
                 python_runs: py_env,
                 rust_runs: rust.clone(),
                 pinned_to_one_core: pinned,
@@ -211,7 +247,9 @@ pub fn python_bench(python: &Path, base: &Path) -> anyhow::Result<PythonFigures>
                 envs,
                 python_frames_per_s: median(&py_pub),
                 rust_frames_per_s: rust_median,
-                vs_rust: median(&py_pub) / rust_median,
+                vs_rust: pub_ratio.0,
+                vs_rust_min: pub_ratio.1,
+                vs_rust_max: pub_ratio.2,
                 python_runs: py_pub,
                 rust_runs: rust,
             },
@@ -223,27 +261,36 @@ pub fn python_bench(python: &Path, base: &Path) -> anyhow::Result<PythonFigures>
     let store = fill_store(&base.join("python-sample"), SAMPLE_STORE_FRAMES)?;
     let (batch, crop_len) = SAMPLE_SHAPE;
     let (mut py, mut rust) = (Vec::new(), Vec::new());
-    for _ in 0..PYTHON_RUNS {
-        rust.push(run_sample_worker(&store, batch, crop_len, SAMPLE_SECONDS)?.crops_per_s);
-        let args = [
-            "--dir".into(),
-            store.display().to_string(),
-            "--batch".into(),
-            batch.to_string(),
-            "--crop-len".into(),
-            crop_len.to_string(),
-            "--seconds".into(),
-            SAMPLE_SECONDS.to_string(),
-        ];
+    let args = [
+        "--dir".into(),
+        store.display().to_string(),
+        "--batch".into(),
+        batch.to_string(),
+        "--crop-len".into(),
+        crop_len.to_string(),
+        "--seconds".into(),
+        SAMPLE_SECONDS.to_string(),
+    ];
+    for run in 0..SAMPLE_PAIRS {
+        let rust_first = run % 2 == 0;
+        if rust_first {
+            rust.push(run_sample_worker(&store, batch, crop_len, SAMPLE_SECONDS)?.crops_per_s);
+        }
         py.push(python_run::<PySampleRun>(python, false, "sample", &args)?.crops_per_s);
+        if !rust_first {
+            rust.push(run_sample_worker(&store, batch, crop_len, SAMPLE_SECONDS)?.crops_per_s);
+        }
     }
+    let ratio = pair_ratios(&py, &rust);
     let sample = PythonSampleFigures {
         batch,
         crop_len,
         store_frames: SAMPLE_STORE_FRAMES,
         python_crops_per_s: median(&py),
         rust_crops_per_s: median(&rust),
-        vs_rust: median(&py) / median(&rust),
+        vs_rust: ratio.0,
+        vs_rust_min: ratio.1,
+        vs_rust_max: ratio.2,
         python_runs: py,
         rust_runs: rust,
     };

@@ -144,7 +144,7 @@ pub fn print_python(
     sample: &PythonSampleFigures,
 ) {
     println!(
-        "python env, {} envs{}: NavVectorEnv {:.0} steps/s, the Rust collector {:.0}: {:.2} x (medians of {} runs)",
+        "python env, {} envs{}: NavVectorEnv {:.0} steps/s, the Rust collector {:.0}: {:.2} x [{:.2}, {:.2}] (medians of {} runs in pairs, min and max of the pairs' ratios)",
         env.envs,
         if env.pinned_to_one_core {
             " on one core"
@@ -154,19 +154,28 @@ pub fn print_python(
         env.python_steps_per_s,
         env.rust_steps_per_s,
         env.vs_rust,
+        env.vs_rust_min,
+        env.vs_rust_max,
         env.python_runs.len(),
     );
     println!(
-        "python publish, {} envs: a Python collector {:.0} frames/s into the replay, the Rust collector {:.0}: {:.2} x",
-        publish.envs, publish.python_frames_per_s, publish.rust_frames_per_s, publish.vs_rust,
+        "python publish, {} envs: a Python collector {:.0} frames/s into the replay, the Rust collector {:.0}: {:.2} x [{:.2}, {:.2}]",
+        publish.envs,
+        publish.python_frames_per_s,
+        publish.rust_frames_per_s,
+        publish.vs_rust,
+        publish.vs_rust_min,
+        publish.vs_rust_max,
     );
     println!(
-        "python sample, B={} T={} from {} frames: sacnav.Replay {:.0} crops/s, the Rust sampler {:.0}: {:.2} x",
+        "python sample, B={} T={} from {} frames: sacnav.Replay {:.0} crops/s, the Rust sampler {:.0}: {:.2} x [{:.2}, {:.2}]",
         sample.batch,
         sample.crop_len,
         sample.store_frames,
         sample.python_crops_per_s,
         sample.rust_crops_per_s,
         sample.vs_rust,
+        sample.vs_rust_min,
+        sample.vs_rust_max,
     );
 }

@@ -106,6 +106,42 @@ fn launcher_restarts_killed_collectors_and_leaves_nothing_behind() {
     assert_nothing_left(&run);
 }
 
+/// `--external-collectors --collectors 0` runs only the replay: a collector started outside
+/// the launch (as a Python `FramePublisher` would be) feeds it, SIGKILLed part way loses no
+/// committed unroll, and the run ends cleanly with its frames stored and nothing left behind.
+#[test]
+fn launcher_with_external_collectors_runs_only_the_replay_for_them() {
+    let run = Run::new();
+    let mut cmd = launch_command(
+        &run,
+        &["--external-collectors", "--collectors", "0", "--seconds", "6"],
+    );
+    let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
+    wait_for_status(run.path(), Duration::from_secs(60), |_| true).expect("replay came up");
+    let mut outside = run.collector(40, 2000);
+    wait_committed(run.path(), 40, 500, "external collector");
+    outside.kill();
+    let stored = committed_frames_of(run.path(), 40);
+    let (status, out) = launcher
+        .wait_timeout(Duration::from_secs(60))
+        .expect("launch.sh exits");
+    assert!(status.success(), "launch.sh failed: {out}");
+    let log = std::fs::read_to_string(RunDir::new(run.path()).launch_log()).expect("launch log");
+    assert!(log.contains("no collector of its own"), "{log}");
+    let logs: Vec<String> = std::fs::read_dir(RunDir::new(run.path()).logs())
+        .expect("logs")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .collect();
+    assert!(
+        !logs.iter().any(|name| name.starts_with("collector-")),
+        "the launch started a collector: {logs:?}"
+    );
+    assert!(committed_frames_of(run.path(), 40) >= stored);
+    let (ok, report) = run.verify();
+    assert!(ok && report["bad_frames"] == 0, "{report}");
+    assert_nothing_left(&run);
+}
+
 /// A collector that cannot start (here: no Vulkan driver, as on a machine without Mesa's
 /// software renderer) is not restarted for ever: after 5 quick deaths in a row the launcher
 /// stops the run, shows the collector's error and exits non-zero, and the run, which stored
@@ -386,7 +422,7 @@ fn launcher_refuses_a_bad_command_line_with_exit_status_2() {
         (&["--envs", "4"][..], "--envs 4 needs --source sim"),
         (
             &["--collectors", "0"][..],
-            "--collectors must be at least 1",
+            "0 needs --listen or --external-collectors",
         ),
         (
             &["--source", "sim", "--policy", "learned"][..],
