@@ -7,7 +7,8 @@
 //! camera, goal mask, LiDAR and map, step by step); and the report of a training run: progress
 //! samples and held-out evaluations while it trains ([`ProgressSample`], [`HeldOutPoint`]),
 //! the final table of the learned policy next to the baselines ([`final_evaluation`]), and the
-//! learning curve with the page that shows it all ([`write_report`]).
+//! learning curve with the page that shows it all ([`write_report`]); and learners side by
+//! side, sacnav's and its peers', on the same held-out episodes ([`write_peer_curves_png`]).
 //!
 //! ```no_run
 //! use sacnav_eval::{EvalPolicyName, EvalReport, episode_set, run_eval};
@@ -39,6 +40,8 @@ mod held_out;
 mod human_rows;
 mod json_lines;
 mod metrics;
+mod peer_curve;
+mod peer_curves_png;
 mod plot_font;
 mod report_index;
 mod runner;
@@ -70,6 +73,8 @@ pub use final_report::FinalReport;
 pub use held_out::{HeldOutError, HeldOutPoint};
 pub use json_lines::{JsonLinesError, append_json_line, read_json_lines};
 pub use metrics::{DistanceGroup, EpisodeResult, EvalReport, Group, SPL_SHORTEST_PATH, soft_spl};
+pub use peer_curve::{CurvePoint, PeerCurve, PeerCurveError};
+pub use peer_curves_png::{PEER_CURVES_SIZE, write_peer_curves_png};
 pub use plot_font::{PlotFontError, register_plot_font};
 pub use report_index::{ReportError, ReportSummary, write_report};
 pub use runner::{

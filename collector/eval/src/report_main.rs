@@ -8,8 +8,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use sacnav_eval::{
-    HeldOutPoint, ProgressSample, SplitArg, append_json_line, final_evaluation, register_plot_font,
-    threads_or_every_core, write_report,
+    HeldOutPoint, PeerCurve, ProgressSample, SplitArg, append_json_line, final_evaluation,
+    register_plot_font, threads_or_every_core, write_peer_curves_png, write_report,
 };
 use sacnav_shared::{Config, EventFile, ProcessLog, RunDir};
 use sacnav_sim::home::Split;
@@ -59,6 +59,18 @@ enum Command {
         /// Run directory.
         #[arg(long)]
         dir: PathBuf,
+    },
+    /// Draw learners side by side: held-out SR and SPL against training minutes and against
+    /// environment steps, one curve per LABEL=FILE (a peer's results.jsonl from tests/peer/,
+    /// or a training run's report/heldout.jsonl), and print each curve's best and last
+    /// points as a Markdown table.
+    Peers {
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// The curves, LABEL=FILE, in legend order.
+        #[arg(required = true, value_name = "LABEL=FILE")]
+        curves: Vec<String>,
     },
     /// Check that a font for the plots is found (the report needs one).
     CheckFont,
@@ -174,6 +186,40 @@ fn command(cli: Cli) -> anyhow::Result<()> {
                     n => format!(", {n} raters"),
                 }
             );
+        }
+        Command::Peers { out, curves } => {
+            let curves = curves
+                .iter()
+                .map(|spec| PeerCurve::from_spec(spec))
+                .collect::<Result<Vec<_>, _>>()?;
+            write_peer_curves_png(&curves, &out)?;
+            println!(
+                "| learner | points | best SR (minutes, steps) | last SR / SPL (minutes, steps) |"
+            );
+            println!("|---|---|---|---|");
+            for c in &curves {
+                let best = c
+                    .points
+                    .iter()
+                    .copied()
+                    .reduce(|a, b| if b.sr > a.sr { b } else { a });
+                let last = c.points.last();
+                if let (Some(b), Some(l)) = (best, last) {
+                    println!(
+                        "| {} | {} | {:.3} ({:.1}, {}) | {:.3} / {:.3} ({:.1}, {}) |",
+                        c.label,
+                        c.points.len(),
+                        b.sr,
+                        b.minutes,
+                        b.env_steps,
+                        l.sr,
+                        l.spl,
+                        l.minutes,
+                        l.env_steps
+                    );
+                }
+            }
+            tracing::info!("wrote {}", out.display());
         }
         Command::CheckFont => {
             let font = register_plot_font()?;

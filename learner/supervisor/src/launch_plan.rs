@@ -354,10 +354,20 @@ mod tests {
             .is_ok()
         );
         let p = plan(bins.path(), &["--collectors", "0", "--external-collectors"]).expect("plan");
-        assert_eq!((p.collectors, p.side.clone()), (0, Side::Replay { listen: None }));
+        assert_eq!(
+            (p.collectors, p.side.clone()),
+            (0, Side::Replay { listen: None })
+        );
         let p = plan(
             bins.path(),
-            &["--collectors", "0", "--external-collectors", "--learner", "--source", "sim"],
+            &[
+                "--collectors",
+                "0",
+                "--external-collectors",
+                "--learner",
+                "--source",
+                "sim",
+            ],
         )
         .expect("plan");
         assert!(p.learner && !p.bridged());

@@ -114,7 +114,13 @@ fn launcher_with_external_collectors_runs_only_the_replay_for_them() {
     let run = Run::new();
     let mut cmd = launch_command(
         &run,
-        &["--external-collectors", "--collectors", "0", "--seconds", "6"],
+        &[
+            "--external-collectors",
+            "--collectors",
+            "0",
+            "--seconds",
+            "6",
+        ],
     );
     let mut launcher = Proc::spawn("launch.sh", &mut cmd).expect("spawn launch.sh");
     wait_for_status(run.path(), Duration::from_secs(60), |_| true).expect("replay came up");

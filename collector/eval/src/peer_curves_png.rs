@@ -1,0 +1,160 @@
+//! Learners side by side (`sacnav-report peers`): held-out SR and SPL against training time
+//! and against environment steps (a log axis: the learners collect from thousands to
+//! millions of steps in the same hour), one colour per learner.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use sacnav_sim::render::write_rgb_png;
+
+use crate::curve_png::CurvePngError;
+use crate::peer_curve::{CurvePoint, PeerCurve};
+use crate::plot_font::{PLOT_FONT_FAMILY, register_plot_font};
+
+/// Width and height of the picture, pixels.
+pub const PEER_CURVES_SIZE: (u32, u32) = (1400, 900);
+
+/// The learners' colours, in the order the curves are given (repeated past the last).
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn draw_error(e: impl std::fmt::Display) -> CurvePngError {
+    CurvePngError::Draw(e.to_string())
+}
+
+/// Draws the four panels of `curves` into the PNG at `path`.
+///
+/// # Errors
+/// [`CurvePngError`] when no font is found, drawing fails or the file cannot be written.
+pub fn write_peer_curves_png(curves: &[PeerCurve], path: &Path) -> Result<(), CurvePngError> {
+    register_plot_font()?;
+    let (w, h) = PEER_CURVES_SIZE;
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let panels = root.split_evenly((2, 2));
+        let sr = |p: &CurvePoint| p.sr;
+        let spl = |p: &CurvePoint| p.spl;
+        let minutes = |p: &CurvePoint| p.minutes;
+        let log_steps = |p: &CurvePoint| (p.env_steps.max(1) as f64).log10();
+        let specs: [(
+            &str,
+            &dyn Fn(&CurvePoint) -> f64,
+            bool,
+            &dyn Fn(&CurvePoint) -> f64,
+        ); 4] = [
+            ("held-out success rate", &minutes, false, &sr),
+            ("held-out success rate", &log_steps, true, &sr),
+            ("held-out SPL", &minutes, false, &spl),
+            ("held-out SPL", &log_steps, true, &spl),
+        ];
+        for (panel, (caption, x, log, y)) in panels.iter().zip(specs) {
+            draw_panel(panel, curves, caption, x, log, y)?;
+        }
+        root.present().map_err(draw_error)?;
+    }
+    Ok(write_rgb_png(path, w as usize, h as usize, &rgb)?)
+}
+
+/// `10^v` as a short count: 1k, 30k, 1M.
+fn steps_label(v: f64) -> String {
+    let n = 10f64.powf(v);
+    if n >= 1e6 {
+        let m = format!("{:.1}", n / 1e6);
+        format!("{}M", m.trim_end_matches(".0"))
+    } else if n >= 1e3 {
+        format!("{:.0}k", n / 1e3)
+    } else {
+        format!("{n:.0}")
+    }
+}
+
+fn draw_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    curves: &[PeerCurve],
+    caption: &str,
+    x: &dyn Fn(&CurvePoint) -> f64,
+    log_steps: bool,
+    y: &dyn Fn(&CurvePoint) -> f64,
+) -> Result<(), CurvePngError> {
+    let xs = curves.iter().flat_map(|c| c.points.iter().map(x));
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let (x_lo, x_hi) = if !lo.is_finite() {
+        (0.0, 1.0)
+    } else if log_steps {
+        (lo.floor(), hi.ceil().max(lo.floor() + 1.0))
+    } else {
+        (0.0, (hi * 1.02).max(1.0))
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (PLOT_FONT_FAMILY, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x_lo..x_hi, 0.0..1.0)
+        .map_err(draw_error)?;
+    let formatter = |v: &f64| {
+        if log_steps {
+            steps_label(*v)
+        } else {
+            format!("{v:.0}")
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(if log_steps {
+            "environment steps (log scale)"
+        } else {
+            "training time (minutes)"
+        })
+        .y_desc(caption)
+        .x_label_formatter(&formatter)
+        .label_style((PLOT_FONT_FAMILY, 13))
+        .draw()
+        .map_err(draw_error)?;
+    for (i, curve) in curves.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        let style = color.stroke_width(2);
+        let points: Vec<(f64, f64)> = curve.points.iter().map(|p| (x(p), y(p))).collect();
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), style))
+            .map_err(draw_error)?
+            .label(curve.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+            .map_err(draw_error)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((PLOT_FONT_FAMILY, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(draw_error)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_labels_are_short_counts() {
+        assert_eq!(steps_label(3.0), "1k");
+        assert_eq!(steps_label(5.0), "100k");
+        assert_eq!(steps_label(6.0), "1M");
+        assert_eq!(steps_label(2.0), "100");
+    }
+}
