@@ -145,16 +145,3 @@ fn draw_panel(
         .map_err(draw_error)?;
     Ok(())
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn step_labels_are_short_counts() {
-        assert_eq!(steps_label(3.0), "1k");
-        assert_eq!(steps_label(5.0), "100k");
-        assert_eq!(steps_label(6.0), "1M");
-        assert_eq!(steps_label(2.0), "100");
-    }
-}

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 mod gif_files;
+mod peer_curves;
 mod videos;
 
 use sacnav_eval::{
