@@ -56,3 +56,30 @@ sacnav_python() {
   SACNAV_PYTHON="$venv/bin/python"
   export SACNAV_PYTHON
 }
+
+# sacnav_peers: the learning peers' virtual environments (after sacnav_python, whose wheel
+# they install): target/peer-env (PyTorch, Stable-Baselines3, Gymnasium 1.x, Sample Factory's
+# model code) and target/peer-sf-env (Sample Factory 2.1.1 with the Gymnasium 0.29 and NumPy 1.x
+# it requires, PyTorch from peer-env). About 5 GB the first time (PyTorch's CUDA wheels).
+sacnav_peers() {
+  local root target env sf site pip
+  root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+  target=$(cd "$root" && realpath -m "${CARGO_TARGET_DIR:-target}")
+  env="$target/peer-env" sf="$target/peer-sf-env"
+  pip=(-m pip install --quiet --disable-pip-version-check)
+  [[ -x $env/bin/python ]] || python3 -m venv "$env" || return 1
+  "$env/bin/python" "${pip[@]}" -r "$root/tests/peer/requirements.txt" \
+    -r "$root/tests/peer/requirements-learning.txt" || return 1
+  "$env/bin/python" "${pip[@]}" --no-deps sample-factory==2.1.1 || return 1
+  [[ -x $sf/bin/python ]] || python3 -m venv "$sf" || return 1
+  grep -v '^sample-factory' "$root/tests/peer/requirements-sf.txt" >"$target/requirements-sf-deps.txt"
+  "$sf/bin/python" "${pip[@]}" -r "$target/requirements-sf-deps.txt" || return 1
+  "$sf/bin/python" "${pip[@]}" --no-deps sample-factory==2.1.1 || return 1
+  site=$("$env/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+  echo "$site" >"$("$sf/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/zz-peer-env-torch.pth"
+  for py in "$env/bin/python" "$sf/bin/python"; do
+    "$py" "${pip[@]}" --force-reinstall --no-deps "$target"/wheels/sacnav-*.whl || return 1
+  done
+  SACNAV_PEER_PYTHON="$env/bin/python" SACNAV_PEER_SF_PYTHON="$sf/bin/python"
+  export SACNAV_PEER_PYTHON SACNAV_PEER_SF_PYTHON
+}
