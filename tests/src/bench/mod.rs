@@ -10,6 +10,7 @@ mod measure;
 mod peer;
 mod python_figures;
 mod render;
+mod repeated_report;
 mod report;
 mod sample;
 mod sim_collector;
@@ -29,6 +30,7 @@ pub use python_figures::{
     python_bench, python_bench_script,
 };
 pub use render::render_worker;
+pub use repeated_report::{RepeatedReport, merge_runs};
 pub use report::*;
 pub use sample::sample_worker;
 pub use socket::socket_sink;

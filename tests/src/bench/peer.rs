@@ -40,7 +40,7 @@ pub struct PeerRun {
 }
 
 /// burn's update against the peer's, on the same network and batch.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PeerFigures {
     /// The peer at one thread and at the learner's thread count.
     pub runs: Vec<PeerRun>,

@@ -39,7 +39,7 @@ pub fn python_bench_script() -> PathBuf {
 /// `NavVectorEnv` of [`COLLECTOR_BATCH`] environments stepped from Python with uniform random
 /// actions, beside the Rust collector with as many environments and its random policy
 /// (`collector.steps_per_s`'s measurement, publishing to a replay), both on core 0.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PythonEnvFigures {
     /// Environments.
     pub envs: u32,
@@ -63,7 +63,7 @@ pub struct PythonEnvFigures {
 
 /// A Python collector (`NavVectorEnv` with a `FramePublisher`) publishing into a live replay,
 /// beside the Rust collector, both on core 0 with the replay on the others.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PythonPublishFigures {
     /// Environments.
     pub envs: u32,
@@ -85,7 +85,7 @@ pub struct PythonPublishFigures {
 
 /// Crops through `sacnav.Replay.sample` into one reused `Crops`, beside the Rust crop
 /// sampler, each in a process of its own on the same store.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PythonSampleFigures {
     /// Crops per batch.
     pub batch: usize,
@@ -110,7 +110,7 @@ pub struct PythonSampleFigures {
 }
 
 /// The three Python figures of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PythonFigures {
     /// `python_env`.
     pub env: PythonEnvFigures,

@@ -6,7 +6,7 @@ use super::peer::PeerFigures;
 use super::python_figures::{PythonEnvFigures, PythonPublishFigures, PythonSampleFigures};
 
 /// One collector's publish rate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PublishFigures {
     /// Frames published per second.
     pub frames_per_s: f64,
@@ -15,7 +15,7 @@ pub struct PublishFigures {
 }
 
 /// Replay ingest with some collectors.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IngestFigures {
     /// Collectors sending at once.
     pub collectors: u32,
@@ -30,7 +30,7 @@ pub struct IngestFigures {
 }
 
 /// Frames through the bridge: export → zenoh over loopback TCP → import → replay.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BridgeFigures {
     /// Collectors on the export's side.
     pub collectors: u32,
@@ -47,7 +47,7 @@ pub struct BridgeFigures {
 }
 
 /// Sampling a store that fits in the last-level cache, for reference.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CachedSampleFigures {
     /// Frames in the store.
     pub frames: u64,
@@ -58,7 +58,7 @@ pub struct CachedSampleFigures {
 }
 
 /// The crop sampler in another process.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SampleFigures {
     /// Crops per batch.
     pub batch: usize,
@@ -102,18 +102,18 @@ pub struct SampleWorkerFigures {
 }
 
 /// The serialising baseline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SocketFigures {
     /// Frames received, checked, per second.
     pub frames_per_s: f64,
     /// The same in GB/s of frame bytes.
     pub gbps: f64,
     /// The serializer.
-    pub serializer: &'static str,
+    pub serializer: String,
 }
 
 /// Home generation with its navigation grid and one distance field.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HomeFigures {
     /// Floors generated.
     pub floors: u32,
@@ -124,7 +124,7 @@ pub struct HomeFigures {
 }
 
 /// The simulator without images.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SimFigures {
     /// Steps per second (physics, LiDAR, reward).
     pub steps_per_s: f64,
@@ -154,7 +154,7 @@ pub struct RenderWorkerFigures {
 }
 
 /// The camera renderer.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RenderFigures {
     /// The adapter.
     pub adapter: String,
@@ -173,7 +173,7 @@ pub struct RenderFigures {
 }
 
 /// The full simulated collector step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CollectorFigures {
     /// Steps per second of every environment, batched.
     pub steps_per_s: f64,
@@ -189,7 +189,7 @@ pub struct CollectorFigures {
 
 /// The full simulated collector step with the learned policy: one batched forward pass of a
 /// preset's actor for every environment per step, on the collector's CPU core.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CollectorLearnedFigures {
     /// The network preset (`small` or `paper`).
     pub preset: String,
@@ -239,7 +239,7 @@ pub struct LearnerFigures {
 }
 
 /// Ingest to the run directory's file system.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DiskIngestFigures {
     /// Collectors.
     pub collectors: u32,
@@ -252,7 +252,7 @@ pub struct DiskIngestFigures {
 }
 
 /// Ratios against the baselines measured in the same run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Ratios {
     /// Best ingest (2+ collectors) over memcpy.
     pub ingest_vs_memcpy: f64,
@@ -267,7 +267,7 @@ pub struct Ratios {
 }
 
 /// The targets, each met or not.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Targets {
     /// Ingest at least half of memcpy, nothing lost.
     pub ingest_at_least_0_5_memcpy_no_loss: bool,
@@ -306,7 +306,7 @@ pub struct Targets {
 }
 
 /// Everything one benchmark run measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
     /// Bytes per frame.
     pub frame_bytes: usize,

@@ -108,7 +108,7 @@ pub fn socket_baseline(
     Ok(SocketFigures {
         frames_per_s: sunk.frames_per_s,
         gbps: sunk.frames_per_s * layout.frame_bytes() as f64 / 1e9,
-        serializer: "postcard 1 (serde)",
+        serializer: "postcard 1 (serde)".into(),
     })
 }
 

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
-    BenchOptions, clean, fill_store, learner_against_peer, measure_all, peer_python, python_bench,
-    render_worker, sample_worker, socket_sink,
+    BenchOptions, RepeatedReport, clean, fill_store, learner_against_peer, measure_all,
+    peer_python, python_bench, render_worker, sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
@@ -17,7 +17,11 @@ use sacnav_tests::bench::{
 /// memcpy_gbps, memcpy_samples_gbps, publish, ingest, ingest_disk, bridge, sample,
 /// socket_baseline, home_generation, sim, learner, learner_paper, learner_peer, render,
 /// collector, collector_learned, collector_learned_paper, python_env, python_publish,
-/// python_sample, ratios, targets_met).
+/// python_sample, ratios, targets_met). The whole run is repeated --runs times (5 by default):
+/// every figure is the median of the runs, with its minimum and maximum beside it in the JSON
+/// (KEY_min, KEY_max) and, for the headline figures, in a table after the main one; every
+/// ratio is the median of the runs' own ratios (each to the memcpy of its run); a target is
+/// met when most runs met it. The JSON keeps every run's report under each_run.
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
@@ -32,6 +36,9 @@ struct Args {
     /// Seconds of each sampling run.
     #[arg(long, default_value_t = 3.0)]
     sample_seconds: f64,
+    /// Whole runs of the benchmark combined (medians, with min and max).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=50))]
+    runs: u32,
     /// Directory for the benchmark's run directories (default: a temporary one).
     #[arg(long)]
     dir: Option<PathBuf>,
@@ -175,17 +182,26 @@ fn main() -> anyhow::Result<()> {
                 peer,
                 python: args.python.clone(),
             };
-            let result = measure_all(&opts, &base);
-            // Shards live on /dev/shm: remove them whether or not the measurements succeeded.
-            for entry in std::fs::read_dir(&base)?.flatten() {
-                if sacnav_shared::RunDir::new(entry.path()).shards().exists() {
-                    clean(&entry.path());
+            let mut reports = Vec::new();
+            for run in 1..=args.runs {
+                eprintln!("run {run} of {}", args.runs);
+                let run_base = base.join(format!("run-{run}"));
+                std::fs::create_dir_all(&run_base)?;
+                let result = measure_all(&opts, &run_base);
+                // Shards live on /dev/shm: remove them whether or not the measurements
+                // succeeded.
+                for entry in std::fs::read_dir(&run_base)?.flatten() {
+                    if sacnav_shared::RunDir::new(entry.path()).shards().exists() {
+                        clean(&entry.path());
+                    }
                 }
+                reports.push(result?);
             }
-            let report = result?;
-            report.print_table();
+            let report = RepeatedReport::combine(&reports)?;
+            report.median.print_table();
+            report.print_spread();
             if let Some(path) = &args.json {
-                std::fs::write(path, serde_json::to_string_pretty(&report)?)
+                std::fs::write(path, serde_json::to_string_pretty(&report.json)?)
                     .with_context(|| format!("writing {}", path.display()))?;
             }
         }

@@ -1,6 +1,7 @@
 //! Process-level tests of the pipeline, one binary: real replay, collector, launcher and
 //! learner processes in a temp dir each, killed with SIGKILL at random moments.
 
+mod bench_runs;
 mod bridge;
 mod checking_sampler;
 mod configs;
