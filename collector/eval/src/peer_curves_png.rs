@@ -119,6 +119,12 @@ fn draw_panel(
         })
         .y_desc(caption)
         .x_label_formatter(&formatter)
+        .x_labels(if log_steps {
+            // One label a decade.
+            (x_hi - x_lo) as usize + 1
+        } else {
+            10
+        })
         .label_style((PLOT_FONT_FAMILY, 13))
         .draw()
         .map_err(draw_error)?;
@@ -137,7 +143,12 @@ fn draw_panel(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
+        // Against minutes the curves start high or stay low; against log steps they climb.
+        .position(if log_steps {
+            SeriesLabelPosition::UpperLeft
+        } else {
+            SeriesLabelPosition::MiddleRight
+        })
         .label_font((PLOT_FONT_FAMILY, 13))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
