@@ -80,6 +80,9 @@ sacnav_peers() {
   for py in "$env/bin/python" "$sf/bin/python"; do
     "$py" "${pip[@]}" --force-reinstall --no-deps "$target"/wheels/sacnav-*.whl || return 1
   done
+  [[ -x $target/peer-reverb-env/bin/python ]] || python3 -m venv "$target/peer-reverb-env" || return 1
+  "$target/peer-reverb-env/bin/python" "${pip[@]}" -r "$root/tests/peer/requirements-reverb.txt" || return 1
   SACNAV_PEER_PYTHON="$env/bin/python" SACNAV_PEER_SF_PYTHON="$sf/bin/python"
-  export SACNAV_PEER_PYTHON SACNAV_PEER_SF_PYTHON
+  SACNAV_PEER_REVERB_PYTHON="$target/peer-reverb-env/bin/python"
+  export SACNAV_PEER_PYTHON SACNAV_PEER_SF_PYTHON SACNAV_PEER_REVERB_PYTHON
 }

@@ -1,0 +1,118 @@
+"""Reverb's side of the replay peers (`sacnav-bench --peers`): a Reverb server holding frames
+with sacnav's modalities (RGB, depth, goal mask, LiDAR, the header's bytes), fed by writer
+processes over gRPC (one item per crop position: the last 20 steps of an episode, as sacnav's
+sampler draws from every crop position), and sampled as crops (B x T) by a reader process.
+Prints one JSON object. It runs in an environment of its own (dm-reverb 0.14.0 needs
+TensorFlow 2.15, which needs NumPy < 2):
+
+    target/peer-reverb-env/bin/python tests/peer/reverb_peer.py --capacity 30000 --frames 30000 --writers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import resource
+import time
+
+import numpy as np
+
+SIDE, RAYS = 64, 222
+BODY_BYTES = SIDE * SIDE * 3 + SIDE * SIDE * 4 + SIDE * SIDE + RAYS * 3 * 4
+EPISODE = 50
+TABLE = "crops"
+
+
+def frames(n: int, header_bytes: int, seed: int) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    return [{
+        "rgb": rng.integers(0, 256, (SIDE, SIDE, 3), dtype=np.uint8),
+        "depth": rng.random((SIDE, SIDE), dtype=np.float32),
+        "mask": rng.integers(0, 2, (SIDE, SIDE), dtype=np.uint8),
+        "lidar": rng.random((RAYS, 3), dtype=np.float32),
+        "header": np.zeros((header_bytes,), np.uint8),
+    } for _ in range(n)]
+
+
+def writer(port: int, count: int, header_bytes: int, crop_len: int, seed: int, ready, go, done) -> None:
+    import reverb
+    client = reverb.Client(f"localhost:{port}")
+    episode = frames(EPISODE, header_bytes, seed)
+    ready.release()
+    go.wait()
+    written = 0
+    with client.trajectory_writer(num_keep_alive_refs=crop_len) as w:
+        while written < count:
+            for step, frame in enumerate(episode):
+                w.append(frame)
+                if step + 1 >= crop_len:
+                    w.create_item(TABLE, 1.0, {k: w.history[k][-crop_len:] for k in frame})
+            w.end_episode()
+            written += EPISODE
+        w.flush()
+    done.put(written)
+
+
+def reader(port: int, batch: int, seconds: float, out) -> None:
+    import reverb
+    client = reverb.Client(f"localhost:{port}")
+    crops = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in client.sample(TABLE, num_samples=batch):
+            crops += 1
+    out.put((crops, time.perf_counter() - start, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--capacity", type=int, default=30_000, help="items (crop positions) held")
+    p.add_argument("--frames", type=int, default=30_000)
+    p.add_argument("--writers", type=int, default=1)
+    p.add_argument("--frame-bytes", type=int, default=35_584)
+    p.add_argument("--batch", type=int, default=32)
+    p.add_argument("--crop-len", type=int, default=20)
+    p.add_argument("--seconds", type=float, default=3.0)
+    a = p.parse_args()
+    header_bytes = a.frame_bytes - BODY_BYTES
+    if header_bytes < 0:
+        raise SystemExit(f"--frame-bytes {a.frame_bytes} is less than the body's {BODY_BYTES}")
+    import reverb
+    server = reverb.Server(tables=[reverb.Table(
+        name=TABLE, sampler=reverb.selectors.Uniform(), remover=reverb.selectors.Fifo(),
+        max_size=a.capacity, rate_limiter=reverb.rate_limiters.MinSize(1))])
+    ctx = mp.get_context("spawn")
+    ready, go, done = ctx.Semaphore(0), ctx.Event(), ctx.Queue()
+    procs = [ctx.Process(target=writer, args=(server.port, a.frames // a.writers, header_bytes,
+                                               a.crop_len, w, ready, go, done))
+             for w in range(a.writers)]
+    for pr in procs:
+        pr.start()
+    for _ in procs:
+        ready.acquire()
+    start = time.perf_counter()
+    go.set()
+    written = sum(done.get() for _ in procs)
+    secs = time.perf_counter() - start
+    for pr in procs:
+        pr.join()
+    out = ctx.Queue()
+    r = ctx.Process(target=reader, args=(server.port, a.batch, a.seconds, out))
+    r.start()
+    crops, sample_secs, reader_rss = out.get()
+    r.join()
+    info = reverb.Client(f"localhost:{server.port}").server_info()[TABLE]
+    print(json.dumps({
+        "peer": "reverb", "writers": a.writers, "capacity": a.capacity, "frames": written,
+        "frame_bytes": a.frame_bytes, "frames_per_s": written / secs,
+        "gbps": written * a.frame_bytes / secs / 1e9, "items": int(info.current_size),
+        "batch": a.batch, "crop_len": a.crop_len, "crops_per_s": crops / sample_secs,
+        "server_max_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+        "reader_max_rss_kib": reader_rss,
+    }))
+    server.stop()
+
+
+if __name__ == "__main__":
+    main()
