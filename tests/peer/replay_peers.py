@@ -51,7 +51,9 @@ def frames(n: int, header_bytes: int, episode: int, first_step: int) -> TensorDi
 def make_buffer(capacity: int, directory: Path, crops: int, crop_len: int) -> ReplayBuffer:
     return ReplayBuffer(
         storage=LazyMemmapStorage(capacity, scratch_dir=str(directory), existsok=True),
-        sampler=SliceSampler(slice_len=crop_len, traj_key="episode", cache_values=False),
+        # cache_values: the trajectory boundaries are computed once (TorchRL's advice for
+        # speed; valid here, where sampling starts after the writers are done).
+        sampler=SliceSampler(slice_len=crop_len, traj_key="episode", cache_values=True),
         batch_size=crops * crop_len,
         shared=True,
     )

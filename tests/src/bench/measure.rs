@@ -11,6 +11,7 @@ use super::machine::{last_level_cache_bytes, memcpy_gbps};
 use super::peer::peer_bench;
 use super::python_figures::python_bench;
 use super::render::{CollectorRuns, render_throughput};
+use super::replay_peers::{REPLAY_PEER_CAPACITIES, ReplayPeerInterpreters, replay_peers_bench};
 use super::report::{
     BenchReport, CachedSampleFigures, DiskIngestFigures, IngestFigures, PublishFigures, Ratios,
     SampleFigures, SampleWorkerFigures, Targets,
@@ -32,6 +33,8 @@ pub struct BenchOptions {
     /// A Python interpreter with the sacnav package: measures `python_env`,
     /// `python_publish` and `python_sample` in the same run.
     pub python: Option<PathBuf>,
+    /// The replay peers' interpreters: measures `replay_peers` in the same run.
+    pub replay_peers: Option<ReplayPeerInterpreters>,
 }
 
 /// Measures everything with run directories under `base`.
@@ -167,6 +170,17 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         None => None,
     };
     eprintln!("python: {python:?}");
+    let replay_peers = match &opts.replay_peers {
+        Some(peers) => Some(replay_peers_bench(
+            peers,
+            &base.join("replay-peers"),
+            &REPLAY_PEER_CAPACITIES,
+        )?),
+        None => None,
+    };
+    if let Some(r) = &replay_peers {
+        r.print_table();
+    }
     let socket = socket_baseline(base, &layout, opts.frames)?;
     eprintln!("socket + postcard baseline: {socket:?}");
     memcpy_samples.push(memcpy_gbps(frame_bytes, capacity));
@@ -210,6 +224,8 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         learner_within_1_5x_pytorch: learner_peer.as_ref().map(|p| p.burn_vs_peer <= 1.5),
         python_env_at_least_0_9_rust: python.as_ref().map(|p| p.env.vs_rust >= 0.9),
         python_sample_at_least_0_9_rust: python.as_ref().map(|p| p.sample.vs_rust >= 0.9),
+        replay_at_least_3x_torchrl: replay_peers.as_ref().map(|r| r.beats("torchrl", 3.0)),
+        replay_ahead_of_reverb: replay_peers.as_ref().map(|r| r.beats("reverb", 1.0)),
     };
     Ok(BenchReport {
         frame_bytes,
@@ -239,6 +255,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
         python_env: python.as_ref().map(|p| p.env.clone()),
         python_publish: python.as_ref().map(|p| p.publish.clone()),
         python_sample: python.map(|p| p.sample),
+        replay_peers,
         ratios,
         targets_met: targets,
     })

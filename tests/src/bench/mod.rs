@@ -11,6 +11,7 @@ mod peer;
 mod python_figures;
 mod render;
 mod repeated_report;
+mod replay_peers;
 mod report;
 mod sample;
 mod sim_collector;
@@ -31,6 +32,10 @@ pub use python_figures::{
 };
 pub use render::render_worker;
 pub use repeated_report::{RepeatedReport, merge_runs};
+pub use replay_peers::{
+    REPLAY_PEER_CAPACITIES, ReplayPeerInterpreters, ReplayPeerRatio, ReplayPeerRow,
+    ReplayPeersFigures, replay_peers_bench,
+};
 pub use report::*;
 pub use sample::sample_worker;
 pub use socket::socket_sink;

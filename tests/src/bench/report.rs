@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::peer::PeerFigures;
 use super::python_figures::{PythonEnvFigures, PythonPublishFigures, PythonSampleFigures};
+use super::replay_peers::ReplayPeersFigures;
 
 /// One collector's publish rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -303,6 +304,13 @@ pub struct Targets {
     /// With `--python`: crops through sacnav.Replay at least 0.9 × the Rust sampler's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub python_sample_at_least_0_9_rust: Option<bool>,
+    /// With `--peers`: sacnav's ingest (1 and 2 writers) and crops at least 3 × TorchRL's at
+    /// every capacity.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_at_least_3x_torchrl: Option<bool>,
+    /// With `--peers`: the same ahead of Reverb's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_ahead_of_reverb: Option<bool>,
 }
 
 /// Everything one benchmark run measured.
@@ -357,6 +365,9 @@ pub struct BenchReport {
     /// With `--python`: crops through sacnav.Replay beside the Rust sampler's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub python_sample: Option<PythonSampleFigures>,
+    /// With `--peers`: sacnav's ingest and sampler beside TorchRL's and Reverb's replay.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_peers: Option<ReplayPeersFigures>,
     /// Ratios.
     pub ratios: Ratios,
     /// Targets.

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
-    BenchOptions, RepeatedReport, clean, fill_store, learner_against_peer, measure_all,
-    peer_python, python_bench, render_worker, sample_worker, socket_sink,
+    BenchOptions, REPLAY_PEER_CAPACITIES, RepeatedReport, ReplayPeerInterpreters, clean,
+    fill_store, learner_against_peer, measure_all, peer_python, python_bench, render_worker,
+    replay_peers_bench, sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
@@ -56,6 +57,51 @@ struct Args {
     /// target/python-venv and passes it).
     #[arg(long, value_name = "PYTHON")]
     python: Option<PathBuf>,
+    /// Also measure the replay peers (key `replay_peers`: TorchRL's and Reverb's replay
+    /// beside sacnav's ingest and sampler at 30 k and 300 k frames), with the interpreters
+    /// of --torchrl-python and --reverb-python.
+    #[arg(long)]
+    peers: bool,
+    #[command(flatten)]
+    replay_peers: ReplayPeerArgs,
+}
+
+/// The replay peers' interpreters.
+#[derive(Debug, Clone, clap::Args)]
+struct ReplayPeerArgs {
+    /// Python with TorchRL (default: peer-env/bin/python of the target directory, made by
+    /// scripts/env.sh sacnav_peers).
+    #[arg(long, value_name = "PYTHON")]
+    torchrl_python: Option<PathBuf>,
+    /// Python with dm-reverb (default: peer-reverb-env/bin/python of the target directory).
+    #[arg(long, value_name = "PYTHON")]
+    reverb_python: Option<PathBuf>,
+}
+
+impl ReplayPeerArgs {
+    /// The interpreters given, else the target directory's environments; an interpreter that
+    /// is not there is an error that says how to make it.
+    fn interpreters(&self) -> anyhow::Result<ReplayPeerInterpreters> {
+        let target = peer_env_dir()?
+            .parent()
+            .map(PathBuf::from)
+            .context("the peer environment has no parent directory")?;
+        let pick = |given: &Option<PathBuf>, env: &str| -> anyhow::Result<PathBuf> {
+            let path = given
+                .clone()
+                .unwrap_or_else(|| target.join(env).join("bin/python"));
+            anyhow::ensure!(
+                path.is_file(),
+                "{} is missing: make the peers' environments with `source scripts/env.sh && sacnav_python && sacnav_peers`, or name one",
+                path.display()
+            );
+            Ok(path)
+        };
+        Ok(ReplayPeerInterpreters {
+            torchrl: Some(pick(&self.torchrl_python, "peer-env")?),
+            reverb: Some(pick(&self.reverb_python, "peer-reverb-env")?),
+        })
+    }
 }
 
 /// Where `--peer` without an interpreter keeps its virtual environment: `$SACNAV_PEER_ENV`,
@@ -116,6 +162,15 @@ enum Command {
         #[arg(long, value_name = "PYTHON")]
         python: PathBuf,
     },
+    /// The replay peers alone (what --peers adds to a full run): TorchRL's and Reverb's
+    /// replay beside sacnav's ingest and sampler; prints a table and the JSON.
+    ReplayPeers {
+        #[command(flatten)]
+        peers: ReplayPeerArgs,
+        /// Frames held by each comparison.
+        #[arg(long, value_delimiter = ',', default_values_t = REPLAY_PEER_CAPACITIES)]
+        capacities: Vec<u64>,
+    },
     /// (internal) Receive serialized frames on a Unix socket and print JSON figures.
     SocketSink {
         #[arg(long)]
@@ -161,6 +216,12 @@ fn main() -> anyhow::Result<()> {
             figures.print_table();
             println!("{}", serde_json::to_string(&figures)?);
         }
+        Some(Command::ReplayPeers { peers, capacities }) => {
+            let tmp = tempfile::tempdir()?;
+            let figures = replay_peers_bench(&peers.interpreters()?, tmp.path(), &capacities)?;
+            figures.print_table();
+            println!("{}", serde_json::to_string(&figures)?);
+        }
         Some(Command::LearnerPeer { python, updates }) => {
             let tmp = tempfile::tempdir()?;
             let figures = learner_against_peer(tmp.path(), &python, updates);
@@ -181,6 +242,11 @@ fn main() -> anyhow::Result<()> {
                 sample_seconds: args.sample_seconds,
                 peer,
                 python: args.python.clone(),
+                replay_peers: if args.peers {
+                    Some(args.replay_peers.interpreters()?)
+                } else {
+                    None
+                },
             };
             let mut reports = Vec::new();
             for run in 1..=args.runs {
