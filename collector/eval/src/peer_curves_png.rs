@@ -8,22 +8,13 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use sacnav_sim::render::write_rgb_png;
 
+use crate::band_chart::band_color;
 use crate::curve_png::CurvePngError;
 use crate::peer_curve::{CurvePoint, PeerCurve};
 use crate::plot_font::{PLOT_FONT_FAMILY, register_plot_font};
 
 /// Width and height of the picture, pixels.
 pub const PEER_CURVES_SIZE: (u32, u32) = (1400, 900);
-
-/// The learners' colours, in the order the curves are given (repeated past the last).
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
 
 fn draw_error(e: impl std::fmt::Display) -> CurvePngError {
     CurvePngError::Draw(e.to_string())
@@ -129,7 +120,8 @@ fn draw_panel(
         .draw()
         .map_err(draw_error)?;
     for (i, curve) in curves.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        let [r, g, b] = band_color(i);
+        let color = RGBColor(r, g, b);
         let style = color.stroke_width(2);
         let points: Vec<(f64, f64)> = curve.points.iter().map(|p| (x(p), y(p))).collect();
         chart
