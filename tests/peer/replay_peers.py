@@ -26,11 +26,17 @@ from tensordict import TensorDict
 from torchrl.data import LazyMemmapStorage, ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SliceSampler
 
+from peer_processes import reader_result, timed_writers
+
 # sacnav's default layout: 64 x 64 RGB, depth and goal mask, 222 LiDAR rays of 3 floats.
 SIDE, RAYS = 64, 222
 BODY_BYTES = SIDE * SIDE * 3 + SIDE * SIDE * 4 + SIDE * SIDE + RAYS * 3 * 4
 # A writer's extend: one episode's worth of frames at a time.
 CHUNK = 50
+# Distinct episodes a writer makes before the clock starts (3,200 frames, 114 MB) and cycles
+# through, each extend under a new episode id: 300 k frames made up front would take as much
+# memory again as the storage.
+POOL = 64
 
 
 def frames(n: int, header_bytes: int, episode: int, first_step: int) -> TensorDict:
@@ -62,13 +68,16 @@ def make_buffer(capacity: int, directory: Path, crops: int, crop_len: int) -> Re
 def writer(rb: ReplayBuffer, frames_to_write: int, header_bytes: int, first_episode: int,
            ready, go, done) -> None:
     """Extends `rb` with `frames_to_write` frames, CHUNK at a time, one episode a chunk."""
-    chunks = [frames(CHUNK, header_bytes, first_episode + i, 0)
-              for i in range(max(1, frames_to_write // CHUNK))]
+    count = max(1, frames_to_write // CHUNK)
+    pool = [frames(CHUNK, header_bytes, first_episode + i, 0) for i in range(min(POOL, count))]
+    episodes = [torch.full((CHUNK,), first_episode + i, dtype=torch.int64) for i in range(count)]
     ready.release()
     go.wait()
-    for chunk in chunks:
+    for i in range(count):
+        chunk = pool[i % len(pool)].clone(recurse=False)
+        chunk["episode"] = episodes[i]
         rb.extend(chunk)
-    done.put(len(chunks) * CHUNK)
+    done.put(count * CHUNK)
 
 
 def rss_kib() -> int:
@@ -99,25 +108,10 @@ def torchrl_figures(a) -> dict:
     rb = make_buffer(a.capacity, directory, a.batch, a.crop_len)
     rb.extend(frames(CHUNK, header_bytes, 10**9, 0))  # lays the storage out
     ctx = mp.get_context("fork")
-    ready, go, done = ctx.Semaphore(0), ctx.Event(), ctx.Queue()
     per_writer = a.frames // a.writers
-    procs = [ctx.Process(target=writer, args=(rb, per_writer, header_bytes, w * 10**6, ready, go, done))
-             for w in range(a.writers)]
-    for p in procs:
-        p.start()
-    for _ in procs:
-        ready.acquire()
-    start = time.perf_counter()
-    go.set()
-    written = sum(done.get() for _ in procs)
-    secs = time.perf_counter() - start
-    for p in procs:
-        p.join()
-    out = ctx.Queue()
-    r = ctx.Process(target=reader, args=(rb, a.seconds, out))
-    r.start()
-    batches, sample_secs, reader_rss = out.get()
-    r.join()
+    written, secs = timed_writers(
+        ctx, writer, [(rb, per_writer, header_bytes, w * 10**6) for w in range(a.writers)])
+    batches, sample_secs, reader_rss = reader_result(ctx, reader, (rb, a.seconds))
     return {"peer": "torchrl", "writers": a.writers, "capacity": a.capacity, "frames": written,
             "frame_bytes": a.frame_bytes, "frames_per_s": written / secs,
             "gbps": written * a.frame_bytes / secs / 1e9, "stored": len(rb),

@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+from peer_processes import reader_result, timed_writers
+
 SIDE, RAYS = 64, 222
 BODY_BYTES = SIDE * SIDE * 3 + SIDE * SIDE * 4 + SIDE * SIDE + RAYS * 3 * 4
 EPISODE = 50
@@ -83,25 +85,10 @@ def main() -> None:
         name=TABLE, sampler=reverb.selectors.Uniform(), remover=reverb.selectors.Fifo(),
         max_size=a.capacity, rate_limiter=reverb.rate_limiters.MinSize(1))])
     ctx = mp.get_context("spawn")
-    ready, go, done = ctx.Semaphore(0), ctx.Event(), ctx.Queue()
-    procs = [ctx.Process(target=writer, args=(server.port, a.frames // a.writers, header_bytes,
-                                               a.crop_len, w, ready, go, done))
-             for w in range(a.writers)]
-    for pr in procs:
-        pr.start()
-    for _ in procs:
-        ready.acquire()
-    start = time.perf_counter()
-    go.set()
-    written = sum(done.get() for _ in procs)
-    secs = time.perf_counter() - start
-    for pr in procs:
-        pr.join()
-    out = ctx.Queue()
-    r = ctx.Process(target=reader, args=(server.port, a.batch, a.seconds, out))
-    r.start()
-    crops, sample_secs, reader_rss = out.get()
-    r.join()
+    written, secs = timed_writers(
+        ctx, writer, [(server.port, a.frames // a.writers, header_bytes, a.crop_len, w)
+                      for w in range(a.writers)])
+    crops, sample_secs, reader_rss = reader_result(ctx, reader, (server.port, a.batch, a.seconds))
     info = reverb.Client(f"localhost:{server.port}").server_info()[TABLE]
     print(json.dumps({
         "peer": "reverb", "writers": a.writers, "capacity": a.capacity, "frames": written,

@@ -14,7 +14,10 @@ use crate::peer_curve::{CurvePoint, PeerCurve};
 use crate::plot_font::{PLOT_FONT_FAMILY, register_plot_font};
 
 /// Width and height of the picture, pixels.
-pub const PEER_CURVES_SIZE: (u32, u32) = (1400, 900);
+pub const PEER_CURVES_SIZE: (u32, u32) = (1400, 960);
+
+/// Height of the legend's strip under the panels, pixels.
+const LEGEND_STRIP: u32 = 60;
 
 fn draw_error(e: impl std::fmt::Display) -> CurvePngError {
     CurvePngError::Draw(e.to_string())
@@ -31,7 +34,9 @@ pub fn write_peer_curves_png(curves: &[PeerCurve], path: &Path) -> Result<(), Cu
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let panels = root.split_evenly((2, 2));
+        // The legend has a strip of its own under the panels, so it covers no curve.
+        let (charts, strip) = root.split_vertically(h - LEGEND_STRIP);
+        let panels = charts.split_evenly((2, 2));
         let sr = |p: &CurvePoint| p.sr;
         let spl = |p: &CurvePoint| p.spl;
         let minutes = |p: &CurvePoint| p.minutes;
@@ -50,6 +55,7 @@ pub fn write_peer_curves_png(curves: &[PeerCurve], path: &Path) -> Result<(), Cu
         for (panel, (caption, x, log, y)) in panels.iter().zip(specs) {
             draw_panel(panel, curves, caption, x, log, y)?;
         }
+        draw_legend(&strip, curves)?;
         root.present().map_err(draw_error)?;
     }
     Ok(write_rgb_png(path, w as usize, h as usize, &rgb)?)
@@ -126,25 +132,44 @@ fn draw_panel(
         let points: Vec<(f64, f64)> = curve.points.iter().map(|p| (x(p), y(p))).collect();
         chart
             .draw_series(LineSeries::new(points.iter().copied(), style))
-            .map_err(draw_error)?
-            .label(curve.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            .map_err(draw_error)?;
         chart
             .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
             .map_err(draw_error)?;
     }
-    chart
-        .configure_series_labels()
-        // Against minutes the curves start high or stay low; against log steps they climb.
-        .position(if log_steps {
-            SeriesLabelPosition::UpperLeft
-        } else {
-            SeriesLabelPosition::MiddleRight
-        })
-        .label_font((PLOT_FONT_FAMILY, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
+    Ok(())
+}
+
+/// One row of labels, each after a short line in its curve's colour, spread evenly over the
+/// strip, three to a row.
+fn draw_legend(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    curves: &[PeerCurve],
+) -> Result<(), CurvePngError> {
+    let (w, h) = area.dim_in_pixel();
+    let per_row = curves.len().clamp(1, 3);
+    let rows = curves.len().div_ceil(per_row).max(1);
+    let cell_w = i32::try_from(w as usize / per_row).unwrap_or(i32::MAX);
+    let row_h = i32::try_from(h as usize / rows).unwrap_or(i32::MAX);
+    let font = (PLOT_FONT_FAMILY, 14).into_font();
+    for (i, curve) in curves.iter().enumerate() {
+        let [r, g, b] = band_color(i);
+        let color = RGBColor(r, g, b);
+        let (col, row) = ((i % per_row) as i32, (i / per_row) as i32);
+        let (x, y) = (col * cell_w + 20, row * row_h + row_h / 2);
+        area.draw(&PathElement::new(
+            vec![(x, y), (x + 28, y)],
+            color.stroke_width(3),
+        ))
         .map_err(draw_error)?;
+        area.draw(&Circle::new((x + 14, y), 4, color.filled()))
+            .map_err(draw_error)?;
+        area.draw(&Text::new(
+            curve.label.clone(),
+            (x + 36, y - 8),
+            font.clone().color(&BLACK),
+        ))
+        .map_err(draw_error)?;
+    }
     Ok(())
 }

@@ -23,7 +23,10 @@ use super::socket::socket_baseline;
 /// How long and how much a run measures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchOptions {
-    /// Frames each collector sends in the ingest runs.
+    /// Frames of each replay ingest with 1, 2 and 4 collectors, over all its collectors.
+    pub ingest_frames: u64,
+    /// Frames each collector sends in the other runs (ingest to the run directory, the
+    /// bridge, the socket baseline).
     pub frames: u64,
     /// Seconds of each sampling run.
     pub sample_seconds: f64,
@@ -57,7 +60,8 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let mut ingest = Vec::new();
     let mut publish = None;
     for n in [1u32, 2, 4] {
-        let r = ingest_run(&base.join(format!("ingest-{n}")), n, opts.frames, None)?;
+        let per_collector = (opts.ingest_frames / u64::from(n)).max(1);
+        let r = ingest_run(&base.join(format!("ingest-{n}")), n, per_collector, None)?;
         eprintln!(
             "ingest, {n} collector(s): {:.0} frames/s, {:.2} GB/s, lost {}",
             r.frames_per_s, r.gbps, r.lost
@@ -197,6 +201,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     let lost: u64 = ingest.iter().map(|r| r.lost).sum();
     let ratios = Ratios {
         ingest_vs_memcpy: best_ingest / memcpy,
+        ingest_1_vs_memcpy: ingest.first().map_or(f64::NAN, |r| r.gbps) / memcpy,
         bridge_vs_direct_ingest: bridge.vs_direct_ingest,
         sample_vs_memcpy: sample.gbps / memcpy,
         large_vs_small_ms_per_batch: sample.ms_per_batch_large / sample.ms_per_batch_small,
@@ -204,6 +209,7 @@ pub fn measure_all(opts: &BenchOptions, base: &Path) -> anyhow::Result<BenchRepo
     };
     let targets = Targets {
         ingest_at_least_0_5_memcpy_no_loss: ratios.ingest_vs_memcpy >= 0.5 && lost == 0,
+        ingest_1_collector_at_least_0_6_memcpy: ratios.ingest_1_vs_memcpy >= 0.6,
         bridge_at_least_10000_frames_no_loss: bridge.frames_per_s >= 10_000.0
             && bridge.lost == 0
             && bridge.invalid == 0,

@@ -4,6 +4,7 @@
 
 mod bridge;
 mod ingest;
+mod ingest_series;
 mod learner;
 mod machine;
 mod measure;
@@ -21,6 +22,7 @@ mod table;
 
 pub use bridge::bridge_run;
 pub use ingest::{clean, fill_store, ingest_run};
+pub use ingest_series::{IngestSeries, IngestSeriesFigures, ingest_series};
 pub use measure::{BenchOptions, measure_all};
 pub use peer::{
     PeerFigures, PeerRun, learner_against_peer, peer_bench, peer_python, peer_requirements,

@@ -8,10 +8,14 @@ use serde_json::{Map, Value};
 use super::report::BenchReport;
 
 /// The figures the spread table shows: (JSON pointer, what it is).
-const SPREAD_ROWS: [(&str, &str); 14] = [
+const SPREAD_ROWS: [(&str, &str); 15] = [
     ("/memcpy_gbps", "memcpy GB/s"),
     ("/publish/gbps", "publish, 1 collector, GB/s"),
     ("/ingest/0/gbps", "ingest, 1 collector, GB/s"),
+    (
+        "/ratios/ingest_1_vs_memcpy",
+        "ingest, 1 collector, x memcpy",
+    ),
     ("/ingest/1/gbps", "ingest, 2 collectors, GB/s"),
     ("/ingest/2/gbps", "ingest, 4 collectors, GB/s"),
     ("/ratios/ingest_vs_memcpy", "ingest (best of 2, 4) x memcpy"),

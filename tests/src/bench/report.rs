@@ -257,6 +257,9 @@ pub struct DiskIngestFigures {
 pub struct Ratios {
     /// Best ingest (2+ collectors) over memcpy.
     pub ingest_vs_memcpy: f64,
+    /// Ingest from one collector over memcpy.
+    #[serde(default)]
+    pub ingest_1_vs_memcpy: f64,
     /// Frames/s through the bridge over direct ingest (one collector each).
     pub bridge_vs_direct_ingest: f64,
     /// Sampler GB/s over memcpy.
@@ -272,6 +275,9 @@ pub struct Ratios {
 pub struct Targets {
     /// Ingest at least half of memcpy, nothing lost.
     pub ingest_at_least_0_5_memcpy_no_loss: bool,
+    /// Ingest from one collector at least 0.6 of memcpy.
+    #[serde(default)]
+    pub ingest_1_collector_at_least_0_6_memcpy: bool,
     /// At least 10,000 frames/s through the bridge, nothing lost.
     pub bridge_at_least_10000_frames_no_loss: bool,
     /// Sampling at least 0.7 of memcpy.

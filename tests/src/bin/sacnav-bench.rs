@@ -7,8 +7,8 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sacnav_tests::bench::{
     BenchOptions, REPLAY_PEER_CAPACITIES, RepeatedReport, ReplayPeerInterpreters, clean,
-    fill_store, learner_against_peer, measure_all, peer_python, python_bench, render_worker,
-    replay_peers_bench, sample_worker, socket_sink,
+    fill_store, ingest_series, learner_against_peer, measure_all, peer_python, python_bench,
+    render_worker, replay_peers_bench, sample_worker, socket_sink,
 };
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
@@ -31,7 +31,13 @@ struct Args {
     /// Also write the results as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Frames each collector sends in the ingest runs.
+    /// Frames of each replay ingest with 1, 2 and 4 synthetic collectors, over all its
+    /// collectors: about 2 s a run here (runs of 0.3 s swung by up to 2 x from run to run;
+    /// see the README's Benchmark section).
+    #[arg(long, default_value_t = 1_000_000)]
+    ingest_frames: u64,
+    /// Frames each collector sends in the other runs: the ingest to the run directory's file
+    /// system (2 collectors), the bridge and the socket baseline.
     #[arg(long, default_value_t = 150_000)]
     frames: u64,
     /// Seconds of each sampling run.
@@ -171,6 +177,21 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_values_t = REPLAY_PEER_CAPACITIES)]
         capacities: Vec<u64>,
     },
+    /// Replay ingest alone, run after run: memcpy, then 1, 2 and 4 synthetic collectors into
+    /// a replay, each run's ratio to its own memcpy; prints the median, min and max of each
+    /// and whether one collector's figure holds (median at least 0.6 x memcpy, max within
+    /// 1.3 x min), and the JSON.
+    Ingest {
+        /// Runs.
+        #[arg(long, default_value_t = 5)]
+        runs: u32,
+        /// Frames of each ingest, over all its collectors.
+        #[arg(long, default_value_t = 1_000_000)]
+        frames: u64,
+        /// Also write the figures to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// (internal) Receive serialized frames on a Unix socket and print JSON figures.
     SocketSink {
         #[arg(long)]
@@ -222,6 +243,18 @@ fn main() -> anyhow::Result<()> {
             figures.print_table();
             println!("{}", serde_json::to_string(&figures)?);
         }
+        Some(Command::Ingest { runs, frames, json }) => {
+            anyhow::ensure!(runs > 0, "--runs must be at least 1");
+            let tmp = tempfile::tempdir()?;
+            let figures = ingest_series(tmp.path(), frames, runs)?;
+            figures.print_table();
+            let text = serde_json::to_string_pretty(&figures)?;
+            if let Some(path) = json {
+                std::fs::write(&path, &text)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            println!("{text}");
+        }
         Some(Command::LearnerPeer { python, updates }) => {
             let tmp = tempfile::tempdir()?;
             let figures = learner_against_peer(tmp.path(), &python, updates);
@@ -238,6 +271,7 @@ fn main() -> anyhow::Result<()> {
                 Some(None) => Some(peer_python(&peer_env_dir()?)?),
             };
             let opts = BenchOptions {
+                ingest_frames: args.ingest_frames,
                 frames: args.frames,
                 sample_seconds: args.sample_seconds,
                 peer,
