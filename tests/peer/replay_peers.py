@@ -26,11 +26,8 @@ from tensordict import TensorDict
 from torchrl.data import LazyMemmapStorage, ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SliceSampler
 
-from peer_processes import reader_result, timed_writers
+from peer_processes import RAYS, SIDE, add_replay_args, header_bytes, reader_result, timed_writers
 
-# sacnav's default layout: 64 x 64 RGB, depth and goal mask, 222 LiDAR rays of 3 floats.
-SIDE, RAYS = 64, 222
-BODY_BYTES = SIDE * SIDE * 3 + SIDE * SIDE * 4 + SIDE * SIDE + RAYS * 3 * 4
 # A writer's extend: one episode's worth of frames at a time.
 CHUNK = 50
 # Distinct episodes a writer makes before the clock starts (3,200 frames, 114 MB) and cycles
@@ -102,15 +99,13 @@ def reader(rb: ReplayBuffer, seconds: float, out) -> None:
 def torchrl_figures(a) -> dict:
     directory = Path(a.dir)
     directory.mkdir(parents=True, exist_ok=True)
-    header_bytes = a.frame_bytes - BODY_BYTES
-    if header_bytes < 0:
-        raise SystemExit(f"--frame-bytes {a.frame_bytes} is less than the body's {BODY_BYTES}")
+    header = header_bytes(a.frame_bytes)
     rb = make_buffer(a.capacity, directory, a.batch, a.crop_len)
-    rb.extend(frames(CHUNK, header_bytes, 10**9, 0))  # lays the storage out
+    rb.extend(frames(CHUNK, header, 10**9, 0))  # lays the storage out
     ctx = mp.get_context("fork")
     per_writer = a.frames // a.writers
     written, secs = timed_writers(
-        ctx, writer, [(rb, per_writer, header_bytes, w * 10**6) for w in range(a.writers)])
+        ctx, writer, [(rb, per_writer, header, w * 10**6) for w in range(a.writers)])
     batches, sample_secs, reader_rss = reader_result(ctx, reader, (rb, a.seconds))
     return {"peer": "torchrl", "writers": a.writers, "capacity": a.capacity, "frames": written,
             "frame_bytes": a.frame_bytes, "frames_per_s": written / secs,
@@ -126,13 +121,7 @@ def main() -> None:
     sub = p.add_subparsers(dest="what", required=True)
     s = sub.add_parser("torchrl", help="inserts from --writers processes, then crops from a reader")
     s.add_argument("--dir", required=True)
-    s.add_argument("--batch", type=int, default=32, help="crops per batch")
-    s.add_argument("--crop-len", type=int, default=20)
-    s.add_argument("--capacity", type=int, default=30_000)
-    s.add_argument("--frames", type=int, default=30_000)
-    s.add_argument("--writers", type=int, default=1)
-    s.add_argument("--frame-bytes", type=int, default=35_584)
-    s.add_argument("--seconds", type=float, default=3.0, help="seconds of sampling")
+    add_replay_args(s, "frames held")
     a = p.parse_args()
     torch.set_num_threads(1)
     out = torchrl_figures(a)

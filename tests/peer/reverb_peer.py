@@ -18,10 +18,8 @@ import time
 
 import numpy as np
 
-from peer_processes import reader_result, timed_writers
+from peer_processes import RAYS, SIDE, add_replay_args, header_bytes, reader_result, timed_writers
 
-SIDE, RAYS = 64, 222
-BODY_BYTES = SIDE * SIDE * 3 + SIDE * SIDE * 4 + SIDE * SIDE + RAYS * 3 * 4
 EPISODE = 50
 TABLE = "crops"
 
@@ -69,24 +67,16 @@ def reader(port: int, batch: int, seconds: float, out) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--capacity", type=int, default=30_000, help="items (crop positions) held")
-    p.add_argument("--frames", type=int, default=30_000)
-    p.add_argument("--writers", type=int, default=1)
-    p.add_argument("--frame-bytes", type=int, default=35_584)
-    p.add_argument("--batch", type=int, default=32)
-    p.add_argument("--crop-len", type=int, default=20)
-    p.add_argument("--seconds", type=float, default=3.0)
+    add_replay_args(p, "items (crop positions) held")
     a = p.parse_args()
-    header_bytes = a.frame_bytes - BODY_BYTES
-    if header_bytes < 0:
-        raise SystemExit(f"--frame-bytes {a.frame_bytes} is less than the body's {BODY_BYTES}")
+    header = header_bytes(a.frame_bytes)
     import reverb
     server = reverb.Server(tables=[reverb.Table(
         name=TABLE, sampler=reverb.selectors.Uniform(), remover=reverb.selectors.Fifo(),
         max_size=a.capacity, rate_limiter=reverb.rate_limiters.MinSize(1))])
     ctx = mp.get_context("spawn")
     written, secs = timed_writers(
-        ctx, writer, [(server.port, a.frames // a.writers, header_bytes, a.crop_len, w)
+        ctx, writer, [(server.port, a.frames // a.writers, header, a.crop_len, w)
                       for w in range(a.writers)])
     crops, sample_secs, reader_rss = reader_result(ctx, reader, (server.port, a.batch, a.seconds))
     info = reverb.Client(f"localhost:{server.port}").server_info()[TABLE]

@@ -19,6 +19,12 @@ pub const PEER_CURVES_SIZE: (u32, u32) = (1400, 960);
 /// Height of the legend's strip under the panels, pixels.
 const LEGEND_STRIP: u32 = 60;
 
+/// The colour of curve `i`.
+fn curve_color(i: usize) -> RGBColor {
+    let [r, g, b] = band_color(i);
+    RGBColor(r, g, b)
+}
+
 fn draw_error(e: impl std::fmt::Display) -> CurvePngError {
     CurvePngError::Draw(e.to_string())
 }
@@ -126,8 +132,7 @@ fn draw_panel(
         .draw()
         .map_err(draw_error)?;
     for (i, curve) in curves.iter().enumerate() {
-        let [r, g, b] = band_color(i);
-        let color = RGBColor(r, g, b);
+        let color = curve_color(i);
         let style = color.stroke_width(2);
         let points: Vec<(f64, f64)> = curve.points.iter().map(|p| (x(p), y(p))).collect();
         chart
@@ -153,8 +158,7 @@ fn draw_legend(
     let row_h = i32::try_from(h as usize / rows).unwrap_or(i32::MAX);
     let font = (PLOT_FONT_FAMILY, 14).into_font();
     for (i, curve) in curves.iter().enumerate() {
-        let [r, g, b] = band_color(i);
-        let color = RGBColor(r, g, b);
+        let color = curve_color(i);
         let (col, row) = ((i % per_row) as i32, (i / per_row) as i32);
         let (x, y) = (col * cell_w + 20, row * row_h + row_h / 2);
         area.draw(&PathElement::new(

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ingest::{clean, ingest_run};
 use super::machine::memcpy_gbps;
+use super::spread::median_min_max;
 
 /// Collectors of each ingest in a run.
 const COLLECTORS: [u32; 3] = [1, 2, 4];
@@ -27,7 +28,7 @@ pub struct IngestSeries {
     pub gbps: Vec<f64>,
     /// Each run's GB/s over its own memcpy.
     pub vs_memcpy: Vec<f64>,
-    /// Median, smallest and largest of `vs_memcpy`.
+    /// The median of `vs_memcpy` (the upper middle one for an even count of runs).
     pub median_vs_memcpy: f64,
     /// The smallest.
     pub min_vs_memcpy: f64,
@@ -46,17 +47,6 @@ pub struct IngestSeriesFigures {
     pub series: Vec<IngestSeries>,
     /// One collector: median at least 0.6 × memcpy and max within 1.3 × min.
     pub one_collector_steady: bool,
-}
-
-/// The median of `v` (the mean of the middle two for an even count); NaN when empty.
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => s[n / 2],
-        n => (s[n / 2 - 1] + s[n / 2]) / 2.0,
-    }
 }
 
 /// `runs` runs of memcpy and ingest from 1, 2 and 4 collectors of `frames` frames each,
@@ -94,15 +84,15 @@ pub fn ingest_series(base: &Path, frames: u64, runs: u32) -> anyhow::Result<Inge
         .iter()
         .zip(&per_run)
         .map(|(&collectors, gbps)| {
-            let gbps = gbps.clone();
             let vs_memcpy: Vec<f64> = gbps.iter().zip(&memcpy).map(|(g, m)| g / m).collect();
+            let (median_vs_memcpy, min_vs_memcpy, max_vs_memcpy) = median_min_max(&vs_memcpy);
             IngestSeries {
                 collectors,
-                median_vs_memcpy: median(&vs_memcpy),
-                min_vs_memcpy: vs_memcpy.iter().copied().fold(f64::INFINITY, f64::min),
-                max_vs_memcpy: vs_memcpy.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                gbps,
+                gbps: gbps.clone(),
                 vs_memcpy,
+                median_vs_memcpy,
+                min_vs_memcpy,
+                max_vs_memcpy,
             }
         })
         .collect();

@@ -18,6 +18,7 @@ mod sample;
 mod sim_collector;
 mod sim_figures;
 mod socket;
+mod spread;
 mod table;
 
 pub use bridge::bridge_run;

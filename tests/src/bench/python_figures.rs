@@ -17,6 +17,7 @@ use super::ingest::fill_store;
 use super::render::COLLECTOR_BATCH;
 use super::sample::run_sample_worker;
 use super::sim_collector::{COLLECTOR_FRAMES, can_pin, on_cores, sim_collector_run};
+use super::spread::{median, median_min_max};
 use crate::{Proc, bin, wait_for_status};
 
 /// Runs of each side of each figure.
@@ -142,18 +143,10 @@ impl PythonFigures {
     }
 }
 
-fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-}
-
 /// The ratios `python[i] / rust[i]` of paired runs: (median, min, max).
 fn pair_ratios(python: &[f64], rust: &[f64]) -> (f64, f64, f64) {
     let r: Vec<f64> = python.iter().zip(rust).map(|(p, r)| p / r).collect();
-    let min = r.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (median(&r), min, max)
+    median_min_max(&r)
 }
 
 /// Checks that `python` imports the package, naming how to install it when not.

@@ -121,7 +121,7 @@ fn bytes_under(dir: &Path) -> u64 {
 }
 
 /// sacnav at `capacity` frames: ingest from 1 and 2 synthetic collectors, crops from the
-/// store the second run filled.
+/// store each of them filled.
 fn sacnav_rows(base: &Path, capacity: u64) -> anyhow::Result<Vec<ReplayPeerRow>> {
     let default = Config::load(None)?;
     let slot = default.layout.frame_bytes() as u64;
