@@ -22,6 +22,10 @@ pub enum ApiError {
     /// The session it names has ended (closed, or idle too long).
     #[error("{0}")]
     Gone(String),
+    /// The request names a host other than the viewer's own address (a page elsewhere
+    /// reaching it through DNS rebinding), or none.
+    #[error("{0}")]
+    Forbidden(String),
     /// Keys come faster than the robot is stepped for a person.
     #[error("{0}")]
     TooManyRequests(String),
@@ -44,6 +48,7 @@ impl ApiError {
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::Gone(_) => StatusCode::GONE,
+            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
             ApiError::TooManyRequests(_) => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }

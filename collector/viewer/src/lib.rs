@@ -23,6 +23,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod allowed_hosts;
 mod api_error;
 mod episode_state;
 mod frame_png;
@@ -34,6 +35,7 @@ mod session;
 mod viewer;
 mod viewer_options;
 
+pub use allowed_hosts::{AllowedHosts, check_host};
 pub use api_error::ApiError;
 pub use episode_state::{EpisodeState, Outcome, SessionMode};
 pub use frame_png::encode_png;

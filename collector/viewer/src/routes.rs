@@ -11,6 +11,7 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::Deserialize;
 
+use crate::allowed_hosts::{AllowedHosts, check_host};
 use crate::api_error::ApiError;
 use crate::key::Key;
 use crate::viewer::Viewer;
@@ -74,8 +75,9 @@ fn session_id(text: &str) -> Result<u64, ApiError> {
 /// | `GET /api/sessions/{id}/frame.png` | its current frame |
 /// | `DELETE /api/sessions/{id}` | closes it |
 ///
-/// Refusals are `{"error": "..."}` with 400, 404, 409, 410, 429 or 500 ([`ApiError`]).
-pub fn router(viewer: Arc<Viewer>) -> Router {
+/// Refusals are `{"error": "..."}` with 400, 403, 404, 409, 410, 429 or 500 ([`ApiError`]); 403
+/// answers every request whose `Host` is not among `hosts` ([`check_host`]).
+pub fn router(viewer: Arc<Viewer>, hosts: AllowedHosts) -> Router {
     Router::new()
         .route("/", get(|| async { Html(PAGE) }))
         .route("/api/run", get(|State(v): Shared| async move { Json(v.info()) }))
@@ -161,16 +163,19 @@ pub fn router(viewer: Arc<Viewer>) -> Router {
             ApiError::NotFound(format!("nothing at {uri}; the page is at /"))
         })
         .with_state(viewer)
+        .layer(axum::middleware::from_fn_with_state(hosts, check_host))
 }
 
 /// Serves `viewer` on `listener` until `shutdown` completes; requests in flight are
-/// answered first.
+/// answered first. Only requests whose `Host` names the listener's address are answered
+/// ([`AllowedHosts`]).
 pub async fn serve(
     listener: tokio::net::TcpListener,
     viewer: Arc<Viewer>,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    axum::serve(listener, router(viewer))
+    let hosts = AllowedHosts::for_address(listener.local_addr()?);
+    axum::serve(listener, router(viewer, hosts))
         .with_graceful_shutdown(shutdown)
         .await
 }

@@ -527,3 +527,61 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     let info = reader.info();
     (info.width, info.height)
 }
+
+#[test]
+fn a_request_for_another_host_is_refused_so_dns_rebinding_cannot_drive_the_viewer() {
+    let dir = tempfile::tempdir().unwrap();
+    let viewer = ViewerProcess::start(dir.path(), &[]);
+    let port = viewer.address.rsplit(':').next().unwrap().to_string();
+    let ask = |host: Option<&str>, method: &str, path: &str, body: Option<serde_json::Value>| {
+        let body = body.map(|b| b.to_string().into_bytes());
+        crate::http::request_for_host(&viewer.address, host, method, path, body.as_deref()).unwrap()
+    };
+    // Its own address, by number or as localhost (in any case), is answered.
+    for host in [
+        viewer.address.clone(),
+        format!("localhost:{port}"),
+        format!("LocalHost:{port}"),
+    ] {
+        let reply = ask(Some(&host), "GET", "/api/run", None);
+        assert_eq!(reply.status, 200, "Host {host}: {}", reply.error());
+        assert_eq!(reply.json()["episodes"], 120);
+    }
+    // A rebound name, another port, or no Host at all: 403 and a sentence, for the page,
+    // the JSON requests and the ones that start or drive a session alike.
+    let rebound = format!("attacker.example:{port}");
+    let other_port = "127.0.0.1:1".to_string();
+    for (host, says) in [
+        (Some(rebound.as_str()), "not for host \"attacker.example:"),
+        (Some(other_port.as_str()), "not for host \"127.0.0.1:1\""),
+        (None, "a request must name its host"),
+    ] {
+        for (method, path, body) in [
+            ("GET", "/", None),
+            ("GET", "/api/run", None),
+            (
+                "POST",
+                "/api/watch",
+                Some(json!({"policy": "oracle", "episode": 0})),
+            ),
+            ("POST", "/api/sessions/0/key", Some(json!({"key": "w"}))),
+        ] {
+            let reply = ask(host, method, path, body);
+            assert_eq!(reply.status, 403, "{method} {path} for {host:?}");
+            assert!(
+                reply.error().contains(says) && reply.error().contains(&viewer.address),
+                "{method} {path} for {host:?}: {:?}",
+                reply.error()
+            );
+        }
+    }
+    // The refused watch started nothing: the first session a request for the viewer's own
+    // address starts is its first (sessions are numbered from 1).
+    let first = viewer.call(
+        "POST",
+        "/api/watch",
+        Some(json!({"policy": "oracle", "episode": 0})),
+    );
+    assert_eq!(first.status, 201, "{}", first.error());
+    assert_eq!(first.json()["session"], 1);
+}

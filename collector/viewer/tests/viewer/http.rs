@@ -55,11 +55,24 @@ pub fn request_raw(
     path: &str,
     body: Option<&[u8]>,
 ) -> std::io::Result<Reply> {
+    request_for_host(address, Some(address), method, path, body)
+}
+
+/// `method path` to `address` with the `Host` header `host` (none for `None`), as a page
+/// that reached the address under another name would send it.
+pub fn request_for_host(
+    address: &str,
+    host: Option<&str>,
+    method: &str,
+    path: &str,
+    body: Option<&[u8]>,
+) -> std::io::Result<Reply> {
     let mut stream = TcpStream::connect(address)?;
     stream.set_read_timeout(Some(Duration::from_secs(120)))?;
     let body = body.unwrap_or_default();
+    let host = host.map(|h| format!("Host: {h}\r\n")).unwrap_or_default();
     let mut head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {address}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        "{method} {path} HTTP/1.1\r\n{host}Connection: close\r\nContent-Length: {}\r\n",
         body.len()
     );
     if !body.is_empty() {
