@@ -39,10 +39,17 @@ fi
 # The workspace's default members: every crate but the Python package's, which maturin builds
 # below as the extension module it is.
 cargo build --release --bins --locked
+bin_dir=$(realpath -m "${CARGO_TARGET_DIR:-target}/release")
+# What the tests' runs leave in /dev/shm and iceoryx2's directory is a failure: the runs
+# present now (a training beside the tests) are noted first and not counted.
+snapshot=$(mktemp)
+trap 'rm -f "$snapshot"' EXIT
+"$bin_dir/sacnav-leftovers" snapshot "$snapshot"
 cargo test --release --locked
 
 # The Python package (python/): built by maturin into a virtual environment of its own
 # (scripts/env.sh: sacnav_python), then its pytest suite runs against the binaries built above.
 sacnav_python
-SACNAV_BIN_DIR=$(realpath -m "${CARGO_TARGET_DIR:-target}/release") \
-  "$SACNAV_PYTHON" -m pytest -q "$root/python/tests"
+SACNAV_BIN_DIR=$bin_dir "$SACNAV_PYTHON" -m pytest -q "$root/python/tests"
+
+"$bin_dir/sacnav-leftovers" check "$snapshot" --remove --after scripts/test.sh

@@ -78,6 +78,11 @@ impl Ingest {
             Ok(())
         })?;
         self.sink.end_all();
+        // Processes that died while the replay ran leave no files once it is gone.
+        let cleaned = self.fan_in.clean_dead_nodes();
+        if cleaned > 0 {
+            tracing::info!("removed the resources of {cleaned} dead processes as it stopped");
+        }
         on_status(&self.sink.status("stopped"));
         Ok(())
     }

@@ -9,7 +9,7 @@ use sacnav_shared::{
     RateMeter, validate_frame,
 };
 use sacnav_store::format::UnrollFlags;
-use sacnav_store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
+use sacnav_store::{OpenUnroll, Recovery, ShardStore, StepMark, StoreWriteError};
 
 use crate::replay_status::{IngestCounters, RECENT_EPISODES, ReplayStatus};
 
@@ -75,6 +75,11 @@ pub(crate) struct IngestSink {
     store: ShardStore,
     recovery: Recovery,
     streams: BTreeMap<u32, Stream>,
+    /// Each collector's last step stored (committed, or in its open unroll): a frame at or
+    /// before it is a resend and is not stored again. Kept when a stream ends, so a
+    /// collector that comes back (through a restarted bridge) is held to it too; after a
+    /// restart of the replay, the last steps of the unrolls the store kept.
+    marks: BTreeMap<u32, StepMark>,
     /// (return, success) of the latest finished episodes.
     recent: VecDeque<(f64, bool)>,
     pub(crate) counters: IngestCounters,
@@ -89,11 +94,13 @@ impl IngestSink {
     pub(crate) fn new(config: Config, store: ShardStore, recovery: Recovery) -> Self {
         let now = Instant::now();
         let rate = RateMeter::new(now, config.layout.frame_bytes());
+        let marks = recovery.last_steps.clone();
         Self {
             config,
             store,
             recovery,
             streams: BTreeMap::new(),
+            marks,
             recent: VecDeque::new(),
             counters: IngestCounters::default(),
             started: now,
@@ -139,6 +146,23 @@ impl IngestSink {
         if let Err(e) = validate_frame(&self.config.layout, id, header, body) {
             stream.invalid += 1;
             self.count_invalid(id, reason(&e), || e.to_string());
+            return Ok(());
+        }
+        if let Some(mark) = self.marks.get(&id)
+            && mark.covers(header.episode_id, header.step)
+        {
+            let mark = *mark;
+            self.counters.duplicates += 1;
+            if self.counters.duplicates <= LOGGED_PER_KIND {
+                tracing::info!(
+                    "collector {id}'s episode {} step {} is stored already (its last stored: \
+                     episode {} step {}); not stored again",
+                    header.episode_id,
+                    header.step,
+                    mark.episode,
+                    mark.step
+                );
+            }
             return Ok(());
         }
         let max_unroll = self.config.replay.max_unroll;
@@ -193,6 +217,14 @@ impl IngestSink {
         self.counters.frames += 1;
         self.counters.bytes += (FrameHeader::SIZE + body.len()) as u64;
         let ends = header.has(FrameFlags::TERMINAL) || header.has(FrameFlags::TRUNCATED);
+        self.marks.insert(
+            id,
+            StepMark {
+                episode: header.episode_id,
+                step: header.step,
+                ended: ends,
+            },
+        );
         stream.frames += 1;
         if starts {
             stream.episode_return = 0.0;

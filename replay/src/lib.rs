@@ -19,11 +19,13 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod dead_node_sweep;
 mod ingest;
 mod ingest_sink;
 mod replay_status;
 mod run_clean;
 
+pub use dead_node_sweep::sweep_dead_nodes;
 pub use ingest::{Ingest, IngestError};
 pub use replay_status::{IngestCounters, ReplayStatus};
 pub use run_clean::{CleanError, clean_run_dir};

@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_replay::{Ingest, ReplayStatus, clean_run_dir};
+use sacnav_replay::{Ingest, ReplayStatus, clean_run_dir, sweep_dead_nodes};
 use sacnav_shared::{Config, CountFile, ProcessLog, RunDir, RunIpc, write_atomic};
 use sacnav_store::{ShardStore, verify_run_dir};
 
@@ -144,7 +144,7 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
     write_atomic(&run_dir.config_file(), config.to_toml().as_bytes())?;
     let inserted = CountFile::create(&run_dir.insert_counter(), store.counters().committed_frames)?;
     let run = RunIpc::for_dir(dir)?;
-    let mut ingest = Ingest::new(run, config, store, recovery)?.count_inserts(inserted);
+    let mut ingest = Ingest::new(run.clone(), config, store, recovery)?.count_inserts(inserted);
     let json_path = run_dir.status_json();
     ingest.run(&stop, |status: &ReplayStatus| {
         if let Ok(json) = serde_json::to_vec(status) {
@@ -158,5 +158,12 @@ fn run(dir: &Path, config_path: Option<&Path>) -> anyhow::Result<()> {
         c.unrolls,
         c.invalid
     );
+    // With the replay's own node gone, what dead processes' nodes iceoryx2 could not clean
+    // (killed while being created or cleaned) goes too.
+    drop(ingest);
+    let swept = sweep_dead_nodes(&run);
+    if !swept.is_empty() {
+        tracing::info!("removed {} files of dead processes' nodes", swept.len());
+    }
     Ok(())
 }

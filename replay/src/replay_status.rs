@@ -21,6 +21,10 @@ pub struct IngestCounters {
     pub invalid: u64,
     /// Invalid frames by reason.
     pub invalid_by_reason: BTreeMap<Cow<'static, str>, u64>,
+    /// Valid frames not stored because the store holds their step already: a collector's
+    /// frame at or before the last step stored from it (a resend).
+    #[serde(default)]
+    pub duplicates: u64,
     /// Collectors connected now.
     pub collectors: usize,
     /// Collector streams that ended (publisher gone).

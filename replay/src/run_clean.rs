@@ -2,6 +2,7 @@
 //! shards.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use sacnav_shared::{RunDir, RunIpc, RunIpcError};
 
@@ -24,9 +25,14 @@ pub enum CleanError {
     },
 }
 
+/// How long a replay that holds the store's lock may take to go (one just sent SIGKILL is
+/// still exiting) before the clean is refused.
+const WRITER_GONE_WITHIN: Duration = Duration::from_secs(3);
+
 /// Removes the iceoryx2 files that the run's dead processes left behind and, unless
 /// `keep_shards`, the shards (with the `/dev/shm` directory behind a `shards` symlink). A
-/// directory that does not exist is clean already; one whose replay still runs is refused.
+/// directory that does not exist is clean already; one whose replay still runs (3 s after
+/// the call) is refused.
 ///
 /// # Errors
 /// [`CleanError`] when a replay runs there, its iceoryx2 resources cannot be opened or its
@@ -35,13 +41,19 @@ pub fn clean_run_dir(dir: &Path, keep_shards: bool) -> Result<(), CleanError> {
     if !dir.is_dir() {
         return Ok(());
     }
-    if sacnav_store::writer_is_running(&RunDir::new(dir).shards()) {
-        return Err(CleanError::ReplayRunning(dir.to_path_buf()));
+    let shards = RunDir::new(dir).shards();
+    let since = Instant::now();
+    while sacnav_store::writer_is_running(&shards) {
+        if since.elapsed() >= WRITER_GONE_WITHIN {
+            return Err(CleanError::ReplayRunning(dir.to_path_buf()));
+        }
+        std::thread::sleep(Duration::from_millis(20));
     }
     let run = RunIpc::for_dir(dir)?;
     let node = run.node("clean")?;
     RunIpc::cleanup_dead_nodes(&node);
     drop(node);
+    crate::dead_node_sweep::sweep_dead_nodes(&run);
     if !keep_shards {
         sacnav_store::remove_store(dir).map_err(|source| CleanError::Store {
             dir: dir.to_path_buf(),

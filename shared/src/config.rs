@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crate::bridge_config::BridgeConfig;
 use crate::collector_config::CollectorConfig;
 use crate::config_error::{ConfigError, field_err};
 use crate::config_file::ConfigFile;
@@ -39,6 +40,8 @@ pub struct Config {
     pub sim: SimConfig,
     /// Learner settings.
     pub learner: LearnerConfig,
+    /// The bridge's certificates.
+    pub bridge: BridgeConfig,
 }
 
 impl Config {
@@ -134,6 +137,7 @@ impl Config {
         file.home.check()?;
         file.sim.check()?;
         file.learner.check()?;
+        file.bridge.check()?;
         let ConfigFile {
             layout: _,
             replay,
@@ -142,6 +146,7 @@ impl Config {
             home,
             sim,
             learner,
+            bridge,
         } = file;
         Ok(Self {
             layout,
@@ -151,6 +156,7 @@ impl Config {
             home,
             sim,
             learner,
+            bridge,
         })
     }
 
@@ -175,6 +181,7 @@ impl Config {
             home: self.home.clone(),
             sim: self.sim.clone(),
             learner: self.learner.clone(),
+            bridge: self.bridge.clone(),
         }
     }
 
@@ -241,6 +248,37 @@ mod tests {
             paper.sim, defaults.sim,
             "paper.toml keeps the paper's episodes and reward"
         );
+    }
+
+    #[test]
+    fn the_bridge_certificates_go_together() {
+        let e = Config::from_toml("[bridge]\nca_certificate = \"ca.pem\"\n", "t").unwrap_err();
+        assert!(
+            e.to_string().starts_with("bridge.certificate = (not set)"),
+            "{e}"
+        );
+        let e = Config::from_toml(
+            "[bridge]\nca_certificate = \"ca.pem\"\ncertificate = \"me.pem\"\n",
+            "t",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("bridge.private_key = (not set)"),
+            "{e}"
+        );
+        let all = Config::from_toml(
+            "[bridge]\nca_certificate = \"ca.pem\"\ncertificate = \"me.pem\"\nprivate_key = \"me-key.pem\"\n",
+            "t",
+        )
+        .unwrap();
+        assert!(all.bridge.has_certificates());
+        assert_eq!(
+            Config::from_toml(&all.to_toml(), "round trip").unwrap(),
+            all
+        );
+        let none = Config::load(None).unwrap();
+        assert!(!none.bridge.has_certificates());
+        assert!(!none.to_toml().contains("[bridge]\nca_certificate"));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bridge_config::BridgeConfig;
 use crate::collector_config::CollectorConfig;
 use crate::home_config::HomeConfig;
 use crate::layout::LayoutConfig;
@@ -46,4 +47,6 @@ pub struct ConfigFile {
     pub sim: SimConfig,
     /// `[learner]`.
     pub learner: LearnerConfig,
+    /// `[bridge]`.
+    pub bridge: BridgeConfig,
 }

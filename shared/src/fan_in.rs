@@ -85,6 +85,12 @@ impl FanIn {
         self.cleaned_at_start
     }
 
+    /// Removes the resources of the run's dead processes now (as [`FanIn::discover`] does
+    /// each time); the number of processes cleaned.
+    pub fn clean_dead_nodes(&self) -> u64 {
+        RunIpc::cleanup_dead_nodes(&self.node)
+    }
+
     /// The collectors subscribed to now, in order.
     pub fn collectors(&self) -> impl Iterator<Item = u32> + '_ {
         self.lanes.keys().copied()

@@ -28,6 +28,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod action_bound;
+mod bridge_config;
 mod checkpoint_dir;
 mod checkpoint_intact;
 mod checksum;
@@ -74,6 +75,7 @@ mod weights_subscriber;
 mod write_atomic;
 
 pub use action_bound::ActionBound;
+pub use bridge_config::BridgeConfig;
 pub use checkpoint_dir::{
     CheckpointDir, CheckpointError, complete_checkpoints, copy_checkpoint, latest_checkpoint,
     remove_incomplete, write_checkpoint,

@@ -17,9 +17,11 @@ pub mod bench;
 mod net;
 mod proc_usage;
 mod procs;
+mod shm_snapshot;
 mod status;
 
 pub use net::{free_tcp_port, read_json};
 pub use proc_usage::ProcUsage;
 pub use procs::{Proc, bin};
+pub use shm_snapshot::{SHM_DIR, ShmSnapshot, iceoryx2_root, owner_of};
 pub use status::{read_status, wait_for_status};

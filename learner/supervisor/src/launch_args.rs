@@ -68,7 +68,9 @@ Across machines: `--listen` also runs `sacnav-bridge import` next to the replay,
 collector machines can feed it; `--remote-collectors` runs, on a collector machine, only the
 collectors and `sacnav-bridge export`, which carries their frames to the import at that
 address and the learner's weights back (no replay, no learner there). Both sides need the
-same config (its [layout] at least) and the same --run name.
+same config (its [layout] at least) and the same --run name. The links are mutual TLS with
+the run's certificates (`sacnav-bridge certs`, named in the config's [bridge] table), or plain
+TCP with --plain-tcp.
 
 With --updates or --env-steps the run ends when the learner has spent that budget (and
 --seconds, if given, still caps it): a learner that exits cleanly is not restarted then.
@@ -117,8 +119,9 @@ pub struct LaunchArgs {
     /// Policy of sim collectors (default: learned with --learner, else random).
     #[arg(long, value_enum)]
     pub policy: Option<PolicyArg>,
-    /// Also run the bridge's import on this endpoint (tcp/ADDR:PORT, e.g. tcp/0.0.0.0:7447)
-    /// for collectors on other machines; --collectors may be 0.
+    /// Also run the bridge's import on this endpoint (tls/ADDR:PORT, e.g. tls/0.0.0.0:7447,
+    /// with the run's certificates in the config's [bridge] table; tcp/ADDR:PORT with
+    /// --plain-tcp) for collectors on other machines; --collectors may be 0.
     #[arg(long, value_name = "EP", conflicts_with = "remote_collectors")]
     pub listen: Option<String>,
     /// Collectors started outside this launch feed its replay (Python collectors with
@@ -127,10 +130,14 @@ pub struct LaunchArgs {
     #[arg(long, conflicts_with = "remote_collectors")]
     pub external_collectors: bool,
     /// A collector machine: run the collectors and the bridge's export to the import at this
-    /// endpoint (tcp/HOST:PORT); with --policy learned they act with the weights of the
-    /// learner on the replay's machine.
+    /// endpoint (tls/HOST:PORT; tcp/HOST:PORT with --plain-tcp); with --policy learned they
+    /// act with the weights of the learner on the replay's machine.
     #[arg(long, value_name = "EP")]
     pub remote_collectors: Option<String>,
+    /// The bridge's links in plain TCP, with neither encryption nor authentication (only on
+    /// a network where everyone who reaches the import may send frames).
+    #[arg(long)]
+    pub plain_tcp: bool,
     /// With --remote-collectors: the first collector id of this machine; its collectors use
     /// ids F .. F+N*E-1, which no other machine may use.
     #[arg(long, value_name = "F", default_value_t = 1000)]
@@ -170,6 +177,7 @@ impl LaunchArgs {
             listen: None,
             external_collectors: false,
             remote_collectors: None,
+            plain_tcp: false,
             first_id: 0,
             run_name: "sacnav".into(),
             bin_dir,

@@ -88,6 +88,12 @@ pub enum LaunchPlanError {
     /// A binary the launch needs is missing.
     #[error("{0} is missing (build with `cargo build --release --bins`, or set SACNAV_BIN)")]
     NoBinary(PathBuf),
+    /// The config the bridge reads is not valid.
+    #[error(transparent)]
+    Config(#[from] sacnav_shared::ConfigError),
+    /// The bridge's endpoint does not fit how its links are secured.
+    #[error(transparent)]
+    Bridge(#[from] sacnav_bridge::SessionError),
 }
 
 /// A launch, checked: every value valid, every path absolute.
@@ -119,6 +125,8 @@ pub struct LaunchPlan {
     pub budget: LearnerBudget,
     /// The run's name on the network.
     pub run_name: String,
+    /// The bridge's links in plain TCP (`--plain-tcp`).
+    pub plain_tcp: bool,
     /// The id of collector 0 of this machine.
     pub first_id: u32,
     /// Where the status line goes every second: standard output when `None` (as `sacnav
@@ -196,6 +204,18 @@ impl LaunchPlan {
             Some(path) => Some(absolute(path)?),
             None => None,
         };
+        let endpoint = match &side {
+            Side::Replay { listen } => listen.as_ref(),
+            Side::Collectors { connect } => Some(connect),
+        };
+        if let Some(endpoint) = endpoint {
+            // The bridge reads the config the other processes read: --config, else the run
+            // directory's, else the defaults.
+            let path = RunDir::new(&args.dir).config_or(config.clone());
+            let bridge = sacnav_shared::Config::load(path.as_deref())?.bridge;
+            let security = sacnav_bridge::LinkSecurity::from_config(&bridge, args.plain_tcp);
+            sacnav_bridge::check_endpoint(endpoint, &security)?;
+        }
         let bin_dir = match args
             .bin_dir
             .clone()
@@ -233,6 +253,7 @@ impl LaunchPlan {
                 env_steps: args.env_steps,
             },
             run_name: args.run_name.clone(),
+            plain_tcp: args.plain_tcp,
             first_id,
             status_out: None,
             log_format: sacnav_shared::LogFormat::Text,
@@ -330,7 +351,8 @@ mod tests {
         assert!(refused(&["--envs", "0"]).contains("--envs"));
         assert!(refused(&["--envs", "4"]).contains("needs --source sim"));
         assert!(
-            refused(&["--remote-collectors", "tcp/h:1", "--learner"]).contains("--learner runs")
+            refused(&["--remote-collectors", "tcp/h:1", "--plain-tcp", "--learner"])
+                .contains("--learner runs")
         );
         assert!(refused(&["--source", "sim", "--policy", "learned"]).contains("needs --learner"));
         assert!(refused(&["--rate=-1"]).contains("--rate"));
@@ -349,9 +371,23 @@ mod tests {
         assert!(
             plan(
                 bins.path(),
-                &["--collectors", "0", "--listen", "tcp/0.0.0.0:1"]
+                &[
+                    "--collectors",
+                    "0",
+                    "--listen",
+                    "tcp/0.0.0.0:1",
+                    "--plain-tcp"
+                ]
             )
             .is_ok()
+        );
+        // Plain TCP only when asked for by name, TLS only with the run's certificates.
+        assert!(
+            refused(&["--collectors", "0", "--listen", "tcp/0.0.0.0:1"]).contains("--plain-tcp")
+        );
+        assert!(
+            refused(&["--collectors", "0", "--listen", "tls/0.0.0.0:1"])
+                .contains("bridge.ca_certificate")
         );
         let p = plan(bins.path(), &["--collectors", "0", "--external-collectors"]).expect("plan");
         assert_eq!(
@@ -376,6 +412,7 @@ mod tests {
             &[
                 "--remote-collectors",
                 "tcp/h:1",
+                "--plain-tcp",
                 "--source",
                 "sim",
                 "--policy",

@@ -245,6 +245,9 @@ impl Launcher {
                         &plan.id_range(),
                     ]),
                 }
+                if plan.plain_tcp {
+                    push(&["--plain-tcp"]);
+                }
                 push(&["--dir"]);
                 ("sacnav-bridge", Stdout::Inherit)
             }

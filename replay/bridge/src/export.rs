@@ -11,7 +11,7 @@ use zenoh::liveliness::LivelinessToken;
 use zenoh::{Session, Wait};
 
 use crate::bridge_keys::{BridgeKeys, check_name};
-use crate::bridge_session::{Role, open_session};
+use crate::bridge_session::{LinkSecurity, Role, open_session};
 use crate::bridge_status::{ExportStatus, write_status};
 use crate::export_error::{ExportError, zenoh_error};
 use crate::export_sink::ExportSink;
@@ -33,8 +33,10 @@ pub struct ExportOptions {
     pub dir: PathBuf,
     /// The run's config: the layout must be the replay's.
     pub config: Config,
-    /// The import's endpoints, `tcp/HOST:PORT`.
+    /// The import's endpoints, `tls/HOST:PORT` (`tcp/HOST:PORT` with plain TCP).
     pub connect: Vec<String>,
+    /// How the links are secured: mutual TLS with the run's certificates, or plain TCP.
+    pub security: LinkSecurity,
     /// The collector ids it carries.
     pub ids: IdRange,
     /// The run's name, the same on both sides.
@@ -68,7 +70,7 @@ impl Export {
     pub fn start(opts: ExportOptions, stop: &AtomicBool) -> Result<Self, ExportError> {
         let keys = BridgeKeys::new(&opts.run)?;
         check_name("export name", &opts.name)?;
-        let session = open_session(Role::Connect, &opts.connect)?;
+        let session = open_session(Role::Connect, &opts.connect, &opts.security)?;
         let started = Instant::now();
         let status_path = RunDir::new(&opts.dir).bridge_export_json();
         let waiting = ExportStatus {

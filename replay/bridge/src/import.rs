@@ -18,7 +18,7 @@ use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
 use crate::bridge_keys::{BridgeKeys, NameError};
-use crate::bridge_session::{Role, SessionError, open_session};
+use crate::bridge_session::{LinkSecurity, Role, SessionError, open_session};
 use crate::bridge_status::{ImportStatus, write_status};
 use crate::id_range::IdRange;
 use crate::registration::{RegisterAnswer, RegisterError, Registration};
@@ -86,8 +86,10 @@ pub struct ImportOptions {
     pub dir: PathBuf,
     /// The replay's config.
     pub config: Config,
-    /// Endpoints to listen on, `tcp/ADDR:PORT`.
+    /// Endpoints to listen on, `tls/ADDR:PORT` (`tcp/ADDR:PORT` with plain TCP).
     pub listen: Vec<String>,
+    /// How the links are secured: mutual TLS with the run's certificates, or plain TCP.
+    pub security: LinkSecurity,
     /// The run's name, the same on both sides.
     pub run: String,
 }
@@ -131,7 +133,7 @@ impl Import {
     /// registrations, frames and weights from then on.
     pub fn start(opts: ImportOptions) -> Result<Self, ImportError> {
         let keys = BridgeKeys::new(&opts.run)?;
-        let session = open_session(Role::Listen, &opts.listen)?;
+        let session = open_session(Role::Listen, &opts.listen, &opts.security)?;
         let run = RunIpc::for_dir(&opts.dir)?;
         let node = run.node("bridge-import")?;
         RunIpc::cleanup_dead_nodes(&node);

@@ -7,12 +7,18 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_bridge::{Export, ExportOptions, IdRange, Import, ImportOptions};
+use sacnav_bridge::{
+    Export, ExportOptions, IdRange, Import, ImportOptions, LinkSecurity, check_endpoint,
+    make_run_certificates,
+};
 use sacnav_shared::{Config, ProcessLog, RunDir};
 
 /// The sacnav bridge: carries a run's frames from collectors on other machines to the replay,
-/// and the learner's weights back, over zenoh (TCP). Run `import` next to the replay and one
+/// and the learner's weights back, over zenoh. Run `import` next to the replay and one
 /// `export` on each collector machine; the replay, the store and the learner do not change.
+/// Links are mutual TLS (`tls/HOST:PORT`) with the run's certificates, named in the config's
+/// [bridge] table (`certs` makes them): each side takes only a peer with a certificate of the
+/// run's authority. Plain TCP (`tcp/HOST:PORT`) only with --plain-tcp.
 /// Each export carries its own range of collector ids; the import refuses one that overlaps
 /// another export's or the replay's own collectors'. Frames cross unchanged (header and body,
 /// checksum included); a sender waits for a slow receiver instead of dropping frames.
@@ -34,9 +40,14 @@ enum Command {
         /// The collector machine's run directory (its collectors run with the same --dir).
         #[arg(long)]
         dir: PathBuf,
-        /// The import's endpoint, `tcp/HOST:PORT` (repeatable).
+        /// The import's endpoint, `tls/HOST:PORT` (repeatable; `tcp/HOST:PORT` with
+        /// --plain-tcp).
         #[arg(long = "connect", required = true)]
         connect: Vec<String>,
+        /// Plain TCP links, with neither encryption nor authentication: only on a network
+        /// where everyone who can reach the import may send frames.
+        #[arg(long)]
+        plain_tcp: bool,
         /// The collector ids this machine's collectors use, `FIRST..END` (END excluded).
         #[arg(long)]
         ids: IdRange,
@@ -58,9 +69,14 @@ enum Command {
         /// The replay's run directory.
         #[arg(long)]
         dir: PathBuf,
-        /// Endpoint to listen on, `tcp/ADDR:PORT` (repeatable), e.g. tcp/0.0.0.0:7447.
+        /// Endpoint to listen on, `tls/ADDR:PORT` (repeatable), e.g. tls/0.0.0.0:7447
+        /// (`tcp/ADDR:PORT` with --plain-tcp).
         #[arg(long = "listen", required = true)]
         listen: Vec<String>,
+        /// Plain TCP links, with neither encryption nor authentication: only on a network
+        /// where everyone who can reach this port may send frames.
+        #[arg(long)]
+        plain_tcp: bool,
         /// Config file (TOML). Default: the run directory's config.toml (the replay's), else
         /// the built-in defaults.
         #[arg(long)]
@@ -68,6 +84,24 @@ enum Command {
         /// The run's name, the same on both sides.
         #[arg(long, default_value = "sacnav")]
         run: String,
+    },
+    /// Makes a run's certificates in `--out`: its authority (ca.pem, and ca-key.pem, which
+    /// signs certificates for exports added later: keep it off the collector machines), the
+    /// import's (import.pem, import-key.pem, naming each --import-host) and one pair for each
+    /// --export (NAME.pem, NAME-key.pem). Files are readable by their user alone; copy
+    /// ca.pem and a machine's own pair to each machine and name them in its config's
+    /// [bridge] table. Refuses a folder that holds an authority already.
+    Certs {
+        /// Folder to write the certificates into (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+        /// A host name or address the exports connect to the import by (repeatable): its
+        /// certificate must name the host of every export's --connect.
+        #[arg(long = "import-host", required = true)]
+        import_hosts: Vec<String>,
+        /// An export's name (repeatable): its certificate's files are named after it.
+        #[arg(long = "export")]
+        exports: Vec<String>,
     },
 }
 
@@ -104,16 +138,22 @@ fn command(args: Args) -> anyhow::Result<()> {
         Command::Export {
             dir,
             connect,
+            plain_tcp,
             ids,
             config,
             run,
             name,
         } => {
             let (config, stop) = prepare(&dir, config)?;
+            let security = LinkSecurity::from_config(&config.bridge, plain_tcp);
+            for e in &connect {
+                check_endpoint(e, &security)?;
+            }
             let opts = ExportOptions {
                 dir,
                 config,
                 connect,
+                security,
                 ids,
                 run,
                 name: name.unwrap_or_else(host_name),
@@ -134,19 +174,46 @@ fn command(args: Args) -> anyhow::Result<()> {
         Command::Import {
             dir,
             listen,
+            plain_tcp,
             config,
             run,
         } => {
             let (config, stop) = prepare(&dir, config)?;
+            let security = LinkSecurity::from_config(&config.bridge, plain_tcp);
+            for e in &listen {
+                check_endpoint(e, &security)?;
+            }
             let mut import = Import::start(ImportOptions {
                 dir,
                 config,
                 listen,
+                security,
                 run,
             })?;
             tracing::info!("listening");
             import.run(&stop)?;
             tracing::info!("stopped after {} frames", import.frames());
+            Ok(())
+        }
+        Command::Certs {
+            out,
+            import_hosts,
+            exports,
+        } => {
+            let made = make_run_certificates(&out, &import_hosts, &exports)?;
+            println!("authority: {}", made.ca_certificate.display());
+            println!(
+                "authority's key: {} (keep it off the collector machines)",
+                made.ca_key.display()
+            );
+            for pair in &made.pairs {
+                println!(
+                    "{}: {} and {}",
+                    pair.name,
+                    pair.certificate.display(),
+                    pair.private_key.display()
+                );
+            }
             Ok(())
         }
     }

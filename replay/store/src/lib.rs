@@ -43,6 +43,7 @@
 pub mod format;
 mod sampler;
 mod shard_dir;
+mod step_mark;
 mod store;
 mod store_check;
 mod store_counter_view;
@@ -60,6 +61,7 @@ pub use sampler::{CropSampler, SampleError, SamplerStats};
 pub use shard_dir::{
     existing_shard_dir, prepare_shard_dir, remove_orphans, remove_store, writer_is_running,
 };
+pub use step_mark::StepMark;
 pub use store::{OpenUnroll, Recovery, ShardStore, StoreWriteError};
 pub use store_check::StoredFrameError;
 pub use store_counter_view::StoreCounterView;

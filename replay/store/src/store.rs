@@ -6,8 +6,9 @@ use std::sync::atomic::{Ordering, fence};
 
 use sacnav_shared::{Config, FrameHeader, FrameLayout};
 
-use crate::format::{RECORD_SLOTS, UnrollRecord, index_field, is_live};
+use crate::format::{RECORD_SLOTS, UnrollFlags, UnrollRecord, index_field, is_live};
 use crate::shard_dir::prepare_shard_dir;
+use crate::step_mark::StepMark;
 use crate::store_check::{RecordCheck, check_record};
 use crate::store_counters::StoreCounters;
 use crate::store_geometry::StoreGeometry;
@@ -43,6 +44,9 @@ pub struct Recovery {
     pub frames: u64,
     /// Records dropped: half-written, or with a frame that fails its checks.
     pub discarded: u64,
+    /// Each collector's last step among the unrolls kept: where its stream stands in the
+    /// store (a frame at or before it was stored already).
+    pub last_steps: std::collections::BTreeMap<u32, StepMark>,
 }
 
 /// An unroll being assembled: frames already sit in their final slots, invisible to readers
@@ -165,6 +169,15 @@ impl ShardStore {
                     for &s in &record.slots[..record.len as usize] {
                         self.owner[s as usize] = idx as u32;
                     }
+                    let last = StepMark {
+                        episode: record.episode_id,
+                        step: record.first_step + record.len - 1,
+                        ended: record.flags & UnrollFlags::EPISODE_END != 0,
+                    };
+                    rec.last_steps
+                        .entry(record.collector_id)
+                        .and_modify(|m| *m = m.max(last))
+                        .or_insert(last);
                     rec.unrolls += 1;
                     frames += u64::from(record.len);
                     lowest = lowest.min(record.seq);

@@ -41,14 +41,15 @@ pub fn bridge_run(base: &Path, frames: u64) -> anyhow::Result<BridgeFigures> {
         Process::new(bin("sacnav-bridge"))
             .args(["import", "--dir"])
             .arg(&replay_dir)
-            .args(["--listen", &endpoint, "--run", &run_name]),
+            .args(["--listen", &endpoint, "--run", &run_name, "--plain-tcp"]),
     )?;
     let mut export = Proc::spawn(
         "export",
         Process::new(bin("sacnav-bridge"))
             .args(["export", "--dir"])
             .arg(&remote_dir)
-            .args(["--connect", &endpoint, "--run", &run_name, "--ids", IDS]),
+            .args(["--connect", &endpoint, "--run", &run_name, "--ids", IDS])
+            .arg("--plain-tcp"),
     )?;
     let export_status = RunDir::new(&remote_dir).bridge_export_json();
     let deadline = std::time::Instant::now() + Duration::from_secs(30);

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use sacnav_tests::ShmSnapshot;
 use sacnav_tests::bench::{
     BenchOptions, REPLAY_PEER_CAPACITIES, RepeatedReport, ReplayPeerInterpreters, clean,
     fill_store, ingest_series, learner_against_peer, measure_all, peer_python, python_bench,
@@ -23,6 +24,9 @@ use sacnav_tests::bench::{
 /// (KEY_min, KEY_max) and, for the headline figures, in a table after the main one; every
 /// ratio is the median of the runs' own ratios (each to the memcpy of its run); a target is
 /// met when most runs met it. The JSON keeps every run's report under each_run.
+///
+/// What its runs leave in /dev/shm or iceoryx2's directory is listed after the tables (and
+/// under shm_left in the JSON) and removed; the exit status is then 1.
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
@@ -201,6 +205,36 @@ enum Command {
     },
 }
 
+/// What the benchmark's runs left in shared memory since `before`: printed, removed, and
+/// given back as paths.
+fn left_behind(before: &ShmSnapshot) -> Vec<String> {
+    let left = before.left_since();
+    if left.is_empty() {
+        eprintln!(
+            "shared memory: the benchmark's runs left nothing in /dev/shm or iceoryx2's directory"
+        );
+    } else {
+        eprintln!(
+            "shared memory: the benchmark's runs left {} entries (removed now):",
+            left.len()
+        );
+    }
+    left.iter()
+        .map(|path| {
+            eprintln!("  {}", path.display());
+            let _ = std::fs::remove_file(path).or_else(|_| std::fs::remove_dir_all(path));
+            path.display().to_string()
+        })
+        .collect()
+}
+
+/// Exit status 1 when the runs left anything (after the figures are out).
+fn exit_if_left(left: &[String]) {
+    if !left.is_empty() {
+        std::process::exit(1);
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     // Everything the process creates is its user's alone (files 0600, folders 0700).
     sacnav_shared::owner_only();
@@ -245,15 +279,22 @@ fn main() -> anyhow::Result<()> {
         }
         Some(Command::Ingest { runs, frames, json }) => {
             anyhow::ensure!(runs > 0, "--runs must be at least 1");
+            let before = ShmSnapshot::take();
             let tmp = tempfile::tempdir()?;
-            let figures = ingest_series(tmp.path(), frames, runs)?;
+            let figures = ingest_series(tmp.path(), frames, runs);
+            drop(tmp);
+            let left = left_behind(&before);
+            let figures = figures?;
             figures.print_table();
-            let text = serde_json::to_string_pretty(&figures)?;
+            let mut value = serde_json::to_value(&figures)?;
+            value["shm_left"] = serde_json::json!(left);
+            let text = serde_json::to_string_pretty(&value)?;
             if let Some(path) = json {
                 std::fs::write(&path, &text)
                     .with_context(|| format!("writing {}", path.display()))?;
             }
             println!("{text}");
+            exit_if_left(&left);
         }
         Some(Command::LearnerPeer { python, updates }) => {
             let tmp = tempfile::tempdir()?;
@@ -262,6 +303,7 @@ fn main() -> anyhow::Result<()> {
             println!("{}", serde_json::to_string(&figures?)?);
         }
         None => {
+            let before = ShmSnapshot::take();
             let tmp = tempfile::tempdir()?;
             let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
             std::fs::create_dir_all(&base)?;
@@ -297,13 +339,17 @@ fn main() -> anyhow::Result<()> {
                 }
                 reports.push(result?);
             }
-            let report = RepeatedReport::combine(&reports)?;
+            drop(tmp);
+            let left = left_behind(&before);
+            let mut report = RepeatedReport::combine(&reports)?;
             report.median.print_table();
             report.print_spread();
+            report.json["shm_left"] = serde_json::json!(left);
             if let Some(path) = &args.json {
                 std::fs::write(path, serde_json::to_string_pretty(&report.json)?)
                     .with_context(|| format!("writing {}", path.display()))?;
             }
+            exit_if_left(&left);
         }
     }
     Ok(())

@@ -49,7 +49,8 @@ impl Bridge<'_> {
             .arg(&self.run.run_dir)
             .arg("--config")
             .arg(&self.run.config_path)
-            .args(["--listen", &self.endpoint, "--run", &self.name]);
+            .args(["--listen", &self.endpoint, "--run", &self.name])
+            .arg("--plain-tcp");
         cmd
     }
 
@@ -60,7 +61,8 @@ impl Bridge<'_> {
             .arg("--config")
             .arg(&self.run.config_path)
             .args(["--connect", &self.endpoint, "--run", &self.name])
-            .args(["--ids", ids, "--name", name]);
+            .args(["--ids", ids, "--name", name])
+            .arg("--plain-tcp");
         cmd
     }
 
@@ -91,6 +93,35 @@ impl Bridge<'_> {
             .arg(&self.run.config_path);
         Proc::spawn("remote collector", &mut cmd).expect("spawn remote collector")
     }
+}
+
+/// Makes a run's certificates in `dir` with `sacnav-bridge certs`: the import's naming
+/// 127.0.0.1, and one pair for each of `exports`.
+pub fn make_certs(dir: &Path, exports: &[&str]) {
+    let mut cmd = Command::new(bin("sacnav-bridge"));
+    cmd.args(["certs", "--out"])
+        .arg(dir)
+        .args(["--import-host", "127.0.0.1"]);
+    for name in exports {
+        cmd.args(["--export", name]);
+    }
+    let out = cmd.output().expect("sacnav-bridge certs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `base` with a [bridge] table naming the authority in `certs` and the pair `name`.
+pub fn tls_config(base: &str, certs: &Path, name: &str) -> String {
+    let file = |f: String| format!("{:?}", certs.join(f).display().to_string());
+    format!(
+        "{base}\n[bridge]\nca_certificate = {}\ncertificate = {}\nprivate_key = {}\n",
+        file("ca.pem".into()),
+        file(format!("{name}.pem")),
+        file(format!("{name}-key.pem"))
+    )
 }
 
 /// Runs `cmd` to its end (within `timeout`); its exit status and what it wrote to stderr.
@@ -261,4 +292,184 @@ fn remote_collectors_feed_the_replay_through_the_bridge_and_survive_its_sigkill(
     for id in [0, 100, 101, 102, 103] {
         assert!(ids.contains(&id), "no unroll of collector {id}: {ids:?}");
     }
+}
+
+/// An export on a run directory of its own, with the config text `config`, carrying `ids`
+/// as `name` to `endpoint` (`extra` after the usual arguments).
+fn export_process(
+    remote: &Path,
+    config: &Path,
+    endpoint: &str,
+    run: &str,
+    ids: &str,
+    name: &str,
+    extra: &[&str],
+) -> Proc {
+    let mut cmd = Command::new(bin("sacnav-bridge"));
+    cmd.args(["export", "--dir"])
+        .arg(remote)
+        .arg("--config")
+        .arg(config)
+        .args([
+            "--connect",
+            endpoint,
+            "--run",
+            run,
+            "--ids",
+            ids,
+            "--name",
+            name,
+        ])
+        .args(extra);
+    Proc::spawn("export", &mut cmd).expect("spawn export")
+}
+
+/// A synthetic collector in run directory `remote` with config `config`.
+fn synthetic_collector(remote: &Path, config: &Path, id: u32) -> Proc {
+    let mut cmd = Command::new(bin("sacnav-collector"));
+    cmd.args([
+        "--source",
+        "synthetic",
+        "--id",
+        &id.to_string(),
+        "--rate",
+        "500",
+    ])
+    .arg("--dir")
+    .arg(remote)
+    .arg("--config")
+    .arg(config);
+    Proc::spawn("remote collector", &mut cmd).expect("spawn remote collector")
+}
+
+#[test]
+fn an_export_without_a_certificate_of_the_runs_authority_is_refused_before_any_frame() {
+    use crate::run::{CONFIG, Run};
+    let ours = tempfile::tempdir().expect("certs");
+    make_certs(ours.path(), &["collectors"]);
+    // Another run's authority, with a pair of the very same names.
+    let theirs = tempfile::tempdir().expect("other certs");
+    make_certs(theirs.path(), &["collectors"]);
+
+    let run = Run::with_config(&tls_config(CONFIG, ours.path(), "import"));
+    let mut replay = run.replay();
+    sacnav_tests::wait_for_status(run.path(), Duration::from_secs(20), |_| true)
+        .expect("replay status");
+    let port = free_tcp_port().expect("port");
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let name = format!("tls-{}", std::process::id());
+    let mut import_cmd = Command::new(bin("sacnav-bridge"));
+    import_cmd
+        .args(["import", "--dir"])
+        .arg(run.path())
+        .arg("--config")
+        .arg(&run.config_path)
+        .args(["--listen", &endpoint, "--run", &name]);
+    let mut import = Proc::spawn("import", &mut import_cmd).expect("spawn import");
+    let import_status = RunDir::new(run.path()).bridge_import_json();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while read_json(&import_status).is_none() {
+        assert!(import.is_running(), "the import exited");
+        assert!(Instant::now() < deadline, "the import wrote no status");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+
+    // A collector machine whose certificate another authority signed, and one that speaks
+    // plain TCP to the TLS port; each with a collector handing it frames.
+    let stranger = Remote {
+        dir: tempfile::tempdir().expect("remote dir"),
+    };
+    let stranger_config = stranger.path().join("stranger.toml");
+    std::fs::write(
+        &stranger_config,
+        tls_config(CONFIG, theirs.path(), "collectors"),
+    )
+    .expect("write config");
+    let plain = Remote {
+        dir: tempfile::tempdir().expect("remote dir"),
+    };
+    let plain_config = plain.path().join("plain.toml");
+    std::fs::write(&plain_config, CONFIG).expect("write config");
+    let mut stranger_collector = synthetic_collector(stranger.path(), &stranger_config, 100);
+    let mut plain_collector = synthetic_collector(plain.path(), &plain_config, 200);
+    let mut stranger_export = export_process(
+        stranger.path(),
+        &stranger_config,
+        &endpoint,
+        &name,
+        "100..104",
+        "stranger",
+        &[],
+    );
+    let plain_endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut plain_export = export_process(
+        plain.path(),
+        &plain_config,
+        &plain_endpoint,
+        &name,
+        "200..204",
+        "plain",
+        &["--plain-tcp"],
+    );
+    std::thread::sleep(Duration::from_secs(8));
+    assert!(stranger_export.is_running() && plain_export.is_running());
+    // Neither got as far as a registration, let alone a frame.
+    let status = read_json(&import_status).expect("import status");
+    assert_eq!(status["frames"], 0, "{status}");
+    assert_eq!(status["exports"], serde_json::json!([]), "{status}");
+    assert_eq!(status["registrations_refused"], 0, "{status}");
+    // Each export still waits for a session: no peer, nothing passed on.
+    for remote in [&stranger, &plain] {
+        let export = read_json(&RunDir::new(remote.path()).bridge_export_json())
+            .expect("the export's status");
+        assert_eq!(export["state"], "waiting", "{export}");
+        assert_eq!(export["connected"], false, "{export}");
+        assert_eq!(export["frames"], 0, "{export}");
+    }
+    let replay_status = sacnav_tests::read_status(run.path()).expect("replay status");
+    assert_eq!(replay_status["frames"], 0, "{replay_status}");
+    assert!(committed_unrolls(run.path()).expect("store").is_empty());
+
+    // The same machine with a certificate of the run's own authority is admitted and its
+    // frames are stored: what kept the others out was their certificates.
+    stranger_export.kill();
+    let member_config = stranger.path().join("member.toml");
+    std::fs::write(
+        &member_config,
+        tls_config(CONFIG, ours.path(), "collectors"),
+    )
+    .expect("write config");
+    let mut member_export = export_process(
+        stranger.path(),
+        &member_config,
+        &endpoint,
+        &name,
+        "100..104",
+        "member",
+        &[],
+    );
+    wait_committed(
+        run.path(),
+        100,
+        200,
+        "the export with the run's certificate",
+    );
+    assert_eq!(committed_frames_of(run.path(), 200), 0);
+    let status = read_json(&import_status).expect("import status");
+    assert_eq!(
+        status["exports"].as_array().map(Vec::len),
+        Some(1),
+        "{status}"
+    );
+
+    for p in [
+        &mut member_export,
+        &mut plain_export,
+        &mut stranger_collector,
+        &mut plain_collector,
+        &mut import,
+    ] {
+        p.kill();
+    }
+    replay.stop(Duration::from_secs(10)).expect("replay stops");
 }

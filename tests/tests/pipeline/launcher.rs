@@ -340,10 +340,15 @@ fn launcher_restarts_a_killed_replay_and_the_learning_loop_goes_on() {
 
 #[test]
 fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
-    let replay_side = Run::new();
-    let collector_side = Run::new();
+    // Mutual TLS, as a new user sets it up: the run's certificates from `sacnav-bridge
+    // certs`, each machine's config naming the authority and its own pair.
+    let certs = tempfile::tempdir().expect("certs dir");
+    crate::bridge::make_certs(certs.path(), &["machine-a", "machine-b"]);
+    let with_certs = |name: &str| crate::bridge::tls_config(crate::run::CONFIG, certs.path(), name);
+    let replay_side = Run::with_config(&with_certs("import"));
+    let collector_side = Run::with_config(&with_certs("machine-a"));
     let endpoint = format!(
-        "tcp/127.0.0.1:{}",
+        "tls/127.0.0.1:{}",
         sacnav_tests::free_tcp_port().expect("port")
     );
     let name = format!("launch-{}", std::process::id());
@@ -366,7 +371,7 @@ fn launcher_runs_the_bridge_on_both_sides_and_restarts_a_killed_export() {
     );
 
     // A second collector machine whose ids overlap the first's is refused, and says so.
-    let third = Run::new();
+    let third = Run::with_config(&with_certs("machine-b"));
     let mut args = vec!["--collectors", "1", "--seconds", "30", "--first-id", "501"];
     args.extend(bridge_args("--remote-collectors"));
     let out = launch_command(&third, &args)

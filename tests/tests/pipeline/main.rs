@@ -11,6 +11,7 @@ mod learner;
 mod learner_run;
 mod learning;
 mod permissions;
+mod resend;
 mod run;
 mod sample_ratio;
 mod shm;

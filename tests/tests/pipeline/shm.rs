@@ -35,3 +35,76 @@ fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
         ipc.leftover_files()
     );
 }
+
+#[test]
+fn a_snapshot_counts_only_what_runs_started_after_it_left() {
+    use sacnav_tests::{ShmSnapshot, owner_of};
+    assert_eq!(
+        owner_of("snv0ce975c78f12_9204dd_node.0_10_0.global_mgmt").as_deref(),
+        Some("snv0ce975c78f12_")
+    );
+    assert_eq!(
+        owner_of("sacnav-shards-e8f30ce975c78f12").as_deref(),
+        Some("sacnav-shards-e8f30ce975c78f12")
+    );
+    for other in [
+        "snvXYZ",
+        "snv0ce975c78f1_x",
+        "snv0ce975c78f12x",
+        "iox2_abc",
+        "sem.x",
+    ] {
+        assert_eq!(owner_of(other), None, "{other}");
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let shm = tmp.path().join("shm");
+    let root = tmp.path().join("iceoryx2");
+    let nodes = root.join("nodes");
+    std::fs::create_dir_all(&shm).unwrap();
+    std::fs::create_dir_all(nodes.join("111")).unwrap();
+    let touch = |p: std::path::PathBuf| std::fs::write(p, b"x").unwrap();
+    // A run that was there before (a training beside the tests) and someone else's file.
+    touch(shm.join("snv0000000000aa_1.data"));
+    touch(shm.join("someone-elses"));
+    touch(nodes.join("111").join("snv0000000000aa_node.details"));
+    let before = ShmSnapshot::take_in(&shm, &root);
+    assert!(before.left_in(&shm, &root).is_empty());
+    // The old run adds files, a new run leaves a counter, a shard directory and a node
+    // directory with its files; iceoryx2 empties another node directory and leaves it.
+    touch(shm.join("snv0000000000aa_2.data"));
+    touch(shm.join("snv0000000000bb_node.0_10_0.global_mgmt"));
+    std::fs::create_dir_all(shm.join("sacnav-shards-00000000000000bb")).unwrap();
+    std::fs::create_dir_all(nodes.join("222")).unwrap();
+    touch(nodes.join("222").join("snv0000000000bb_node.details"));
+    std::fs::create_dir_all(nodes.join("333")).unwrap();
+    touch(shm.join("more-of-someone-else"));
+    let left = before.left_in(&shm, &root);
+    assert_eq!(
+        left,
+        vec![
+            nodes.join("222").join("snv0000000000bb_node.details"),
+            nodes.join("333"),
+            shm.join("sacnav-shards-00000000000000bb"),
+            shm.join("snv0000000000bb_node.0_10_0.global_mgmt"),
+        ]
+    );
+}
+
+#[test]
+fn the_ingest_benchmark_leaves_nothing_in_shared_memory() {
+    let out = Command::new(bin("sacnav-bench"))
+        .args(["ingest", "--runs", "1", "--frames", "20000"])
+        .output()
+        .expect("sacnav-bench ingest");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("left nothing in /dev/shm"),
+        "the benchmark did not say so: {stderr}"
+    );
+    // The table, then the JSON (pretty: only its own braces start a line).
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let start = stdout.find("\n{\n").map_or(0, |i| i + 1);
+    let json: serde_json::Value = serde_json::from_str(&stdout[start..]).expect("its JSON");
+    assert_eq!(json["shm_left"], serde_json::json!([]));
+}
