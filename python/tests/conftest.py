@@ -3,6 +3,7 @@ running in a temporary run directory."""
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import subprocess
@@ -97,15 +98,28 @@ class ReplayProcess:
         self.proc = None
 
 
-def clean_run(run_dir: Path) -> None:
-    """Removes the run's iceoryx2 files (what its processes leave in /dev/shm)."""
+def clean_run(run_dir: Path, keep_shards: bool = True) -> None:
+    """Removes the run's iceoryx2 files (what its processes leave in /dev/shm) and, unless
+    `keep_shards`, its store."""
     if run_dir.exists():
         subprocess.run(
-            [binary("sacnav-replay"), "clean", "--dir", str(run_dir), "--keep-shards"],
+            [binary("sacnav-replay"), "clean", "--dir", str(run_dir)]
+            + (["--keep-shards"] if keep_shards else []),
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             check=False,
         )
+
+
+@pytest.fixture(autouse=True)
+def clean_temp_runs(tmp_path: Path) -> Iterator:
+    """Whatever a test ran in its temp dir (a replay, a publisher, the weights) leaves nothing
+    in /dev/shm: once the test is over, the temp dir and each folder in it are cleaned as run
+    directories, their stores included."""
+    yield
+    gc.collect()
+    for run_dir in [tmp_path, *(p for p in tmp_path.iterdir() if p.is_dir())]:
+        clean_run(run_dir, keep_shards=False)
 
 
 @pytest.fixture

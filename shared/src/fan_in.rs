@@ -285,7 +285,7 @@ mod tests {
         let mut one = FramePublisher::connect(&run, &config, 1).unwrap();
         let mut two = FramePublisher::connect(&run, &config, 2).unwrap();
         let _three = FramePublisher::connect(&run, &config, 3).unwrap();
-        let mut fan_in = FanIn::new("fan-in-test", run, config).unwrap();
+        let mut fan_in = FanIn::new("fan-in-test", run.clone(), config).unwrap();
         let mut sink = Recorder {
             refused: vec![3],
             ..Recorder::default()
@@ -340,5 +340,12 @@ mod tests {
         assert_eq!(sink.departed, [1]);
         assert_eq!(fan_in.collectors().collect::<Vec<_>>(), [2]);
         assert_eq!(sink.joined, [1, 2], "nothing is subscribed to twice");
+
+        // Every node gone, what outlives them (iceoryx2's node counter) goes with the run.
+        drop((fan_in, two, _three));
+        for path in run.leftover_files() {
+            let _ = std::fs::remove_file(&path).or_else(|_| std::fs::remove_dir_all(&path));
+        }
+        assert_eq!(run.leftover_files(), Vec::<std::path::PathBuf>::new());
     }
 }
