@@ -23,5 +23,7 @@ mod status;
 pub use net::{free_tcp_port, read_json};
 pub use proc_usage::ProcUsage;
 pub use procs::{Proc, bin};
-pub use shm_snapshot::{SHM_DIR, ShmSnapshot, iceoryx2_root, owner_of};
+pub use shm_snapshot::{
+    SHM_DIR, ShmSnapshot, held_by, held_by_in, iceoryx2_root, owner_of, owners_of_dirs,
+};
 pub use status::{read_status, wait_for_status};

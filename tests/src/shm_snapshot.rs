@@ -37,6 +37,41 @@ pub fn owner_of(name: &str) -> Option<String> {
         .then(|| format!("snv{hex}_"))
 }
 
+/// The owners (as [`owner_of`] names them) of the runs in `dirs`, each an existing run
+/// directory: its iceoryx2 prefix and its `/dev/shm` shard directory's name.
+pub fn owners_of_dirs(dirs: &[PathBuf]) -> BTreeSet<String> {
+    let mut owners = BTreeSet::new();
+    for dir in dirs {
+        let Ok(canonical) = dir.canonicalize() else {
+            continue;
+        };
+        if let Ok(run) = sacnav_shared::RunIpc::for_canonical_dir(&canonical) {
+            owners.insert(run.prefix().to_string());
+        }
+        let shards = sacnav_shared::RunDir::shm_shards_for(&canonical);
+        if let Some(name) = shards.file_name() {
+            owners.insert(name.to_string_lossy().into_owned());
+        }
+    }
+    owners
+}
+
+/// What the runs whose owners are `owners` (see [`owners_of_dirs`]) hold in `/dev/shm` and
+/// iceoryx2's directory now (sorted): a command that knows its own run directories asks
+/// this, so that runs others started meanwhile are not counted.
+pub fn held_by(owners: &BTreeSet<String>) -> Vec<PathBuf> {
+    held_by_in(owners, Path::new(SHM_DIR), &iceoryx2_root())
+}
+
+/// [`held_by`] with shared memory in `shm` and iceoryx2's state under `root`.
+pub fn held_by_in(owners: &BTreeSet<String>, shm: &Path, root: &Path) -> Vec<PathBuf> {
+    owned_entries(shm, root)
+        .into_iter()
+        .filter(|(owner, _)| owners.contains(owner))
+        .map(|(_, path)| path)
+        .collect()
+}
+
 /// iceoryx2's state directory (the default config's root path, where the run's configs put
 /// it too).
 pub fn iceoryx2_root() -> PathBuf {

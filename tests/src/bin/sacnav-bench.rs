@@ -5,12 +5,12 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sacnav_tests::ShmSnapshot;
 use sacnav_tests::bench::{
     BenchOptions, REPLAY_PEER_CAPACITIES, RepeatedReport, ReplayPeerInterpreters, clean,
     fill_store, ingest_series, learner_against_peer, measure_all, peer_python, python_bench,
     render_worker, replay_peers_bench, sample_worker, socket_sink,
 };
+use sacnav_tests::{held_by, owners_of_dirs};
 
 /// Throughput of each hop of the sacnav pipeline on the default frame layout, with the
 /// machine's memcpy bandwidth and a socket + serializer baseline measured in the same run.
@@ -25,8 +25,8 @@ use sacnav_tests::bench::{
 /// ratio is the median of the runs' own ratios (each to the memcpy of its run); a target is
 /// met when most runs met it. The JSON keeps every run's report under each_run.
 ///
-/// What its runs leave in /dev/shm or iceoryx2's directory is listed after the tables (and
-/// under shm_left in the JSON) and removed; the exit status is then 1.
+/// What its own runs leave in /dev/shm or iceoryx2's directory is listed after the tables
+/// (and under shm_left in the JSON) and removed; the exit status is then 1.
 #[derive(Debug, Parser)]
 #[command(name = "sacnav-bench", version, about, long_about)]
 struct Args {
@@ -205,10 +205,30 @@ enum Command {
     },
 }
 
-/// What the benchmark's runs left in shared memory since `before`: printed, removed, and
-/// given back as paths.
-fn left_behind(before: &ShmSnapshot) -> Vec<String> {
-    let left = before.left_since();
+/// The run directories under `base` (its folders, two levels down): where the benchmark ran.
+fn run_dirs(base: &std::path::Path) -> Vec<PathBuf> {
+    let mut dirs = vec![base.to_path_buf()];
+    let mut level = vec![base.to_path_buf()];
+    for _ in 0..2 {
+        let mut next = Vec::new();
+        for dir in &level {
+            for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                    next.push(entry.path());
+                }
+            }
+        }
+        dirs.extend(next.iter().cloned());
+        level = next;
+    }
+    dirs
+}
+
+/// What the benchmark's own runs (the run directories under `base`) still hold in shared
+/// memory: printed, removed, and given back as paths. Runs that others started meanwhile
+/// are not looked at.
+fn left_behind(base: &std::path::Path) -> Vec<String> {
+    let left = held_by(&owners_of_dirs(&run_dirs(base)));
     if left.is_empty() {
         eprintln!(
             "shared memory: the benchmark's runs left nothing in /dev/shm or iceoryx2's directory"
@@ -279,11 +299,10 @@ fn main() -> anyhow::Result<()> {
         }
         Some(Command::Ingest { runs, frames, json }) => {
             anyhow::ensure!(runs > 0, "--runs must be at least 1");
-            let before = ShmSnapshot::take();
             let tmp = tempfile::tempdir()?;
             let figures = ingest_series(tmp.path(), frames, runs);
+            let left = left_behind(tmp.path());
             drop(tmp);
-            let left = left_behind(&before);
             let figures = figures?;
             figures.print_table();
             let mut value = serde_json::to_value(&figures)?;
@@ -303,7 +322,6 @@ fn main() -> anyhow::Result<()> {
             println!("{}", serde_json::to_string(&figures?)?);
         }
         None => {
-            let before = ShmSnapshot::take();
             let tmp = tempfile::tempdir()?;
             let base = args.dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
             std::fs::create_dir_all(&base)?;
@@ -339,8 +357,8 @@ fn main() -> anyhow::Result<()> {
                 }
                 reports.push(result?);
             }
+            let left = left_behind(&base);
             drop(tmp);
-            let left = left_behind(&before);
             let mut report = RepeatedReport::combine(&reports)?;
             report.median.print_table();
             report.print_spread();

@@ -38,7 +38,7 @@ fn shm_shards_of_a_deleted_run_directory_are_found_and_removed() {
 
 #[test]
 fn a_snapshot_counts_only_what_runs_started_after_it_left() {
-    use sacnav_tests::{ShmSnapshot, owner_of};
+    use sacnav_tests::{ShmSnapshot, held_by_in, owner_of};
     assert_eq!(
         owner_of("snv0ce975c78f12_9204dd_node.0_10_0.global_mgmt").as_deref(),
         Some("snv0ce975c78f12_")
@@ -85,6 +85,16 @@ fn a_snapshot_counts_only_what_runs_started_after_it_left() {
             nodes.join("222").join("snv0000000000bb_node.details"),
             nodes.join("333"),
             shm.join("sacnav-shards-00000000000000bb"),
+            shm.join("snv0000000000bb_node.0_10_0.global_mgmt"),
+        ]
+    );
+    // Asked by its owners alone, the new run's files are found, the old run's and another
+    // new owner's (the shard directory) are not.
+    let owners = std::collections::BTreeSet::from(["snv0000000000bb_".to_string()]);
+    assert_eq!(
+        held_by_in(&owners, &shm, &root),
+        vec![
+            nodes.join("222").join("snv0000000000bb_node.details"),
             shm.join("snv0000000000bb_node.0_10_0.global_mgmt"),
         ]
     );
